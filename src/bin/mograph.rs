@@ -1,0 +1,246 @@
+//! `mograph`: offline work on Acclaim motion databases (inspect, forward kinematics, sample data).
+
+use bevy_motion_graph::clip::DEFAULT_FPS;
+use bevy_motion_graph::formats::{ReadError, find_skeleton_for, read_amc, read_asf};
+use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
+use clap::{Parser, Subcommand};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "mograph",
+    version,
+    about = "Motion graphs over Acclaim ASF/AMC motion capture"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a skeleton (.asf) or a clip (.amc).
+    Inspect {
+        /// The .asf or .amc file.
+        file: PathBuf,
+        /// Skeleton for a clip (default: 16_01.amc -> 16.asf beside it, or the only .asf there).
+        #[arg(long)]
+        skeleton: Option<PathBuf>,
+        /// Frames per second of a clip (AMC files do not say).
+        #[arg(long, default_value_t = DEFAULT_FPS)]
+        fps: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// World joint positions (metres, Y up) of one frame.
+    Fk {
+        /// The skeleton (.asf).
+        #[arg(long)]
+        skeleton: PathBuf,
+        /// The clip (.amc).
+        #[arg(long)]
+        motion: PathBuf,
+        /// Frame index, from 0 (the first frame in the file).
+        #[arg(long)]
+        frame: usize,
+        /// Print `{"joints": {"root": [x, y, z], ...}}`.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the synthetic sample database (sample.asf and sample_*.amc) into DIR.
+    GenerateSample {
+        /// Output folder.
+        #[arg(default_value = "assets/mocap/sample")]
+        dir: PathBuf,
+        /// Random seed.
+        #[arg(long, default_value_t = bevy_motion_graph::sample::SAMPLE_SEED)]
+        seed: u64,
+    },
+}
+
+/// A failure to report as one `FILE:LINE: cause` (or `FILE: cause`) line.
+struct Failure(String);
+
+impl From<ReadError> for Failure {
+    fn from(e: ReadError) -> Self {
+        Failure(e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect {
+            file,
+            skeleton,
+            fps,
+            json,
+        } => inspect(&file, skeleton.as_deref(), fps, json),
+        Command::Fk {
+            skeleton,
+            motion,
+            frame,
+            json,
+        } => fk(&skeleton, &motion, frame, json),
+        Command::GenerateSample { dir, seed } => generate(&dir, seed),
+    };
+    match result {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(Failure(message)) => {
+            eprintln!("{}", message.replace('\n', " "));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn is_asf(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("asf"))
+}
+
+fn skeleton_summary(path: &Path, s: &Skeleton, json: bool) -> String {
+    let dof = s.bone_dof_count();
+    if json {
+        serde_json::json!({
+            "kind": "skeleton",
+            "file": path.display().to_string(),
+            "name": s.name,
+            "version": s.version,
+            "bones": s.bones.len(),
+            "joints": s.joint_count(),
+            "dof": dof,
+            "root_channels": s.root.order.len(),
+            "channels": s.channel_count(),
+            "units": {"mass": s.units.mass, "length": s.units.length,
+                      "angle": format!("{:?}", s.units.angle).to_lowercase()},
+            "metres_per_unit": s.scale,
+        })
+        .to_string()
+            + "\n"
+    } else {
+        let mut out = String::new();
+        let _ = writeln!(out, "skeleton {} ({})", path.display(), s.name);
+        let _ = writeln!(
+            out,
+            "  bones {}  dof {} (+{} root channels = {} per frame)",
+            s.bones.len(),
+            dof,
+            s.root.order.len(),
+            s.channel_count()
+        );
+        let _ = writeln!(
+            out,
+            "  units length {} ({:.6} m per unit), angle {:?}",
+            s.units.length, s.scale, s.units.angle
+        );
+        out
+    }
+}
+
+fn inspect(file: &Path, skeleton: Option<&Path>, fps: f64, json: bool) -> Result<String, Failure> {
+    if is_asf(file) {
+        let s = read_asf(file)?;
+        return Ok(skeleton_summary(file, &s, json));
+    }
+    if !(fps.is_finite() && fps > 0.0) {
+        return Err(Failure(format!("--fps must be positive, got {fps}")));
+    }
+    let skeleton_path = match skeleton {
+        Some(p) => p.to_path_buf(),
+        None => find_skeleton_for(file)?,
+    };
+    let s = read_asf(&skeleton_path)?;
+    let clip = read_amc(file, &s, fps)?;
+    let bones = 1 + s.bones.iter().filter(|b| !b.dof.is_empty()).count();
+    Ok(if json {
+        serde_json::json!({
+            "kind": "clip",
+            "file": file.display().to_string(),
+            "skeleton": skeleton_path.display().to_string(),
+            "frames": clip.frame_count(),
+            "first_frame": clip.first_frame,
+            "fps": clip.fps,
+            "seconds": clip.duration_s(),
+            "bones": bones,
+            "channels": clip.channels_per_frame(),
+            "angle": format!("{:?}", clip.angle_unit).to_lowercase(),
+        })
+        .to_string()
+            + "\n"
+    } else {
+        format!(
+            "clip {} (skeleton {})\n  frames {} ({} to {})  {:.3} s at {} fps\n  bones with channels {} (root included), {} channels per frame\n",
+            file.display(),
+            skeleton_path.display(),
+            clip.frame_count(),
+            clip.first_frame,
+            clip.first_frame + clip.frame_count() as i64 - 1,
+            clip.duration_s(),
+            clip.fps,
+            bones,
+            clip.channels_per_frame()
+        )
+    })
+}
+
+fn fk(skeleton: &Path, motion: &Path, frame: usize, json: bool) -> Result<String, Failure> {
+    let s = read_asf(skeleton)?;
+    let clip = read_amc(motion, &s, DEFAULT_FPS)?;
+    if frame >= clip.frame_count() {
+        return Err(Failure(format!(
+            "{}: frame {frame} is out of range: the clip has {} frames (0 to {})",
+            motion.display(),
+            clip.frame_count(),
+            clip.frame_count() - 1
+        )));
+    }
+    let pose = clip.pose(&s, frame);
+    let mut out = JointTransforms::default();
+    forward_kinematics(&s, &pose, &mut out);
+    let mut text = String::new();
+    if json {
+        text.push_str("{\"joints\": {");
+        for j in 0..s.joint_count() {
+            let p = out.positions[j];
+            let sep = if j == 0 { "" } else { ", " };
+            let _ = write!(
+                text,
+                "{sep}\"{}\": [{}, {}, {}]",
+                s.joint_name(j),
+                p.x,
+                p.y,
+                p.z
+            );
+        }
+        text.push_str("}}\n");
+    } else {
+        for j in 0..s.joint_count() {
+            let p = out.positions[j];
+            let _ = writeln!(
+                text,
+                "{:<10} {:>10.5} {:>10.5} {:>10.5}",
+                s.joint_name(j),
+                p.x,
+                p.y,
+                p.z
+            );
+        }
+    }
+    Ok(text)
+}
+
+fn generate(dir: &Path, seed: u64) -> Result<String, Failure> {
+    let files = bevy_motion_graph::sample::write_sample(dir, seed)
+        .map_err(|e| Failure(format!("{}: cannot write the sample: {e}", dir.display())))?;
+    let mut text = String::new();
+    for f in files {
+        let _ = writeln!(text, "wrote {}", f.display());
+    }
+    Ok(text)
+}

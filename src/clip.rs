@@ -1,0 +1,138 @@
+//! Motion clips: the frames of one `.amc` file, stored as raw channels.
+
+use crate::skeleton::{AngleUnit, Pose, Skeleton, pose_from_channels};
+use serde::{Deserialize, Serialize};
+
+/// The CMU database's capture rate; AMC files do not record theirs.
+pub const DEFAULT_FPS: f64 = 120.0;
+
+/// One motion clip: every frame's AMC channel values, exactly as the file gave them.
+///
+/// Channels are stored per frame in the skeleton's canonical layout (the root's `order`
+/// channels, then each bone's `dof` in `:bonedata` order, bones without dof taking none), in the
+/// angle unit of the file. Keeping the file's values makes writing lossless; poses are derived
+/// on demand ([`Clip::pose`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Clip {
+    /// A name for the clip (the file stem, for loaded files).
+    pub name: String,
+    /// Frames per second (a setting, not in the file; default [`DEFAULT_FPS`]).
+    pub fps: f64,
+    /// The number the file gave its first frame (CMU files start at 1).
+    pub first_frame: i64,
+    /// Unit of the rotation channels (`:DEGREES` or `:RADIANS`).
+    pub angle_unit: AngleUnit,
+    /// Whether the file declared `:FULLY-SPECIFIED`.
+    pub fully_specified: bool,
+    /// `#` comment lines of the header (without the `#`), kept for writing.
+    pub comments: Vec<String>,
+    channels_per_frame: usize,
+    data: Vec<f64>,
+}
+
+impl Clip {
+    /// An empty clip for `skeleton`, to be filled with [`Clip::push_frame`].
+    pub fn new(name: impl Into<String>, skeleton: &Skeleton, fps: f64, unit: AngleUnit) -> Self {
+        Self {
+            name: name.into(),
+            fps,
+            first_frame: 1,
+            angle_unit: unit,
+            fully_specified: true,
+            comments: Vec::new(),
+            channels_per_frame: skeleton.channel_count(),
+            data: Vec::new(),
+        }
+    }
+
+    /// Builds a clip from raw channel data (`frames × channels_per_frame` values).
+    ///
+    /// Errors when the data length is not a whole number of frames.
+    pub fn from_channels(
+        name: impl Into<String>,
+        channels_per_frame: usize,
+        data: Vec<f64>,
+        fps: f64,
+        unit: AngleUnit,
+    ) -> Result<Self, String> {
+        if channels_per_frame == 0 || data.len() % channels_per_frame != 0 {
+            return Err(format!(
+                "{} values are not a whole number of {channels_per_frame}-channel frames",
+                data.len()
+            ));
+        }
+        Ok(Self {
+            name: name.into(),
+            fps,
+            first_frame: 1,
+            angle_unit: unit,
+            fully_specified: true,
+            comments: Vec::new(),
+            channels_per_frame,
+            data,
+        })
+    }
+
+    /// Appends one frame of channels (length [`Clip::channels_per_frame`]).
+    ///
+    /// # Panics
+    /// When `channels` has the wrong length (a programming error, not bad input).
+    pub fn push_frame(&mut self, channels: &[f64]) {
+        assert_eq!(
+            channels.len(),
+            self.channels_per_frame,
+            "wrong channel count"
+        );
+        self.data.extend_from_slice(channels);
+    }
+
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.data.len() / self.channels_per_frame.max(1)
+    }
+
+    /// Duration in seconds (`frames / fps`).
+    pub fn duration_s(&self) -> f64 {
+        self.frame_count() as f64 / self.fps
+    }
+
+    /// Channels in one frame.
+    pub fn channels_per_frame(&self) -> usize {
+        self.channels_per_frame
+    }
+
+    /// The channels of frame `i` (0-based).
+    pub fn frame(&self, i: usize) -> &[f64] {
+        let c = self.channels_per_frame;
+        &self.data[i * c..(i + 1) * c]
+    }
+
+    /// All channel values, frame after frame.
+    pub fn data(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// Whether this clip's channel layout fits `skeleton`.
+    pub fn fits(&self, skeleton: &Skeleton) -> bool {
+        self.channels_per_frame == skeleton.channel_count()
+    }
+
+    /// Writes the pose of frame `i` (0-based) into `pose`.
+    pub fn pose_into(&self, skeleton: &Skeleton, i: usize, pose: &mut Pose) {
+        pose_from_channels(skeleton, self.frame(i), self.angle_unit, pose);
+    }
+
+    /// The pose of frame `i` (0-based).
+    pub fn pose(&self, skeleton: &Skeleton, i: usize) -> Pose {
+        let mut pose = Pose::rest(skeleton);
+        self.pose_into(skeleton, i, &mut pose);
+        pose
+    }
+
+    /// Every frame's pose.
+    pub fn poses(&self, skeleton: &Skeleton) -> Vec<Pose> {
+        (0..self.frame_count())
+            .map(|i| self.pose(skeleton, i))
+            .collect()
+    }
+}

@@ -1,0 +1,702 @@
+//! The Acclaim Skeleton File (`.asf`): parsing and writing.
+//!
+//! Follows the Acclaim spec as the CMU database uses it: `:version`, `:name`, `:units`,
+//! `:documentation`, `:root`, `:bonedata` and `:hierarchy`, `#` comments anywhere.
+
+use super::error::{ParseError, decode_utf8, parse_finite};
+use crate::skeleton::{AngleUnit, Bone, Dof, Root, RotationOrder, Skeleton, Units};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+/// Parses ASF bytes (checked to be UTF-8; the line of a bad byte is reported).
+pub fn parse_asf_bytes(bytes: &[u8]) -> Result<Skeleton, ParseError> {
+    parse_asf(decode_utf8(bytes)?)
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Section {
+    Start,
+    Units,
+    Documentation,
+    Root,
+    BoneData,
+    Hierarchy,
+}
+
+/// A bone block being read.
+#[derive(Default)]
+struct PartialBone {
+    begin_line: usize,
+    id: Option<i64>,
+    name: Option<String>,
+    direction: Option<[f64; 3]>,
+    length: Option<f64>,
+    axis: Option<([f64; 3], RotationOrder)>,
+    dof: Vec<Dof>,
+    limits: Vec<(f64, f64)>,
+    limits_line: usize,
+    extra: Vec<(String, String)>,
+}
+
+fn vec3(tokens: &[&str], line: usize, what: &str) -> Result<[f64; 3], ParseError> {
+    if tokens.len() != 3 {
+        return Err(ParseError::new(
+            line,
+            format!("{what}: expected 3 numbers, found {}", tokens.len()),
+        ));
+    }
+    Ok([
+        parse_finite(tokens[0], line, what)?,
+        parse_finite(tokens[1], line, what)?,
+        parse_finite(tokens[2], line, what)?,
+    ])
+}
+
+fn parse_limit_value(token: &str, line: usize) -> Result<f64, ParseError> {
+    match token.parse::<f64>() {
+        Ok(v) if !v.is_nan() => Ok(v),
+        _ => Err(ParseError::new(
+            line,
+            format!("limits: expected a number or `inf`, found `{token}`"),
+        )),
+    }
+}
+
+/// Reads `(min max)` pairs from the text of a `limits` line (or its continuation).
+fn parse_limits(text: &str, line: usize, out: &mut Vec<(f64, f64)>) -> Result<(), ParseError> {
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        let Some(open) = rest.strip_prefix('(') else {
+            return Err(ParseError::new(
+                line,
+                format!("limits: expected `(min max)`, found `{rest}`"),
+            ));
+        };
+        let Some(close) = open.find(')') else {
+            return Err(ParseError::new(line, "limits: `(` without a closing `)`"));
+        };
+        let inner: Vec<&str> = open[..close].split_whitespace().collect();
+        if inner.len() != 2 {
+            return Err(ParseError::new(
+                line,
+                format!(
+                    "limits: expected 2 numbers in parentheses, found {}",
+                    inner.len()
+                ),
+            ));
+        }
+        let (lo, hi) = (
+            parse_limit_value(inner[0], line)?,
+            parse_limit_value(inner[1], line)?,
+        );
+        if lo > hi {
+            return Err(ParseError::new(
+                line,
+                format!("limits: minimum {lo} is greater than maximum {hi}"),
+            ));
+        }
+        out.push((lo, hi));
+        rest = open[close + 1..].trim_start();
+    }
+    Ok(())
+}
+
+/// Parses the text of an `.asf` file.
+pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
+    let mut section = Section::Start;
+    let mut version = String::new();
+    let mut name = String::new();
+    let mut units = Units::default();
+    let mut documentation: Vec<&str> = Vec::new();
+    let mut root = Root::default();
+    let mut seen_root = false;
+    let mut bones: Vec<Bone> = Vec::new();
+    let mut bone_lines: Vec<usize> = Vec::new();
+    let mut names: HashMap<String, usize> = HashMap::new();
+    let mut current: Option<PartialBone> = None;
+    let mut in_limits = false;
+    let mut hierarchy: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
+    let mut hierarchy_open = false;
+    let mut hierarchy_closed = false;
+    let mut hierarchy_line = 0;
+    let mut seen_bonedata = false;
+    let mut last_line = 1;
+
+    for (idx, raw) in text.lines().enumerate() {
+        let line = idx + 1;
+        last_line = line;
+        if section == Section::Documentation && !raw.trim_start().starts_with(':') {
+            documentation.push(raw.trim());
+            continue;
+        }
+        let content = raw.split('#').next().unwrap_or("").trim();
+        if content.is_empty() {
+            continue;
+        }
+        let tokens: Vec<&str> = content.split_whitespace().collect();
+        let keyword = tokens[0];
+        let args = &tokens[1..];
+
+        if keyword.starts_with(':') {
+            if let Some(b) = &current {
+                return Err(ParseError::new(
+                    line,
+                    format!(
+                        "bone block opened on line {} has no `end` before `{keyword}`",
+                        b.begin_line
+                    ),
+                ));
+            }
+            if hierarchy_open {
+                return Err(ParseError::new(
+                    line,
+                    format!("`:hierarchy` has no `end` before `{keyword}`"),
+                ));
+            }
+            let rest = content[keyword.len()..].trim();
+            section = match keyword {
+                ":version" => {
+                    version = rest.to_string();
+                    Section::Start
+                }
+                ":name" => {
+                    name = rest.to_string();
+                    Section::Start
+                }
+                ":units" => Section::Units,
+                ":documentation" => {
+                    if !rest.is_empty() {
+                        documentation.push(rest);
+                    }
+                    Section::Documentation
+                }
+                ":root" => {
+                    seen_root = true;
+                    Section::Root
+                }
+                ":bonedata" => {
+                    seen_bonedata = true;
+                    Section::BoneData
+                }
+                ":hierarchy" => {
+                    hierarchy_line = line;
+                    Section::Hierarchy
+                }
+                other => {
+                    return Err(ParseError::new(line, format!("unknown section `{other}`")));
+                }
+            };
+            continue;
+        }
+
+        match section {
+            Section::Start => {
+                return Err(ParseError::new(
+                    line,
+                    format!("`{keyword}` outside any section (expected a `:keyword` line)"),
+                ));
+            }
+            Section::Documentation => unreachable!("documentation lines are taken above"),
+            Section::Units => {
+                let want_one = |what: &str| -> Result<&str, ParseError> {
+                    match args {
+                        [v] => Ok(v),
+                        _ => Err(ParseError::new(
+                            line,
+                            format!("units: `{what}` takes one value, found {}", args.len()),
+                        )),
+                    }
+                };
+                match keyword {
+                    "mass" => units.mass = parse_finite(want_one("mass")?, line, "units mass")?,
+                    "length" => {
+                        let v = parse_finite(want_one("length")?, line, "units length")?;
+                        if v <= 0.0 {
+                            return Err(ParseError::new(
+                                line,
+                                format!("units length must be positive, found {v}"),
+                            ));
+                        }
+                        units.length = v;
+                    }
+                    "angle" => {
+                        units.angle = match want_one("angle")?.to_ascii_lowercase().as_str() {
+                            "deg" | "degree" | "degrees" => AngleUnit::Degrees,
+                            "rad" | "radian" | "radians" => AngleUnit::Radians,
+                            other => {
+                                return Err(ParseError::new(
+                                    line,
+                                    format!(
+                                        "units angle: expected `deg` or `rad`, found `{other}`"
+                                    ),
+                                ));
+                            }
+                        }
+                    }
+                    other => {
+                        return Err(ParseError::new(
+                            line,
+                            format!("units: unknown unit `{other}` (expected mass, length, angle)"),
+                        ));
+                    }
+                }
+            }
+            Section::Root => match keyword {
+                "order" => {
+                    let mut order = Vec::with_capacity(args.len());
+                    for t in args {
+                        let dof = Dof::parse(t).filter(|d| *d != Dof::L).ok_or_else(|| {
+                            ParseError::new(
+                                line,
+                                format!("root order: `{t}` is not one of TX TY TZ RX RY RZ"),
+                            )
+                        })?;
+                        if order.contains(&dof) {
+                            return Err(ParseError::new(
+                                line,
+                                format!("root order: `{t}` appears twice"),
+                            ));
+                        }
+                        order.push(dof);
+                    }
+                    root.order = order;
+                }
+                "axis" => {
+                    root.axis = match args {
+                        [t] => RotationOrder::parse(t).ok_or_else(|| {
+                            ParseError::new(
+                                line,
+                                format!("root axis: `{t}` is not a permutation of XYZ"),
+                            )
+                        })?,
+                        _ => {
+                            return Err(ParseError::new(
+                                line,
+                                "root axis: expected one order token",
+                            ));
+                        }
+                    }
+                }
+                "position" => root.position = vec3(args, line, "root position")?,
+                "orientation" => root.orientation = vec3(args, line, "root orientation")?,
+                other => {
+                    return Err(ParseError::new(
+                        line,
+                        format!(
+                            "root: unknown field `{other}` (expected order, axis, position, orientation)"
+                        ),
+                    ));
+                }
+            },
+            Section::BoneData => {
+                if keyword == "begin" {
+                    if let Some(b) = &current {
+                        return Err(ParseError::new(
+                            line,
+                            format!(
+                                "`begin` inside the bone block opened on line {}",
+                                b.begin_line
+                            ),
+                        ));
+                    }
+                    current = Some(PartialBone {
+                        begin_line: line,
+                        ..Default::default()
+                    });
+                    in_limits = false;
+                    continue;
+                }
+                let Some(b) = current.as_mut() else {
+                    return Err(ParseError::new(
+                        line,
+                        format!("`{keyword}` outside a `begin … end` bone block"),
+                    ));
+                };
+                if keyword.starts_with('(') && in_limits {
+                    parse_limits(content, line, &mut b.limits)?;
+                    continue;
+                }
+                in_limits = false;
+                match keyword {
+                    "end" => {
+                        let b = current.take().unwrap_or_default();
+                        let bone = finish_bone(b, line)?;
+                        if names.insert(bone.name.clone(), bones.len()).is_some() {
+                            return Err(ParseError::new(
+                                line,
+                                format!("bone `{}` is defined twice", bone.name),
+                            ));
+                        }
+                        bones.push(bone);
+                        bone_lines.push(line);
+                    }
+                    "id" => {
+                        b.id = Some(match args {
+                            [t] => t.parse::<i64>().map_err(|_| {
+                                ParseError::new(
+                                    line,
+                                    format!("id: expected an integer, found `{t}`"),
+                                )
+                            })?,
+                            _ => return Err(ParseError::new(line, "id: expected one integer")),
+                        })
+                    }
+                    "name" => match args {
+                        [t] if *t != "root" => b.name = Some(t.to_string()),
+                        [_] => {
+                            return Err(ParseError::new(
+                                line,
+                                "name: `root` is reserved for the root",
+                            ));
+                        }
+                        _ => return Err(ParseError::new(line, "name: expected one word")),
+                    },
+                    "direction" => b.direction = Some(vec3(args, line, "direction")?),
+                    "length" => {
+                        b.length = Some(match args {
+                            [t] => {
+                                let v = parse_finite(t, line, "length")?;
+                                if v < 0.0 {
+                                    return Err(ParseError::new(
+                                        line,
+                                        format!("length must not be negative, found {v}"),
+                                    ));
+                                }
+                                v
+                            }
+                            _ => return Err(ParseError::new(line, "length: expected one number")),
+                        })
+                    }
+                    "axis" => {
+                        if args.len() != 4 {
+                            return Err(ParseError::new(
+                                line,
+                                format!(
+                                    "axis: expected 3 angles and an order token, found {} values",
+                                    args.len()
+                                ),
+                            ));
+                        }
+                        let angles = vec3(&args[..3], line, "axis")?;
+                        let order = RotationOrder::parse(args[3]).ok_or_else(|| {
+                            ParseError::new(
+                                line,
+                                format!("axis: `{}` is not a permutation of XYZ", args[3]),
+                            )
+                        })?;
+                        b.axis = Some((angles, order));
+                    }
+                    "dof" => {
+                        if args.is_empty() {
+                            return Err(ParseError::new(
+                                line,
+                                "dof: expected at least one channel",
+                            ));
+                        }
+                        for t in args {
+                            let d = Dof::parse(t).ok_or_else(|| {
+                                ParseError::new(
+                                    line,
+                                    format!("dof: `{t}` is not one of rx ry rz tx ty tz l"),
+                                )
+                            })?;
+                            if b.dof.contains(&d) {
+                                return Err(ParseError::new(
+                                    line,
+                                    format!("dof: `{t}` appears twice"),
+                                ));
+                            }
+                            b.dof.push(d);
+                        }
+                    }
+                    "limits" => {
+                        b.limits_line = line;
+                        parse_limits(content["limits".len()..].trim(), line, &mut b.limits)?;
+                        in_limits = true;
+                    }
+                    other => {
+                        let rest = content[other.len()..].trim().to_string();
+                        b.extra.push((other.to_string(), rest));
+                    }
+                }
+            }
+            Section::Hierarchy => match keyword {
+                "begin" if !hierarchy_open && !hierarchy_closed => hierarchy_open = true,
+                "end" if hierarchy_open => {
+                    hierarchy_open = false;
+                    hierarchy_closed = true;
+                }
+                _ if !hierarchy_open => {
+                    return Err(ParseError::new(
+                        line,
+                        format!("hierarchy: expected `begin`, found `{keyword}`"),
+                    ));
+                }
+                _ => {
+                    let lookup = |n: &str| -> Result<usize, ParseError> {
+                        names.get(n).copied().ok_or_else(|| {
+                            ParseError::new(line, format!("hierarchy: unknown bone `{n}`"))
+                        })
+                    };
+                    let parent = if keyword == "root" {
+                        None
+                    } else {
+                        Some(lookup(keyword)?)
+                    };
+                    if args.is_empty() {
+                        return Err(ParseError::new(
+                            line,
+                            format!("hierarchy: `{keyword}` is listed with no children"),
+                        ));
+                    }
+                    let mut children = Vec::with_capacity(args.len());
+                    for c in args {
+                        if *c == "root" {
+                            return Err(ParseError::new(
+                                line,
+                                "hierarchy: `root` cannot be a child",
+                            ));
+                        }
+                        let ci = lookup(c)?;
+                        let taken = hierarchy
+                            .iter()
+                            .any(|(_, cs): &(Option<usize>, Vec<usize>)| cs.contains(&ci))
+                            || children.contains(&ci);
+                        if taken {
+                            return Err(ParseError::new(
+                                line,
+                                format!("hierarchy: bone `{c}` already has a parent"),
+                            ));
+                        }
+                        if parent == Some(ci) {
+                            return Err(ParseError::new(
+                                line,
+                                format!("hierarchy: bone `{c}` is its own parent"),
+                            ));
+                        }
+                        children.push(ci);
+                    }
+                    hierarchy.push((parent, children));
+                }
+            },
+        }
+    }
+
+    if let Some(b) = &current {
+        return Err(ParseError::new(
+            last_line,
+            format!(
+                "end of file inside the bone block opened on line {}",
+                b.begin_line
+            ),
+        ));
+    }
+    if hierarchy_open {
+        return Err(ParseError::new(
+            last_line,
+            format!("end of file inside `:hierarchy` (opened on line {hierarchy_line})"),
+        ));
+    }
+    if !seen_bonedata || bones.is_empty() {
+        return Err(ParseError::new(
+            last_line,
+            "no bones: the file has no `:bonedata` section with `begin … end` blocks",
+        ));
+    }
+    let _ = seen_root;
+    let err_line = if hierarchy_line > 0 {
+        hierarchy_line
+    } else {
+        last_line
+    };
+    Skeleton::new(
+        version,
+        name,
+        units,
+        documentation.join("\n").trim().to_string(),
+        root,
+        bones,
+        hierarchy,
+    )
+    .map_err(|cause| ParseError::new(err_line, cause))
+}
+
+fn finish_bone(b: PartialBone, line: usize) -> Result<Bone, ParseError> {
+    let missing = |what: &str| {
+        ParseError::new(
+            line,
+            format!("bone block opened on line {} has no `{what}`", b.begin_line),
+        )
+    };
+    let name = b.name.clone().ok_or_else(|| missing("name"))?;
+    let direction = b.direction.ok_or_else(|| missing("direction"))?;
+    let length = b.length.ok_or_else(|| missing("length"))?;
+    let (axis, axis_order) = b.axis.unwrap_or(([0.0; 3], RotationOrder::XYZ));
+    if !b.limits.is_empty() && b.limits.len() != b.dof.len() {
+        return Err(ParseError::new(
+            b.limits_line,
+            format!(
+                "bone `{name}`: {} limits for {} dof",
+                b.limits.len(),
+                b.dof.len()
+            ),
+        ));
+    }
+    Ok(Bone {
+        id: b.id,
+        name,
+        direction,
+        length,
+        axis,
+        axis_order,
+        dof: b.dof,
+        limits: b.limits,
+        parent: None,
+        extra: b.extra,
+    })
+}
+
+fn join3(v: [f64; 3]) -> String {
+    format!("{} {} {}", v[0], v[1], v[2])
+}
+
+/// Writes a skeleton as `.asf` text that [`parse_asf`] reads back to the same skeleton.
+pub fn write_asf(skeleton: &Skeleton) -> String {
+    let mut s = String::with_capacity(8 * 1024);
+    let _ = writeln!(s, "# ASF written by bevy_motion_graph");
+    if !skeleton.version.is_empty() {
+        let _ = writeln!(s, ":version {}", skeleton.version);
+    }
+    if !skeleton.name.is_empty() {
+        let _ = writeln!(s, ":name {}", skeleton.name);
+    }
+    let u = &skeleton.units;
+    let angle = match u.angle {
+        AngleUnit::Degrees => "deg",
+        AngleUnit::Radians => "rad",
+    };
+    let _ = writeln!(
+        s,
+        ":units\n  mass {}\n  length {}\n  angle {angle}",
+        u.mass, u.length
+    );
+    if !skeleton.documentation.is_empty() {
+        let _ = writeln!(s, ":documentation");
+        for l in skeleton.documentation.lines() {
+            let _ = writeln!(s, "   {l}");
+        }
+    }
+    let r = &skeleton.root;
+    let order: Vec<String> = r.order.iter().map(|d| d.token().to_uppercase()).collect();
+    let _ = writeln!(
+        s,
+        ":root\n   order {}\n   axis {}\n   position {}\n   orientation {}",
+        order.join(" "),
+        r.axis,
+        join3(r.position),
+        join3(r.orientation)
+    );
+    let _ = writeln!(s, ":bonedata");
+    for b in &skeleton.bones {
+        let _ = writeln!(s, "  begin");
+        if let Some(id) = b.id {
+            let _ = writeln!(s, "     id {id}");
+        }
+        let _ = writeln!(s, "     name {}", b.name);
+        let _ = writeln!(s, "     direction {}", join3(b.direction));
+        let _ = writeln!(s, "     length {}", b.length);
+        let _ = writeln!(s, "     axis {} {}", join3(b.axis), b.axis_order);
+        if !b.dof.is_empty() {
+            let dof: Vec<&str> = b.dof.iter().map(|d| d.token()).collect();
+            let _ = writeln!(s, "    dof {}", dof.join(" "));
+        }
+        for (k, (lo, hi)) in b.limits.iter().enumerate() {
+            let lead = if k == 0 { "    limits" } else { "          " };
+            let _ = writeln!(s, "{lead} ({lo} {hi})");
+        }
+        for (k, v) in &b.extra {
+            let _ = writeln!(s, "     {k} {v}");
+        }
+        let _ = writeln!(s, "  end");
+    }
+    let _ = writeln!(s, ":hierarchy\n  begin");
+    for (p, children) in &skeleton.hierarchy {
+        let parent = p.map_or("root", |p| skeleton.bones[p].name.as_str());
+        let names: Vec<&str> = children
+            .iter()
+            .map(|&c| skeleton.bones[c].name.as_str())
+            .collect();
+        let _ = writeln!(s, "    {parent} {}", names.join(" "));
+    }
+    let _ = writeln!(s, "  end");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::Axis;
+
+    const TINY: &str = include_str!("../../tests/fixtures/tiny.asf");
+
+    #[test]
+    fn parses_every_section_of_the_fixture() {
+        let s = parse_asf(TINY).unwrap();
+        assert_eq!(s.version, "1.10");
+        assert_eq!(s.name, "tiny");
+        assert_eq!(s.units.length, 1.0);
+        assert_eq!(s.units.angle, AngleUnit::Degrees);
+        assert_eq!(s.documentation, "Free text # with a hash\nover two lines");
+        assert_eq!(
+            s.root.order,
+            vec![Dof::Ry, Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Rz]
+        );
+        assert_eq!(s.bones.len(), 3);
+        let hip = &s.bones[0];
+        assert!(hip.dof.is_empty() && hip.limits.is_empty());
+        let arm = &s.bones[1];
+        assert_eq!(arm.axis, [90.0, 0.0, 90.0]);
+        assert_eq!(arm.axis_order.0, [Axis::Z, Axis::Y, Axis::X]);
+        let hand = &s.bones[2];
+        assert_eq!(hand.dof, vec![Dof::Rz, Dof::Rx, Dof::Ry]);
+        assert_eq!(hand.limits[0], (-90.0, 90.0));
+        assert_eq!(hand.limits[1], (f64::NEG_INFINITY, f64::INFINITY));
+        assert_eq!(hand.limits[2], (-45.5, 45.5));
+        assert_eq!(hand.parent, Some(1));
+        assert_eq!(arm.parent, None);
+        assert_eq!(s.channel_count(), 6 + 1 + 3);
+        assert!((s.scale - 0.0254).abs() < 1e-12);
+    }
+
+    #[test]
+    fn writing_then_parsing_gives_the_same_skeleton() {
+        let s = parse_asf(TINY).unwrap();
+        let again = parse_asf(&write_asf(&s)).unwrap();
+        assert_eq!(s, again);
+    }
+
+    #[test]
+    fn radians_and_unknown_extra_fields_are_kept() {
+        let text = TINY
+            .replace("angle deg", "angle rad")
+            .replace("     length 5\n", "     length 5\n     bodymass 3.5\n");
+        let s = parse_asf(&text).unwrap();
+        assert_eq!(s.units.angle, AngleUnit::Radians);
+        assert_eq!(
+            s.bones[2].extra,
+            vec![("bodymass".to_string(), "3.5".to_string())]
+        );
+        assert_eq!(parse_asf(&write_asf(&s)).unwrap(), s);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let bad = TINY.replace("dof rz rx ry", "dof rz rq ry");
+        let e = parse_asf(&bad).unwrap_err();
+        assert_eq!(e.line, 40);
+        assert!(e.cause.contains("`rq`"), "{e}");
+        let e = parse_asf(&TINY.replace("arm hand", "arm foot")).unwrap_err();
+        assert!(e.cause.contains("unknown bone `foot`"), "{e}");
+        assert_eq!(e.line, 48);
+    }
+}

@@ -1,0 +1,111 @@
+//! Reading Acclaim files from disk, with the file name in every error.
+
+use super::{AmcOptions, ParseError, parse_amc_bytes, parse_asf_bytes};
+use crate::clip::Clip;
+use crate::skeleton::Skeleton;
+use std::path::{Path, PathBuf};
+
+/// An error reading an Acclaim file: the file could not be read, or its text is malformed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be opened or read.
+    #[error("{}:0: cannot read: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The file was read but does not parse (the error names file and line).
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    /// No skeleton could be chosen for a clip or folder.
+    #[error("{}:0: {cause}", path.display())]
+    NoSkeleton {
+        /// The clip or folder.
+        path: PathBuf,
+        /// Why.
+        cause: String,
+    },
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, ReadError> {
+    std::fs::read(path).map_err(|source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads and parses an `.asf` file.
+pub fn read_asf(path: impl AsRef<Path>) -> Result<Skeleton, ReadError> {
+    let path = path.as_ref();
+    parse_asf_bytes(&read(path)?).map_err(|e| e.with_file(path).into())
+}
+
+/// Reads and parses an `.amc` file against `skeleton`; the clip is named after the file stem.
+pub fn read_amc(path: impl AsRef<Path>, skeleton: &Skeleton, fps: f64) -> Result<Clip, ReadError> {
+    let path = path.as_ref();
+    let options = AmcOptions {
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        fps,
+    };
+    parse_amc_bytes(&read(path)?, skeleton, &options).map_err(|e| e.with_file(path).into())
+}
+
+/// The skeleton file a clip uses by default: the CMU naming rule, `DIR/16_01.amc` →
+/// `DIR/16.asf` (the stem up to its first `_`; the whole stem when it has none).
+pub fn default_skeleton_name(clip_file_name: &str) -> String {
+    let stem = clip_file_name
+        .rsplit_once('.')
+        .map_or(clip_file_name, |(s, _)| s);
+    let prefix = stem.split_once('_').map_or(stem, |(p, _)| p);
+    format!("{prefix}.asf")
+}
+
+/// Finds the skeleton for a clip file: the [`default_skeleton_name`] beside it when that exists,
+/// else the only `.asf` in its folder.
+pub fn find_skeleton_for(clip: &Path) -> Result<PathBuf, ReadError> {
+    let dir = clip.parent().unwrap_or(Path::new("."));
+    let name = clip
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let candidate = dir.join(default_skeleton_name(&name));
+    if candidate.is_file() {
+        return Ok(candidate);
+    }
+    only_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
+        path: clip.to_path_buf(),
+        cause: format!(
+            "no {} beside the clip, and {cause}; name one with --skeleton",
+            candidate.display()
+        ),
+    })
+}
+
+/// The single `.asf` file in `dir`, or why there is none.
+pub fn only_asf_in(dir: &Path) -> Result<PathBuf, String> {
+    let mut found = files_with_extension(dir, "asf").map_err(|e| e.to_string())?;
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => Err(format!("{} has no .asf file", dir.display())),
+        n => Err(format!("{} has {n} .asf files", dir.display())),
+    }
+}
+
+/// The files in `dir` whose extension is `ext` (case-insensitive), sorted by name.
+pub fn files_with_extension(dir: &Path, ext: &str) -> std::io::Result<Vec<PathBuf>> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.is_file()
+                && p.extension()
+                    .is_some_and(|e| e.to_string_lossy().eq_ignore_ascii_case(ext))
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}

@@ -1,0 +1,174 @@
+//! Asset loaders for `.asf` (skeleton) and `.amc` (clip) files.
+
+use crate::clip::{Clip, DEFAULT_FPS};
+use crate::formats::{
+    AmcOptions, ParseError, default_skeleton_name, parse_amc_bytes, parse_asf_bytes,
+};
+use crate::skeleton::Skeleton;
+use bevy::asset::io::Reader;
+use bevy::asset::{
+    Asset, AssetLoader, AssetPath, Handle, LoadContext, LoadDirectError, ParseAssetPathError,
+};
+use bevy::reflect::TypePath;
+use serde::{Deserialize, Serialize};
+use std::ops::Deref;
+
+/// A skeleton loaded from an `.asf` file.
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct SkeletonAsset(pub Skeleton);
+
+impl Deref for SkeletonAsset {
+    type Target = Skeleton;
+    fn deref(&self) -> &Skeleton {
+        &self.0
+    }
+}
+
+/// A motion clip loaded from an `.amc` file, with a handle to the skeleton it was read against.
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct ClipAsset {
+    /// The frames.
+    pub clip: Clip,
+    /// The skeleton the channels belong to (a load dependency of the clip).
+    #[dependency]
+    pub skeleton: Handle<SkeletonAsset>,
+    /// The skeleton's asset path.
+    pub skeleton_path: AssetPath<'static>,
+}
+
+impl Deref for ClipAsset {
+    type Target = Clip;
+    fn deref(&self) -> &Clip {
+        &self.clip
+    }
+}
+
+/// Loads `.asf` files as [`SkeletonAsset`]s.
+#[derive(Default, TypePath)]
+pub struct SkeletonLoader;
+
+/// Why an `.asf` file did not load.
+#[derive(Debug, thiserror::Error)]
+pub enum SkeletonLoaderError {
+    /// The bytes could not be read.
+    #[error("could not read the skeleton file: {0}")]
+    Io(#[from] std::io::Error),
+    /// The text is not a valid ASF file (`FILE:LINE: cause`).
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+}
+
+impl AssetLoader for SkeletonLoader {
+    type Asset = SkeletonAsset;
+    type Settings = ();
+    type Error = SkeletonLoaderError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        _settings: &(),
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<SkeletonAsset, SkeletonLoaderError> {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).await?;
+        let skeleton =
+            parse_asf_bytes(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
+        Ok(SkeletonAsset(skeleton))
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["asf"]
+    }
+}
+
+/// Settings of [`ClipLoader`], usable from a `.amc.meta` file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ClipLoaderSettings {
+    /// The skeleton's asset path, relative to the clip's folder (or absolute, e.g.
+    /// `"/mocap/16/16.asf"`). `None`: the CMU rule, `16_01.amc` → `16.asf` in the same folder.
+    pub skeleton: Option<String>,
+    /// Frames per second (AMC files do not say; CMU captures at 120).
+    pub fps: f64,
+}
+
+impl Default for ClipLoaderSettings {
+    fn default() -> Self {
+        Self {
+            skeleton: None,
+            fps: DEFAULT_FPS,
+        }
+    }
+}
+
+/// Loads `.amc` files as [`ClipAsset`]s, loading their skeleton first.
+#[derive(Default, TypePath)]
+pub struct ClipLoader;
+
+/// Why an `.amc` file did not load.
+#[derive(Debug, thiserror::Error)]
+pub enum ClipLoaderError {
+    /// The bytes could not be read.
+    #[error("could not read the clip file: {0}")]
+    Io(#[from] std::io::Error),
+    /// The text is not valid AMC for its skeleton (`FILE:LINE: cause`).
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    /// The skeleton path in the settings is not a valid asset path.
+    #[error("invalid skeleton path in the clip settings: {0}")]
+    SkeletonPath(#[from] ParseAssetPathError),
+    /// The skeleton could not be loaded.
+    #[error("the clip's skeleton did not load: {0}")]
+    Skeleton(#[from] Box<LoadDirectError>),
+}
+
+impl AssetLoader for ClipLoader {
+    type Asset = ClipAsset;
+    type Settings = ClipLoaderSettings;
+    type Error = ClipLoaderError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        settings: &ClipLoaderSettings,
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<ClipAsset, ClipLoaderError> {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).await?;
+        let own_path = load_context.path().clone();
+        let file_name = own_path
+            .path()
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let skeleton_ref = settings
+            .skeleton
+            .clone()
+            .unwrap_or_else(|| default_skeleton_name(&file_name));
+        let skeleton_path = own_path.resolve_embed_str(&skeleton_ref)?;
+        let skeleton = load_context
+            .load_builder()
+            .load_value::<SkeletonAsset>(skeleton_path.clone())
+            .await
+            .map_err(Box::new)?;
+        let handle = load_context.load::<SkeletonAsset>(skeleton_path.clone());
+        let options = AmcOptions {
+            name: own_path
+                .path()
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            fps: settings.fps,
+        };
+        let clip = parse_amc_bytes(&bytes, &skeleton.get().0, &options)
+            .map_err(|e| e.with_file(own_path.path()))?;
+        Ok(ClipAsset {
+            clip,
+            skeleton: handle,
+            skeleton_path,
+        })
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["amc"]
+    }
+}
