@@ -1,1 +1,105 @@
-fn main() {}
+//! Parsing and forward kinematics over CMU subject 16 (`$MOCAP_DIR/16`, default
+//! `../shared/mocap/cmu/16`), or the bundled sample when that folder is absent.
+//!
+//! Targets (one core): parse ≥ 100 MB/s, FK ≥ 1 M frames/s.
+
+use bevy_motion_graph::formats::{
+    AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf,
+};
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics, pose_from_channels};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::PathBuf;
+
+fn database() -> (String, String, Vec<String>) {
+    let root = std::env::var_os("MOCAP_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu"));
+    let (label, dir) = if root.join("16").is_dir() {
+        ("CMU subject 16".to_string(), root.join("16"))
+    } else {
+        eprintln!(
+            "benches: {} not found; using the bundled sample",
+            root.join("16").display()
+        );
+        (
+            "sample".to_string(),
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample"),
+        )
+    };
+    let asf = std::fs::read_to_string(only_asf_in(&dir).unwrap()).unwrap();
+    let amcs = files_with_extension(&dir, "amc")
+        .unwrap()
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    (label, asf, amcs)
+}
+
+fn benches(c: &mut Criterion) {
+    let (label, asf, amcs) = database();
+    let skeleton = parse_asf(&asf).unwrap();
+    let bytes: usize = asf.len() + amcs.iter().map(String::len).sum::<usize>();
+    let options = AmcOptions::default();
+
+    let mut g = c.benchmark_group(format!("parse {label}"));
+    g.throughput(Throughput::Bytes(bytes as u64));
+    g.sample_size(10);
+    g.bench_function("asf + every amc", |b| {
+        b.iter(|| {
+            let s = parse_asf(black_box(&asf)).unwrap();
+            let mut frames = 0;
+            for text in &amcs {
+                frames += parse_amc(black_box(text), &s, &options)
+                    .unwrap()
+                    .frame_count();
+            }
+            frames
+        })
+    });
+    g.finish();
+
+    let clips: Vec<_> = amcs
+        .iter()
+        .map(|t| parse_amc(t, &skeleton, &options).unwrap())
+        .collect();
+    let poses: Vec<Pose> = clips.iter().flat_map(|c| c.poses(&skeleton)).collect();
+    let mut g = c.benchmark_group(format!("fk {label}"));
+    g.throughput(Throughput::Elements(poses.len() as u64));
+    g.sample_size(20);
+    let mut out = JointTransforms::with_joints(skeleton.joint_count());
+    g.bench_function("forward kinematics, every frame", |b| {
+        b.iter(|| {
+            let mut sum = 0.0f32;
+            for pose in &poses {
+                forward_kinematics(&skeleton, black_box(pose), &mut out);
+                sum += out.positions[5].y;
+            }
+            sum
+        })
+    });
+    let mut pose = Pose::rest(&skeleton);
+    g.bench_function("channels to pose + forward kinematics, every frame", |b| {
+        b.iter(|| {
+            let mut sum = 0.0f32;
+            for clip in &clips {
+                for f in 0..clip.frame_count() {
+                    pose_from_channels(&skeleton, clip.frame(f), clip.angle_unit, &mut pose);
+                    forward_kinematics(&skeleton, &pose, &mut out);
+                    sum += out.positions[5].y;
+                }
+            }
+            sum
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = formats;
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_secs(1))
+        .measurement_time(std::time::Duration::from_secs(4));
+    targets = benches
+}
+criterion_main!(formats);

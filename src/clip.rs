@@ -55,7 +55,7 @@ impl Clip {
         fps: f64,
         unit: AngleUnit,
     ) -> Result<Self, String> {
-        if channels_per_frame == 0 || data.len() % channels_per_frame != 0 {
+        if channels_per_frame == 0 || !data.len().is_multiple_of(channels_per_frame) {
             return Err(format!(
                 "{} values are not a whole number of {channels_per_frame}-channel frames",
                 data.len()

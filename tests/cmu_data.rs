@@ -6,59 +6,58 @@ mod common;
 
 use bevy_motion_graph::formats::{files_with_extension, only_asf_in, read_amc, read_asf};
 use bevy_motion_graph::skeleton::{
-    Dof, JointTransforms, RotationOrder, Skeleton, forward_kinematics,
+    Axis, Dof, JointTransforms, RotationOrder, Skeleton, forward_kinematics,
 };
 use glam::{DMat3, DVec3};
 use std::collections::HashMap;
 use std::path::Path;
 
+fn axis_matrix(axis: Axis, angle: f64) -> DMat3 {
+    match axis {
+        Axis::X => DMat3::from_rotation_x(angle),
+        Axis::Y => DMat3::from_rotation_y(angle),
+        Axis::Z => DMat3::from_rotation_z(angle),
+    }
+}
+
+/// Angles in radians indexed by axis, applied in `order` (first letter first).
+fn euler(order: RotationOrder, angles: [f64; 3]) -> DMat3 {
+    order.0.iter().fold(DMat3::IDENTITY, |m, &a| {
+        axis_matrix(a, angles[a as usize]) * m
+    })
+}
+
 /// An independent reading of the convention, in f64 matrices: rotation matrices built axis by
 /// axis, `M_j = M_parent · C_j · R_j · C_jᵀ`, `p_j = p_parent + length_j · M_j · direction_j`,
 /// walked recursively from the root; channels read from the AMC text by name.
-fn reference_fk(s: &Skeleton, frame: &HashMap<String, Vec<f64>>) -> Vec<DVec3> {
-    let rad = |v: f64| v.to_radians();
-    let euler = |order: RotationOrder, angles: [f64; 3]| {
-        let mut m = DMat3::IDENTITY;
-        for axis in order.0 {
-            let a = angles[axis as usize];
-            let r = match axis {
-                bevy_motion_graph::skeleton::Axis::X => DMat3::from_rotation_x(a),
-                bevy_motion_graph::skeleton::Axis::Y => DMat3::from_rotation_y(a),
-                bevy_motion_graph::skeleton::Axis::Z => DMat3::from_rotation_z(a),
-            };
-            m = r * m;
+struct Reference<'a> {
+    s: &'a Skeleton,
+    frame: &'a HashMap<String, Vec<f64>>,
+    scale: f64,
+}
+
+impl Reference<'_> {
+    fn fk(&self) -> Vec<DVec3> {
+        let root = &self.frame["root"];
+        let mut t = DVec3::ZERO;
+        let mut r = DMat3::IDENTITY;
+        for (dof, &v) in self.s.root.order.iter().zip(root) {
+            match dof {
+                Dof::Tx => t.x = v * self.scale,
+                Dof::Ty => t.y = v * self.scale,
+                Dof::Tz => t.z = v * self.scale,
+                d => r = axis_matrix(d.rotation_axis().unwrap(), v.to_radians()) * r,
+            }
         }
-        m
-    };
-    let scale = 0.0254 / s.units.length;
-    let root = &frame["root"];
-    let mut t = DVec3::ZERO;
-    let mut r = DMat3::IDENTITY;
-    for (k, dof) in s.root.order.iter().enumerate() {
-        let v = root[k];
-        match dof {
-            Dof::Tx => t.x = v * scale,
-            Dof::Ty => t.y = v * scale,
-            Dof::Tz => t.z = v * scale,
-            Dof::Rx => r = DMat3::from_rotation_x(rad(v)) * r,
-            Dof::Ry => r = DMat3::from_rotation_y(rad(v)) * r,
-            Dof::Rz => r = DMat3::from_rotation_z(rad(v)) * r,
-            Dof::L => unreachable!(),
-        }
+        let mut out = vec![DVec3::ZERO; self.s.bones.len() + 1];
+        out[0] = t;
+        self.walk(None, r, t, &mut out);
+        out
     }
-    let mut out = vec![DVec3::ZERO; s.bones.len() + 1];
-    out[0] = t;
-    fn walk(
-        s: &Skeleton,
-        parent: Option<usize>,
-        m_parent: DMat3,
-        p_parent: DVec3,
-        frame: &HashMap<String, Vec<f64>>,
-        euler: &dyn Fn(RotationOrder, [f64; 3]) -> DMat3,
-        scale: f64,
-        out: &mut [DVec3],
-    ) {
-        for (i, b) in s
+
+    fn walk(&self, parent: Option<usize>, m_parent: DMat3, p_parent: DVec3, out: &mut [DVec3]) {
+        for (i, b) in self
+            .s
             .bones
             .iter()
             .enumerate()
@@ -66,26 +65,18 @@ fn reference_fk(s: &Skeleton, frame: &HashMap<String, Vec<f64>>) -> Vec<DVec3> {
         {
             let c = euler(b.axis_order, b.axis.map(f64::to_radians));
             let mut r = DMat3::IDENTITY;
-            if let Some(values) = frame.get(&b.name) {
+            if let Some(values) = self.frame.get(&b.name) {
                 for (dof, v) in b.dof.iter().zip(values) {
-                    let a = v.to_radians();
-                    r = match dof {
-                        Dof::Rx => DMat3::from_rotation_x(a),
-                        Dof::Ry => DMat3::from_rotation_y(a),
-                        Dof::Rz => DMat3::from_rotation_z(a),
-                        _ => panic!("CMU bones have rotations only"),
-                    } * r;
+                    let axis = dof.rotation_axis().expect("CMU bones have rotations only");
+                    r = axis_matrix(axis, v.to_radians()) * r;
                 }
             }
             let m = m_parent * c * r * c.transpose();
-            let d = DVec3::from_array(b.direction) * b.length * scale;
-            let p = p_parent + m * d;
+            let p = p_parent + m * (DVec3::from_array(b.direction) * b.length * self.scale);
             out[i + 1] = p;
-            walk(s, Some(i), m, p, frame, euler, scale, out);
+            self.walk(Some(i), m, p, out);
         }
     }
-    walk(s, None, r, t, frame, &euler, scale, &mut out);
-    out
 }
 
 /// Frames of an AMC file read naively: each numbered frame's bone lines by name.
@@ -143,7 +134,12 @@ fn every_cmu_file_parses_with_right_frame_counts_and_exact_fk() {
             frames_total += clip.frame_count();
             for (f, frame) in naive.iter().enumerate() {
                 forward_kinematics(&skeleton, &clip.pose(&skeleton, f), &mut fk);
-                let reference = reference_fk(&skeleton, frame);
+                let reference = Reference {
+                    s: &skeleton,
+                    frame,
+                    scale: 0.0254 / 0.45,
+                }
+                .fk();
                 for (j, (p, r)) in fk.positions.iter().zip(&reference).enumerate() {
                     assert!(
                         p.is_finite(),

@@ -1,0 +1,168 @@
+//! The `mograph` command line: `inspect` and `fk` on the sample and on CMU data, and its errors.
+
+mod common;
+
+use bevy_motion_graph::formats::{read_amc, read_asf};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
+use std::path::Path;
+use std::process::Command;
+
+fn mograph(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mograph"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn check_fk_json(asf: &Path, amc: &Path, frame: usize) {
+    let (code, out, err) = mograph(&[
+        "fk",
+        "--skeleton",
+        asf.to_str().unwrap(),
+        "--motion",
+        amc.to_str().unwrap(),
+        "--frame",
+        &frame.to_string(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let joints = v["joints"].as_object().unwrap();
+    let s = read_asf(asf).unwrap();
+    let clip = read_amc(amc, &s, 120.0).unwrap();
+    let mut fk = JointTransforms::default();
+    forward_kinematics(&s, &clip.pose(&s, frame), &mut fk);
+    assert_eq!(joints.len(), s.bones.len() + 1);
+    for j in 0..s.joint_count() {
+        let p = joints[s.joint_name(j)].as_array().unwrap();
+        for (k, want) in fk.positions[j].to_array().iter().enumerate() {
+            assert!((p[k].as_f64().unwrap() - *want as f64).abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn fk_json_lists_every_bone_and_the_root_in_metres() {
+    let dir = common::sample_dir();
+    check_fk_json(&dir.join("sample.asf"), &dir.join("sample_walk_01.amc"), 0);
+    check_fk_json(&dir.join("sample.asf"), &dir.join("sample_jog_01.amc"), 500);
+    if let Some(cmu) = common::mocap_dir("cli fk") {
+        let asf = cmu.join("16/16.asf");
+        let amc = cmu.join("16/16_01.amc");
+        if asf.is_file() && amc.is_file() {
+            check_fk_json(&asf, &amc, 0);
+            check_fk_json(&asf, &amc, 321);
+            // The head of a standing CMU subject is about 1.6 m up (Y up, metres).
+            let (_, out, _) = mograph(&[
+                "fk",
+                "--skeleton",
+                asf.to_str().unwrap(),
+                "--motion",
+                amc.to_str().unwrap(),
+                "--frame",
+                "0",
+                "--json",
+            ]);
+            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+            let head_y = v["joints"]["head"][1].as_f64().unwrap();
+            assert!((1.4..1.9).contains(&head_y), "head at {head_y} m");
+        }
+    }
+}
+
+#[test]
+fn inspect_summarises_skeletons_and_clips() {
+    let dir = common::sample_dir();
+    let (code, out, err) = mograph(&[
+        "inspect",
+        dir.join("sample.asf").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["kind"], "skeleton");
+    assert_eq!(v["bones"], 30);
+    assert_eq!(v["dof"], 56);
+    assert_eq!(v["channels"], 62);
+    // The skeleton is found by the CMU naming rule (sample_walk_01.amc -> sample.asf).
+    let (code, out, err) = mograph(&[
+        "inspect",
+        dir.join("sample_walk_01.amc").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["kind"], "clip");
+    assert_eq!(v["frames"], 1200);
+    assert_eq!(v["fps"], 120.0);
+    assert_eq!(v["seconds"], 10.0);
+    assert_eq!(v["bones"], 29);
+    let (code, out, _) = mograph(&["inspect", dir.join("sample_walk_01.amc").to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("frames 1200"), "{out}");
+    if let Some(cmu) = common::mocap_dir("cli inspect") {
+        let amc = cmu.join("16/16_01.amc");
+        if amc.is_file() {
+            let (code, out, err) = mograph(&["inspect", amc.to_str().unwrap(), "--json"]);
+            assert_eq!(code, 0, "{err}");
+            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(v["frames"], 322);
+            assert!(v["skeleton"].as_str().unwrap().ends_with("16.asf"));
+        }
+    }
+}
+
+#[test]
+fn bad_requests_fail_with_one_line() {
+    let dir = common::sample_dir();
+    let asf = dir.join("sample.asf");
+    let amc = dir.join("sample_walk_01.amc");
+    let (code, _, err) = mograph(&[
+        "fk",
+        "--skeleton",
+        asf.to_str().unwrap(),
+        "--motion",
+        amc.to_str().unwrap(),
+        "--frame",
+        "1200",
+        "--json",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(err.lines().count(), 1);
+    assert!(
+        err.contains("frame 1200 is out of range: the clip has 1200 frames"),
+        "{err}"
+    );
+    let (code, _, err) = mograph(&["inspect", "/no/such/file.asf"]);
+    assert_eq!(code, 1);
+    assert!(err.starts_with("/no/such/file.asf:0: cannot read"), "{err}");
+    let tmp = tempfile::tempdir().unwrap();
+    let lone = tmp.path().join("walk.amc");
+    std::fs::copy(&amc, &lone).unwrap();
+    let (code, _, err) = mograph(&["inspect", lone.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("has no .asf file"), "{err}");
+}
+
+#[test]
+fn generate_sample_writes_a_loadable_database() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (code, out, err) = mograph(&[
+        "generate-sample",
+        tmp.path().to_str().unwrap(),
+        "--seed",
+        "7",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 10);
+    let (code, _, err) = mograph(&[
+        "inspect",
+        tmp.path().join("sample_turn_left_01.amc").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
