@@ -2,7 +2,9 @@
 #![warn(missing_docs)]
 
 pub mod clip;
+pub mod database;
 pub mod formats;
+pub mod graph;
 pub mod plugin;
 pub mod sample;
 pub mod skeleton;

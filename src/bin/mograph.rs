@@ -1,12 +1,19 @@
 //! `mograph`: offline work on Acclaim motion databases (inspect, forward kinematics, sample data).
 
 use bevy_motion_graph::clip::DEFAULT_FPS;
+use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::{ReadError, find_skeleton_for, read_amc, read_asf};
+use bevy_motion_graph::graph::{
+    GraphMode, GraphParams, HeatmapOptions, Metric, MotionGraph, Threshold,
+    build_graph_with_progress, write_heatmap,
+};
 use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
 use clap::{Parser, Subcommand};
 use std::fmt::Write as _;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -50,6 +57,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build a motion graph from a folder of clips.
+    Build {
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// Write the graph here (`.mgraph`, loadable as a Bevy asset).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object with the graph's size and the time of each stage.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Draw the frame distance matrix with the chosen transitions (Kovar's Figure 2) as a PNG.
+    Heatmap {
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Largest side of the image, pixels.
+        #[arg(long, default_value_t = 1024)]
+        size: usize,
+    },
     /// Write the synthetic sample database (sample.asf and sample_*.amc) into DIR.
     GenerateSample {
         /// Output folder.
@@ -59,6 +88,83 @@ enum Command {
         #[arg(long, default_value_t = bevy_motion_graph::sample::SAMPLE_SEED)]
         seed: u64,
     },
+}
+
+#[derive(clap::Args)]
+struct GraphArgs {
+    /// Folder with one .asf and the .amc clips.
+    #[arg(long)]
+    db: PathBuf,
+    /// The skeleton (default: the only .asf in --db).
+    #[arg(long)]
+    skeleton: Option<PathBuf>,
+    /// Frames per second of the clips.
+    #[arg(long, default_value_t = DEFAULT_FPS)]
+    fps: f64,
+    /// Node shape: transition points at local minima (Kovar), or fixed segments.
+    #[arg(long, value_enum, default_value = "transitions")]
+    mode: ModeArg,
+    /// Segment length in frames (segments mode).
+    #[arg(long, default_value_t = 60)]
+    segment: usize,
+    /// Window (and blend) length in frames.
+    #[arg(long, default_value_t = 40)]
+    window: usize,
+    /// Absolute distance threshold (m² for point-cloud, radians for joint-angle).
+    #[arg(long, conflicts_with = "threshold_quantile")]
+    threshold: Option<f64>,
+    /// Threshold as a quantile of all compared distances (default 0.02).
+    #[arg(long)]
+    threshold_quantile: Option<f64>,
+    /// Pose distance.
+    #[arg(long, value_enum, default_value = "point-cloud")]
+    metric: MetricArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ModeArg {
+    Segments,
+    Transitions,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MetricArg {
+    PointCloud,
+    JointAngle,
+}
+
+impl GraphArgs {
+    fn params(&self) -> GraphParams {
+        GraphParams {
+            mode: match self.mode {
+                ModeArg::Segments => GraphMode::Segments,
+                ModeArg::Transitions => GraphMode::Transitions,
+            },
+            metric: match self.metric {
+                MetricArg::PointCloud => Metric::PointCloud,
+                MetricArg::JointAngle => Metric::JointAngle,
+            },
+            window: self.window,
+            segment: self.segment,
+            threshold: match (self.threshold, self.threshold_quantile) {
+                (Some(t), _) => Threshold::Absolute(t),
+                (None, Some(q)) => Threshold::Quantile(q),
+                (None, None) => GraphParams::default().threshold,
+            },
+            ..GraphParams::default()
+        }
+    }
+
+    fn load(&self) -> Result<Database, Failure> {
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(Failure(format!("--fps must be positive, got {}", self.fps)));
+        }
+        Ok(Database::load_dir(
+            &self.db,
+            self.skeleton.as_deref(),
+            self.fps,
+        )?)
+    }
 }
 
 /// A failure to report as one `FILE:LINE: cause` (or `FILE: cause`) line.
@@ -86,6 +192,8 @@ fn main() -> ExitCode {
             json,
         } => fk(&skeleton, &motion, frame, json),
         Command::GenerateSample { dir, seed } => generate(&dir, seed),
+        Command::Build { graph, out, json } => build(&graph, out.as_deref(), json),
+        Command::Heatmap { graph, out, size } => heatmap(&graph, &out, size),
     };
     match result {
         Ok(text) => {
@@ -243,4 +351,106 @@ fn generate(dir: &Path, seed: u64) -> Result<String, Failure> {
         let _ = writeln!(text, "wrote {}", f.display());
     }
     Ok(text)
+}
+
+/// A progress bar on stderr, or nothing when stderr is not a terminal.
+fn progress_bar(message: &'static str) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(message);
+    bar
+}
+
+fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph, f64), Failure> {
+    let t = Instant::now();
+    let db = args.load()?;
+    let parse = t.elapsed().as_secs_f64();
+    let bar = progress_bar("building");
+    let graph = build_graph_with_progress(&db, &args.params(), &mut |p| {
+        bar.set_position((p * 1000.0) as u64)
+    })
+    .map_err(|e| Failure(format!("{}: {e}", args.db.display())))?;
+    bar.finish_and_clear();
+    Ok((db, graph, parse))
+}
+
+fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<String, Failure> {
+    let (_, graph, parse) = build_with_bar(args)?;
+    if let Some(out) = out {
+        graph
+            .save(out)
+            .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    }
+    let r = &graph.report;
+    let s = &r.seconds;
+    let value = serde_json::json!({
+        "clips": r.clips,
+        "frames": r.frames,
+        "nodes": graph.nodes.len(),
+        "edges": graph.edges.len(),
+        "transitions": graph.transition_count(),
+        "nodes_in_scc": r.nodes_in_scc,
+        "nodes_removed": r.nodes_removed,
+        "edges_removed": r.edges_removed,
+        "nodes_before_scc": r.nodes_before_scc,
+        "frames_kept": r.frames_kept,
+        "pairs_compared": r.pairs_compared,
+        "local_minima": r.local_minima,
+        "candidates": r.candidates,
+        "pruned_close": r.pruned_close,
+        "threshold": r.threshold,
+        "seconds": {
+            "parse": parse,
+            "fk": s.fk,
+            "distance": s.distance,
+            "graph": s.graph,
+            "prune": s.prune,
+            "total": parse + s.total,
+        },
+    });
+    if json {
+        return Ok(value.to_string() + "\n");
+    }
+    Ok(format!(
+        "{} clips, {} frames -> {} nodes, {} edges ({} transitions); pruned {} nodes outside the largest SCC\nthreshold {:.6}, {} local minima, {} candidates, {} dropped as too close\nseconds: parse {:.3}, fk {:.3}, distance {:.3}, graph {:.3}, prune {:.3}, total {:.3}\n",
+        r.clips,
+        r.frames,
+        graph.nodes.len(),
+        graph.edges.len(),
+        graph.transition_count(),
+        r.nodes_removed,
+        r.threshold,
+        r.local_minima,
+        r.candidates,
+        r.pruned_close,
+        parse,
+        s.fk,
+        s.distance,
+        s.graph,
+        s.prune,
+        parse + s.total
+    ))
+}
+
+fn heatmap(args: &GraphArgs, out: &Path, size: usize) -> Result<String, Failure> {
+    let (db, graph, _) = build_with_bar(args)?;
+    let (w, h) = write_heatmap(
+        &db,
+        &args.params(),
+        Some(&graph),
+        out,
+        &HeatmapOptions { size },
+    )
+    .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
+    Ok(format!(
+        "wrote {} ({w}x{h}, {} transitions marked)\n",
+        out.display(),
+        graph.transition_count()
+    ))
 }

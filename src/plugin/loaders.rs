@@ -4,6 +4,7 @@ use crate::clip::{Clip, DEFAULT_FPS};
 use crate::formats::{
     AmcOptions, ParseError, default_skeleton_name, parse_amc_bytes, parse_asf_bytes,
 };
+use crate::graph::{CacheError, MotionGraph};
 use crate::skeleton::Skeleton;
 use bevy::asset::io::Reader;
 use bevy::asset::{
@@ -170,5 +171,63 @@ impl AssetLoader for ClipLoader {
 
     fn extensions(&self) -> &[&str] {
         &["amc"]
+    }
+}
+
+/// A prebuilt motion graph loaded from a `.mgraph` file (written by `mograph build --out` or
+/// [`MotionGraph::save`]).
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct MotionGraphAsset(pub MotionGraph);
+
+impl Deref for MotionGraphAsset {
+    type Target = MotionGraph;
+    fn deref(&self) -> &MotionGraph {
+        &self.0
+    }
+}
+
+/// Loads `.mgraph` files as [`MotionGraphAsset`]s.
+#[derive(Default, TypePath)]
+pub struct MotionGraphLoader;
+
+/// Why a `.mgraph` file did not load.
+#[derive(Debug, thiserror::Error)]
+pub enum MotionGraphLoaderError {
+    /// The bytes could not be read.
+    #[error("could not read the motion graph file: {0}")]
+    Io(#[from] std::io::Error),
+    /// Not a motion graph file, or one of another format version.
+    #[error("{path}: {source}")]
+    Format {
+        /// The asset path.
+        path: String,
+        /// What is wrong.
+        source: CacheError,
+    },
+}
+
+impl AssetLoader for MotionGraphLoader {
+    type Asset = MotionGraphAsset;
+    type Settings = ();
+    type Error = MotionGraphLoaderError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        _settings: &(),
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<MotionGraphAsset, MotionGraphLoaderError> {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).await?;
+        MotionGraph::from_bytes(&bytes)
+            .map(MotionGraphAsset)
+            .map_err(|source| MotionGraphLoaderError::Format {
+                path: load_context.path().to_string(),
+                source,
+            })
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["mgraph"]
     }
 }

@@ -1,0 +1,173 @@
+//! A motion database: one skeleton and the clips captured with it.
+
+use crate::clip::Clip;
+use crate::formats::{ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
+use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// A skeleton and its clips, in a fixed order (frames are numbered globally in that order).
+#[derive(Debug, Clone)]
+pub struct Database {
+    /// The skeleton every clip was read against.
+    pub skeleton: Skeleton,
+    /// The clips.
+    pub clips: Vec<Clip>,
+}
+
+/// A clip that could not be read while loading a folder leniently.
+#[derive(Debug)]
+pub struct Skipped {
+    /// The file.
+    pub path: PathBuf,
+    /// Why it was skipped.
+    pub error: ReadError,
+}
+
+impl Database {
+    /// A database from parts; every clip must fit the skeleton and have at least one frame.
+    pub fn new(skeleton: Skeleton, clips: Vec<Clip>) -> Result<Self, String> {
+        if clips.is_empty() {
+            return Err("the database has no clips".into());
+        }
+        for c in &clips {
+            if !c.fits(&skeleton) {
+                return Err(format!("clip `{}` does not fit the skeleton", c.name));
+            }
+            if c.frame_count() == 0 {
+                return Err(format!("clip `{}` has no frames", c.name));
+            }
+        }
+        Ok(Self { skeleton, clips })
+    }
+
+    /// Loads every `.amc` in `dir` (sorted by name) against `skeleton`, or against the only `.asf`
+    /// in `dir` when `skeleton` is `None`. Any unreadable clip is an error.
+    pub fn load_dir(dir: &Path, skeleton: Option<&Path>, fps: f64) -> Result<Self, ReadError> {
+        let (db, skipped) = Self::load_dir_lenient(dir, skeleton, fps)?;
+        match skipped.into_iter().next() {
+            Some(s) => Err(s.error),
+            None => Ok(db),
+        }
+    }
+
+    /// Like [`Database::load_dir`], but clips that fail to read are skipped and returned with
+    /// their errors; only a missing or broken skeleton, or no readable clip at all, is an error.
+    pub fn load_dir_lenient(
+        dir: &Path,
+        skeleton: Option<&Path>,
+        fps: f64,
+    ) -> Result<(Self, Vec<Skipped>), ReadError> {
+        let skeleton_path = match skeleton {
+            Some(p) => p.to_path_buf(),
+            None => only_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
+                path: dir.to_path_buf(),
+                cause: format!("{cause}; name one with --skeleton"),
+            })?,
+        };
+        let skeleton = read_asf(&skeleton_path)?;
+        let files = files_with_extension(dir, "amc").map_err(|source| ReadError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let mut clips = Vec::with_capacity(files.len());
+        let mut skipped = Vec::new();
+        for path in files {
+            match read_amc(&path, &skeleton, fps) {
+                Ok(c) => clips.push(c),
+                Err(error) => skipped.push(Skipped { path, error }),
+            }
+        }
+        if clips.is_empty() {
+            return Err(ReadError::NoSkeleton {
+                path: dir.to_path_buf(),
+                cause: match skipped.first() {
+                    Some(s) => format!("no readable .amc clip (first error: {})", s.error),
+                    None => "the folder has no .amc clips".into(),
+                },
+            });
+        }
+        Ok((Self { skeleton, clips }, skipped))
+    }
+
+    /// Total number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.clips.iter().map(Clip::frame_count).sum()
+    }
+
+    /// The global index of each clip's first frame, plus the total at the end.
+    pub fn clip_starts(&self) -> Vec<usize> {
+        let mut starts = Vec::with_capacity(self.clips.len() + 1);
+        let mut at = 0;
+        for c in &self.clips {
+            starts.push(at);
+            at += c.frame_count();
+        }
+        starts.push(at);
+        starts
+    }
+
+    /// Every frame's pose, clip after clip.
+    pub fn poses(&self) -> Vec<Pose> {
+        let mut out = Vec::with_capacity(self.frame_count());
+        for c in &self.clips {
+            out.extend(c.poses(&self.skeleton));
+        }
+        out
+    }
+
+    /// Every frame's world joint positions (frame-major, [`Skeleton::joint_count`] per frame).
+    pub fn joint_positions(&self) -> Vec<Vec3> {
+        let joints = self.skeleton.joint_count();
+        let mut out = Vec::with_capacity(self.frame_count() * joints);
+        let mut pose = Pose::rest(&self.skeleton);
+        let mut fk = JointTransforms::with_joints(joints);
+        for c in &self.clips {
+            for f in 0..c.frame_count() {
+                c.pose_into(&self.skeleton, f, &mut pose);
+                forward_kinematics(&self.skeleton, &pose, &mut fk);
+                out.extend_from_slice(&fk.positions);
+            }
+        }
+        out
+    }
+
+    /// A stable 64-bit FNV-1a hash of the skeleton and every clip's name, rate and channel
+    /// values: a cached graph records it to detect a changed database.
+    pub fn content_hash(&self) -> u64 {
+        let mut h = Fnv::default();
+        h.write(crate::formats::write_asf(&self.skeleton).as_bytes());
+        h.write(&self.skeleton.scale.to_le_bytes());
+        for c in &self.clips {
+            h.write(c.name.as_bytes());
+            h.write(&c.fps.to_le_bytes());
+            h.write(&[c.angle_unit as u8]);
+            for v in c.data() {
+                h.write(&v.to_le_bytes());
+            }
+        }
+        h.finish()
+    }
+}
+
+/// FNV-1a, 64 bit: stable across platforms and compiler versions (unlike `DefaultHasher`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    pub(crate) fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    pub(crate) fn finish(self) -> u64 {
+        self.0
+    }
+}

@@ -1,0 +1,149 @@
+//! Saving and loading built graphs: a versioned envelope that records the hashes of the
+//! database and the parameters, so a stale cache is detected and rebuilt.
+
+use super::{GraphError, GraphParams, MotionGraph, build_graph};
+use crate::database::{Database, Fnv};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The cache format version; files of another version are rejected (and rebuilt by
+/// [`MotionGraph::load_or_build`]).
+pub const FORMAT_VERSION: u32 = 1;
+const MAGIC: &str = "bevy_motion_graph/mgraph";
+
+#[derive(Serialize, Deserialize)]
+struct Envelope {
+    magic: String,
+    version: u32,
+    database_hash: u64,
+    params_hash: u64,
+    graph: MotionGraph,
+}
+
+#[derive(Deserialize)]
+struct Header {
+    magic: String,
+    version: u32,
+}
+
+/// Why a cached graph could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// The bytes are not a motion graph file.
+    #[error("not a bevy_motion_graph .mgraph file: {0}")]
+    Format(String),
+    /// A file of another format version.
+    #[error(".mgraph format version {found}, this build reads version {expected}")]
+    Version {
+        /// The file's version.
+        found: u32,
+        /// The version this build writes.
+        expected: u32,
+    },
+    /// Building the graph (when the cache was stale) failed.
+    #[error(transparent)]
+    Build(#[from] GraphError),
+}
+
+/// A stable hash of the parameters.
+pub(crate) fn params_hash(p: &GraphParams) -> u64 {
+    let mut h = Fnv::default();
+    h.write(serde_json::to_string(p).unwrap_or_default().as_bytes());
+    h.finish()
+}
+
+impl MotionGraph {
+    /// Serialises the graph with its format version and hashes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let env = Envelope {
+            magic: MAGIC.into(),
+            version: FORMAT_VERSION,
+            database_hash: self.database_hash,
+            params_hash: params_hash(&self.params),
+            graph: self.clone(),
+        };
+        serde_json::to_vec(&env).unwrap_or_default()
+    }
+
+    /// Reads a graph written by [`MotionGraph::to_bytes`].
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, CacheError> {
+        let header: Header =
+            serde_json::from_slice(bytes).map_err(|e| CacheError::Format(e.to_string()))?;
+        if header.magic != MAGIC {
+            return Err(CacheError::Format(format!("magic `{}`", header.magic)));
+        }
+        if header.version != FORMAT_VERSION {
+            return Err(CacheError::Version {
+                found: header.version,
+                expected: FORMAT_VERSION,
+            });
+        }
+        let env: Envelope =
+            serde_json::from_slice(bytes).map_err(|e| CacheError::Format(e.to_string()))?;
+        let g = env.graph;
+        if env.params_hash != params_hash(&g.params) || env.database_hash != g.database_hash {
+            return Err(CacheError::Format("hashes do not match the content".into()));
+        }
+        let consistent = g.edge_start.len() == g.nodes.len() + 1
+            && g.edge_start.last().copied() == Some(g.edges.len() as u32)
+            && g.edges
+                .iter()
+                .all(|e| (e.from as usize) < g.nodes.len() && (e.to as usize) < g.nodes.len());
+        if !consistent {
+            return Err(CacheError::Format("edges refer to missing nodes".into()));
+        }
+        Ok(g)
+    }
+
+    /// Writes the graph to `path` (conventionally `*.mgraph`).
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CacheError> {
+        let path = path.as_ref();
+        std::fs::write(path, self.to_bytes()).map_err(|source| CacheError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// Reads a graph from `path`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CacheError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|source| CacheError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_bytes(&bytes)
+    }
+
+    /// Whether this graph was built from exactly `db` with exactly `params`.
+    pub fn is_current(&self, db: &Database, params: &GraphParams) -> bool {
+        self.params == *params
+            && params_hash(&self.params) == params_hash(params)
+            && self.database_hash == db.content_hash()
+    }
+
+    /// Loads the cache at `path` if it is current for `db` and `params`; otherwise builds the
+    /// graph and writes the cache. Returns the graph and whether it was (re)built.
+    pub fn load_or_build(
+        path: impl AsRef<Path>,
+        db: &Database,
+        params: &GraphParams,
+    ) -> Result<(Self, bool), CacheError> {
+        let path = path.as_ref();
+        if let Ok(g) = Self::load(path)
+            && g.is_current(db, params)
+        {
+            return Ok((g, false));
+        }
+        let g = build_graph(db, params)?;
+        g.save(path)?;
+        Ok((g, true))
+    }
+}

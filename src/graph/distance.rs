@@ -1,0 +1,69 @@
+//! Exact windowed distances between frames of a database, for inspection and tests.
+
+use super::metric::{Alignment, Features, Metric, default_joint_weights};
+use super::stream::Layout;
+use super::{FrameRef, GraphParams};
+use crate::database::Database;
+
+/// The windowed distance of a database under some parameters, evaluated exactly (f64) on
+/// demand: what the graph builder's fast path approximates and then refines.
+///
+/// Frames are numbered globally, clip after clip ([`Database::clip_starts`]).
+pub struct DistanceField {
+    features: Features,
+    layout: Layout,
+    metric: Metric,
+    starts: Vec<usize>,
+}
+
+impl DistanceField {
+    /// Computes poses, forward kinematics and the metric's per-frame features.
+    pub fn new(db: &Database, params: &GraphParams) -> Self {
+        let weights = params
+            .joint_weights
+            .clone()
+            .unwrap_or_else(|| default_joint_weights(&db.skeleton));
+        let k = params.window;
+        let features = Features::new(
+            db,
+            params.metric,
+            &weights,
+            k,
+            &db.joint_positions(),
+            &db.poses(),
+        );
+        let starts = db.clip_starts();
+        let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
+        Self {
+            features,
+            layout,
+            metric: params.metric,
+            starts,
+        }
+    }
+
+    /// Frames in the database.
+    pub fn frame_count(&self) -> usize {
+        self.layout.n
+    }
+
+    /// The global index of a clip frame.
+    pub fn global(&self, f: FrameRef) -> usize {
+        self.starts[f.clip as usize] + f.frame as usize
+    }
+
+    /// Whether the windows starting at `a` and `b` are compared by the builder (both inside
+    /// their clips, and not closer than the minimum gap within one clip).
+    pub fn comparable(&self, a: usize, b: usize) -> bool {
+        self.layout.comparable(a.min(b), a.max(b))
+    }
+
+    /// The distance between the windows starting at global frames `a` and `b`, and the
+    /// alignment that carries window `b` onto window `a`.
+    ///
+    /// # Panics
+    /// When either window runs past the end of the database.
+    pub fn distance(&self, a: usize, b: usize) -> (f64, Alignment) {
+        self.features.exact(self.metric, a, b)
+    }
+}

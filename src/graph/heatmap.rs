@@ -1,0 +1,137 @@
+//! The picture of the frame distance matrix (Kovar 2002, Figure 2), with transitions marked.
+
+use super::metric::{Features, default_joint_weights};
+use super::stream::{Layout, stream};
+use super::{EdgeKind, GraphParams, MotionGraph};
+use crate::database::Database;
+use std::path::Path;
+
+/// How the heatmap is drawn.
+#[derive(Debug, Clone)]
+pub struct HeatmapOptions {
+    /// Largest side of the image in pixels; the matrix is downsampled (each pixel shows the
+    /// minimum of its block, so valleys stay visible).
+    pub size: usize,
+}
+
+impl Default for HeatmapOptions {
+    fn default() -> Self {
+        Self { size: 1024 }
+    }
+}
+
+/// Streams the windowed distance matrix of `db` (window and metric from `params`) into a PNG
+/// at `out`: dark is similar, bright is different, grey lines are clip boundaries, and red
+/// dots are the transitions of `graph` (both halves of the symmetric matrix).
+/// Axes are window start frames of the whole database, clip after clip.
+pub fn write_heatmap(
+    db: &Database,
+    params: &GraphParams,
+    graph: Option<&MotionGraph>,
+    out: &Path,
+    options: &HeatmapOptions,
+) -> std::io::Result<(usize, usize)> {
+    let k = params.window;
+    let weights = params
+        .joint_weights
+        .clone()
+        .unwrap_or_else(|| default_joint_weights(&db.skeleton));
+    let poses = db.poses();
+    let positions = db.joint_positions();
+    let features = Features::new(db, params.metric, &weights, k, &positions, &poses);
+    let starts = db.clip_starts();
+    let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
+    let n = layout.n;
+    let side = n.clamp(1, options.size.max(1));
+    let scale = n.div_ceil(side);
+    let side = n.div_ceil(scale);
+    let mut img = vec![f32::INFINITY; side * side];
+    let mut sink = |a: usize, row: &[f32]| {
+        let pa = a / scale;
+        for (b, &d) in row.iter().enumerate().skip(a) {
+            if d.is_finite() {
+                let pb = b / scale;
+                let (i, j) = (pa * side + pb, pb * side + pa);
+                img[i] = img[i].min(d);
+                img[j] = img[j].min(d);
+            }
+        }
+    };
+    stream(
+        &features,
+        params.metric,
+        &layout,
+        &mut |_| {},
+        Some(&mut sink),
+    );
+    let mut finite: Vec<f32> = img.iter().copied().filter(|v| v.is_finite()).collect();
+    let hi = if finite.is_empty() {
+        1.0
+    } else {
+        let i = (finite.len() - 1) * 95 / 100;
+        *finite.select_nth_unstable_by(i, f32::total_cmp).1
+    }
+    .max(1e-12);
+    let mut rgb = vec![0u8; side * side * 3];
+    for (p, &v) in img.iter().enumerate() {
+        let c = if v.is_finite() {
+            ramp((v / hi).clamp(0.0, 1.0))
+        } else {
+            [255, 255, 255]
+        };
+        rgb[p * 3..p * 3 + 3].copy_from_slice(&c);
+    }
+    for &s in &starts[1..starts.len() - 1] {
+        let p = s / scale;
+        for q in 0..side {
+            for idx in [p * side + q, q * side + p] {
+                rgb[idx * 3..idx * 3 + 3].copy_from_slice(&[150, 150, 150]);
+            }
+        }
+    }
+    if let Some(g) = graph {
+        for e in g.edges.iter().filter(|e| e.kind == EdgeKind::Transition) {
+            let a = starts[e.source.clip as usize] + e.source.frame as usize;
+            let Some(b) =
+                (starts[e.target.clip as usize] + e.target.frame as usize).checked_sub(k - 1)
+            else {
+                continue;
+            };
+            let (pa, pb) = (a / scale, b / scale);
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let (y, x) = (pa as i64 + dy, pb as i64 + dx);
+                    if y >= 0 && x >= 0 && (y as usize) < side && (x as usize) < side {
+                        let idx = y as usize * side + x as usize;
+                        rgb[idx * 3..idx * 3 + 3].copy_from_slice(&[230, 20, 20]);
+                    }
+                }
+            }
+        }
+    }
+    let file = std::fs::File::create(out)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), side as u32, side as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().map_err(std::io::Error::other)?;
+    w.write_image_data(&rgb).map_err(std::io::Error::other)?;
+    Ok((side, side))
+}
+
+/// Dark blue (similar) through teal and yellow to white (different).
+fn ramp(t: f32) -> [u8; 3] {
+    let stops = [
+        (0.0, [8.0, 8.0, 40.0]),
+        (0.35, [20.0, 110.0, 140.0]),
+        (0.7, [240.0, 220.0, 60.0]),
+        (1.0, [255.0, 255.0, 235.0]),
+    ];
+    for w in stops.windows(2) {
+        let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+        if t <= t1 {
+            let u = (t - t0) / (t1 - t0);
+            return [0, 1, 2].map(|i| (c0[i] + (c1[i] - c0[i]) * u) as u8);
+        }
+    }
+    [255, 255, 235]
+}

@@ -1,0 +1,316 @@
+//! Motion graph construction (Kovar, Gleicher & Pighin 2002; and the assignment's segment
+//! graph): pose distances, transitions, edge probabilities, pruning to the largest strongly
+//! connected component, and a versioned cache.
+//!
+//! Plain Rust on `glam`; the Bevy asset for prebuilt graphs lives in [`crate::plugin`].
+//!
+//! # How edges are drawn and weighted
+//! - **Transition points** ([`GraphMode::Transitions`], Kovar §3): the windowed distance
+//!   `D(a, b)` between the `k`-frame windows starting at every pair of frames `a`, `b` of the
+//!   database is streamed (see `stream.rs`); its local minima (all 8 neighbours compared and not
+//!   lower) below the threshold become transitions. A pair gives two transitions, `a → b+k−1`
+//!   and `b → a+k−1`: the blend overlaps the source's frames `a…a+k−1` with the target's
+//!   `b…b+k−1`; as in Kovar's graph the blended frames belong to the edge, which leaves the
+//!   node ending at `a−1` and enters the node starting at `a+k` (resp. `b+k`). Transitions are
+//!   taken best first; one whose cuts would fall closer than [`GraphParams::min_node`] frames
+//!   to an existing cut is slid along its diagonal (both windows by the same few frames) so the
+//!   cut lands on that existing cut, if it stays under the threshold; otherwise it is dropped
+//!   (a near-duplicate of a better one, or a piece too short to play). Nodes are the clip
+//!   pieces between cuts.
+//! - **Segments** ([`GraphMode::Segments`], the assignment): every clip is cut into segments of
+//!   `L` frames (the remainder joins the last); the distance from segment `i` to `j` compares
+//!   `i`'s last `W` frames with `j`'s first `W`; consecutive segments of a clip are joined by a
+//!   continuation edge. Pairs below the threshold become transitions, at most
+//!   [`GraphParams::max_transitions_per_node`] per segment (the cheapest).
+//! - **Probabilities**: a node's continuation edge takes [`GraphParams::continuation_share`]
+//!   when the node also has transitions (all of it otherwise); the transitions share the rest in
+//!   proportion to `exp(−cost/σ)`, σ the median transition cost unless set. Each node's
+//!   outgoing probabilities sum to 1.
+//! - **Pruning**: everything outside the largest strongly connected component (petgraph's
+//!   `tarjan_scc`) is removed, so no walk can dead-end; probabilities are recomputed after.
+
+mod build;
+mod cache;
+mod distance;
+mod heatmap;
+pub mod metric;
+mod stream;
+
+pub use build::{build_graph, build_graph_with_progress};
+pub use cache::{CacheError, FORMAT_VERSION};
+pub use distance::DistanceField;
+pub use heatmap::{HeatmapOptions, write_heatmap};
+pub use metric::{Alignment, Metric, default_joint_weight, default_joint_weights, facing_angle};
+
+use serde::{Deserialize, Serialize};
+
+/// How the nodes of the graph are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+pub enum GraphMode {
+    /// Fixed-length segments (the assignment's graph).
+    Segments,
+    /// Clip pieces between transition points at local minima of the distance matrix (Kovar).
+    #[default]
+    Transitions,
+}
+
+/// Which distances become transitions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Threshold {
+    /// Distances at most this value (the metric's units: m² for the point cloud, radians for
+    /// joint angles).
+    Absolute(f64),
+    /// Distances at most this quantile (0–1) of all compared distances: a scale-free choice
+    /// for users who do not know the metric's units. Transition mode estimates it from every
+    /// 16th row and column of the matrix.
+    Quantile(f64),
+}
+
+/// Everything that shapes a graph; part of the cache key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraphParams {
+    /// Node shape.
+    pub mode: GraphMode,
+    /// Pose distance.
+    pub metric: Metric,
+    /// Window `k` (`W` in segment mode): frames compared, and the blend length, at a transition.
+    pub window: usize,
+    /// Segment length `L` (segment mode).
+    pub segment: usize,
+    /// Which distances become transitions.
+    pub threshold: Threshold,
+    /// One weight per joint (root first); `None` for [`default_joint_weights`].
+    pub joint_weights: Option<Vec<f64>>,
+    /// Probability of the continuation edge at a node that also has transitions.
+    pub continuation_share: f64,
+    /// σ of `exp(−cost/σ)`; `None` for the median transition cost.
+    pub sigma: Option<f64>,
+    /// Same-clip window pairs closer than this many frames are not compared (transition mode);
+    /// `None` for the window length.
+    pub min_gap: Option<usize>,
+    /// Transition mode: the fewest frames between two cuts of one clip (a node's shortest
+    /// length); transitions whose cuts would fall closer to an existing cut are dropped as
+    /// near-duplicates. `None` for a quarter of the window.
+    pub min_node: Option<usize>,
+    /// Most transitions kept per segment (segment mode).
+    pub max_transitions_per_node: usize,
+}
+
+impl Default for GraphParams {
+    fn default() -> Self {
+        Self {
+            mode: GraphMode::Transitions,
+            metric: Metric::PointCloud,
+            window: 40,
+            segment: 60,
+            threshold: Threshold::Quantile(0.02),
+            joint_weights: None,
+            continuation_share: 0.5,
+            sigma: None,
+            min_gap: None,
+            min_node: None,
+            max_transitions_per_node: 8,
+        }
+    }
+}
+
+/// A frame of a clip of the database.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct FrameRef {
+    /// Clip index in the database.
+    pub clip: u32,
+    /// Frame index within the clip, from 0.
+    pub frame: u32,
+}
+
+/// A node: frames `start..=end` of one clip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Node {
+    /// Clip index.
+    pub clip: u32,
+    /// First frame (inclusive).
+    pub start: u32,
+    /// Last frame (inclusive).
+    pub end: u32,
+}
+
+impl Node {
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        (self.end - self.start + 1) as usize
+    }
+
+    /// Never true: a node has at least one frame.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// What an edge is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EdgeKind {
+    /// The next piece of the same clip: play on, no blend.
+    Continuation,
+    /// A transition: blend the source's frames `source…source+k−1` with the target's
+    /// `target−k+1…target`, then play on after `target`. In transition mode the walk leaves
+    /// the source node at its end (`source − 1`) and enters the target node at its start
+    /// (`target + 1`); in segment mode the blend overlaps the source segment's last and the
+    /// target segment's first `k` frames.
+    Transition,
+}
+
+/// A directed edge between nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Edge {
+    /// Source node index.
+    pub from: u32,
+    /// Target node index.
+    pub to: u32,
+    /// Continuation or transition.
+    pub kind: EdgeKind,
+    /// First frame of the blend in the source clip (the source node's last frame for a
+    /// continuation).
+    pub source: FrameRef,
+    /// Last frame of the blend in the target clip (the target node's first frame for a
+    /// continuation).
+    pub target: FrameRef,
+    /// The windowed distance (0 for continuations).
+    pub cost: f64,
+    /// The rigid 2D motion that carries the target clip onto the source clip at the blend.
+    pub alignment: Alignment,
+    /// Frames this transition was slid along its diagonal from a local minimum of the distance
+    /// matrix to share a cut with a better transition (0: it sits at a local minimum; always 0
+    /// for continuations and segment graphs).
+    pub shift: i32,
+    /// Probability of taking this edge from its source node.
+    pub probability: f64,
+}
+
+/// The name and length of a clip the graph was built from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClipInfo {
+    /// Clip name.
+    pub name: String,
+    /// Frames.
+    pub frames: u32,
+}
+
+/// Seconds spent in each stage of a build.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct Timings {
+    /// Poses and forward kinematics of every frame.
+    pub fk: f64,
+    /// Distances and transition candidates.
+    pub distance: f64,
+    /// Cuts, nodes and edges.
+    pub graph: f64,
+    /// SCC pruning and probabilities.
+    pub prune: f64,
+    /// All of the above.
+    pub total: f64,
+}
+
+/// What a build found and removed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct BuildReport {
+    /// Clips in the database.
+    pub clips: usize,
+    /// Frames in the database.
+    pub frames: usize,
+    /// Window pairs compared.
+    pub pairs_compared: u64,
+    /// Local minima found (transition mode).
+    pub local_minima: usize,
+    /// The threshold in the metric's units.
+    pub threshold: f64,
+    /// Candidate transitions at or below the threshold.
+    pub candidates: usize,
+    /// Candidates dropped as near-duplicates or too short to blend (transition mode), or
+    /// beyond the per-node cap (segment mode).
+    pub pruned_close: usize,
+    /// Transitions kept by sliding them a few frames along their diagonal onto an existing cut.
+    pub snapped: usize,
+    /// Nodes before SCC pruning.
+    pub nodes_before_scc: usize,
+    /// Nodes in the largest strongly connected component (the graph's nodes).
+    pub nodes_in_scc: usize,
+    /// Nodes removed by SCC pruning.
+    pub nodes_removed: usize,
+    /// Edges removed by SCC pruning.
+    pub edges_removed: usize,
+    /// Frames of the database that the graph's nodes still cover.
+    pub frames_kept: usize,
+    /// Time per stage.
+    pub seconds: Timings,
+}
+
+/// A motion graph: nodes are frame ranges of clips, edges continuations and transitions.
+///
+/// Invariants (checked by the tests): every node has at least one outgoing edge and their
+/// probabilities sum to 1; every node reaches every other; continuation edges join
+/// consecutive pieces of one clip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotionGraph {
+    /// The parameters it was built with.
+    pub params: GraphParams,
+    /// Hash of the database content ([`crate::database::Database::content_hash`]).
+    pub database_hash: u64,
+    /// The database's clips.
+    pub clips: Vec<ClipInfo>,
+    /// Nodes.
+    pub nodes: Vec<Node>,
+    /// Edges, grouped by source node (see [`MotionGraph::out_edges`]).
+    pub edges: Vec<Edge>,
+    /// `edges[edge_start[n]..edge_start[n + 1]]` leave node `n`.
+    pub edge_start: Vec<u32>,
+    /// What the build found and removed.
+    pub report: BuildReport,
+}
+
+impl MotionGraph {
+    /// The edges leaving node `n`.
+    pub fn out_edges(&self, n: usize) -> &[Edge] {
+        &self.edges[self.edge_start[n] as usize..self.edge_start[n + 1] as usize]
+    }
+
+    /// Number of transition edges.
+    pub fn transition_count(&self) -> usize {
+        self.edges
+            .iter()
+            .filter(|e| e.kind == EdgeKind::Transition)
+            .count()
+    }
+
+    /// The node holding `frame` (None when that frame was pruned away).
+    pub fn node_at(&self, frame: FrameRef) -> Option<usize> {
+        self.nodes
+            .iter()
+            .position(|n| n.clip == frame.clip && n.start <= frame.frame && frame.frame <= n.end)
+    }
+}
+
+/// Why a graph could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraphError {
+    /// A parameter is out of range.
+    #[error("invalid graph parameters: {0}")]
+    InvalidParams(String),
+    /// No pair of windows is at or below the threshold.
+    #[error(
+        "no transition at or below the threshold {threshold:.6} (the best candidate costs {best:.6}); raise the threshold or add clips"
+    )]
+    NoTransitions {
+        /// The threshold in the metric's units.
+        threshold: f64,
+        /// The cheapest candidate found (infinite when none could be compared).
+        best: f64,
+    },
+    /// Transitions exist, but no strongly connected component has more than one node.
+    #[error(
+        "the transitions found ({transitions}) do not connect any two nodes both ways; raise the threshold or add clips"
+    )]
+    NoCycle {
+        /// Transitions before pruning.
+        transitions: usize,
+    },
+}

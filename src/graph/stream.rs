@@ -1,0 +1,490 @@
+//! The fast path for transition points: the windowed frame distance matrix streamed in row
+//! blocks, never stored.
+//!
+//! For the point-cloud metric the per-frame cross terms are products of position matrices, so
+//! each block of rows is three GEMMs (`matrixmultiply::sgemm`): `Σw(x x′ + z z′)`, `Σw y y′`
+//! and `Σw(x z′ − z x′)`. Window sums then run along diagonals,
+//! `E(a, b) = E(a−1, b−1) + G(a+k−1, b+k−1) − G(a−1, b−1)`, O(1) per cell, restarted every
+//! few hundred rows to bound f32 drift; windows that cross clips are masked out. The distance
+//! is symmetric, so only `b ≥ a` is computed. The joint-angle metric (not a product form)
+//! fills the per-frame costs directly, O(J) per cell, and shares the rest. Only local minima leave
+//! the stream (with a sparse sample of all distances for quantile thresholds); they are
+//! re-evaluated exactly in f64 afterwards, because the f32 form cancels exactly where minima
+//! are.
+
+use super::metric::{Features, Metric};
+
+/// Rows per GEMM block.
+const BLOCK: usize = 64;
+/// Every `SAMPLE`-th row and column contributes to the distance sample.
+pub(crate) const SAMPLE: usize = 16;
+
+/// Which frames may start a window, and which pairs may be compared.
+#[derive(Debug, Clone)]
+pub(crate) struct Layout {
+    pub n: usize,
+    pub k: usize,
+    /// Same-clip pairs closer than this (in frames) are not compared.
+    pub gap: usize,
+    pub clip_of: Vec<u32>,
+    /// Start and end (exclusive) of each clip, in global frames.
+    pub clip_start: Vec<usize>,
+    pub clip_end: Vec<usize>,
+}
+
+impl Layout {
+    pub(crate) fn new(starts: &[usize], k: usize, gap: usize) -> Self {
+        let clips = starts.len() - 1;
+        let n = starts[clips];
+        let mut clip_of = Vec::with_capacity(n);
+        for c in 0..clips {
+            clip_of.extend(std::iter::repeat_n(c as u32, starts[c + 1] - starts[c]));
+        }
+        Self {
+            n,
+            k,
+            gap,
+            clip_of,
+            clip_start: starts[..clips].to_vec(),
+            clip_end: starts[1..].to_vec(),
+        }
+    }
+
+    /// Whether a window of `k` frames starting at `a` stays inside its clip.
+    pub(crate) fn valid(&self, a: usize) -> bool {
+        a < self.n && a + self.k <= self.clip_end[self.clip_of[a] as usize]
+    }
+
+    /// Whether the pair of windows `(a, b)` is compared at all.
+    pub(crate) fn comparable(&self, a: usize, b: usize) -> bool {
+        self.valid(a)
+            && self.valid(b)
+            && (self.clip_of[a] != self.clip_of[b] || a.abs_diff(b) >= self.gap)
+    }
+
+    /// The ranges of `b ≥ a` compared with row `a`, one per clip: `(lo, hi)` inclusive.
+    fn ranges(&self, a: usize) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        let ca = self.clip_of[a] as usize;
+        (ca..self.clip_start.len()).filter_map(move |c| {
+            let start = self.clip_start[c];
+            let lo = if c == ca { a + self.gap } else { start };
+            let hi = (self.clip_end[c] + 1).checked_sub(self.k + 1)?;
+            (lo <= hi).then_some((start, lo, hi))
+        })
+    }
+}
+
+/// A local minimum of the streamed matrix.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Candidate {
+    pub a: u32,
+    pub b: u32,
+    /// The f32 distance.
+    pub d: f32,
+    /// How far the nearest neighbour lies above it, in units of the cell's rounding bound:
+    /// below 1 the f32 ordering cannot be trusted and the minimum is checked in f64.
+    pub margin: f32,
+}
+
+/// What the stream found.
+#[derive(Debug, Default)]
+pub(crate) struct StreamResult {
+    pub minima: Vec<Candidate>,
+    pub samples: Vec<f32>,
+    pub cells: u64,
+}
+
+struct PointCloudStats {
+    x: Vec<f32>,
+    z: Vec<f32>,
+    s: Vec<f32>,
+    /// Per window: a bound on |terms| for the rounding estimate.
+    mag: Vec<f32>,
+}
+
+fn point_cloud_stats(f: &Features) -> PointCloudStats {
+    let (n, j, k) = (f.n, f.joints, f.window);
+    // Per-frame weighted sums, then window sums by prefix sums (f64).
+    let mut px = vec![0.0f64; n + 1];
+    let mut pz = vec![0.0f64; n + 1];
+    let mut ps = vec![0.0f64; n + 1];
+    let mut py = vec![0.0f64; n + 1];
+    for fr in 0..n {
+        let (mut x, mut z, mut s, mut y) = (0.0, 0.0, 0.0, 0.0);
+        for (p, &w) in f.positions[fr * j..(fr + 1) * j].iter().zip(&f.weights) {
+            let p = p.as_dvec3();
+            x += w * p.x;
+            z += w * p.z;
+            s += w * p.length_squared();
+            y += w * p.y * p.y;
+        }
+        px[fr + 1] = px[fr] + x;
+        pz[fr + 1] = pz[fr] + z;
+        ps[fr + 1] = ps[fr] + s;
+        py[fr + 1] = py[fr] + y;
+    }
+    let mut st = PointCloudStats {
+        x: vec![0.0; n],
+        z: vec![0.0; n],
+        s: vec![0.0; n],
+        mag: vec![0.0; n],
+    };
+    for a in 0..n.saturating_sub(k - 1) {
+        let x = px[a + k] - px[a];
+        let z = pz[a + k] - pz[a];
+        let s = ps[a + k] - ps[a];
+        st.x[a] = x as f32;
+        st.z[a] = z as f32;
+        st.s[a] = (s - (x * x + z * z)) as f32;
+        st.mag[a] = (s + py[a + k] - py[a]) as f32;
+    }
+    st
+}
+
+/// Streams the windowed distance matrix of `features` and returns its local minima.
+///
+/// `row_sink`, when given, sees every computed row `a` (`b ≥ a`; `+inf` where not compared).
+pub(crate) fn stream(
+    features: &Features,
+    metric: Metric,
+    layout: &Layout,
+    progress: &mut dyn FnMut(f32),
+    row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+) -> StreamResult {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports the features the function is compiled for.
+        return unsafe { stream_avx2(features, metric, layout, progress, row_sink) };
+    }
+    stream_impl(features, metric, layout, progress, row_sink)
+}
+
+/// [`stream_impl`] compiled for AVX2 (8-wide f32 loops), chosen at run time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn stream_avx2(
+    features: &Features,
+    metric: Metric,
+    layout: &Layout,
+    progress: &mut dyn FnMut(f32),
+    row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+) -> StreamResult {
+    stream_impl(features, metric, layout, progress, row_sink)
+}
+
+#[inline(always)]
+fn stream_impl(
+    features: &Features,
+    metric: Metric,
+    layout: &Layout,
+    progress: &mut dyn FnMut(f32),
+    mut row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+) -> StreamResult {
+    let n = layout.n;
+    let k = layout.k;
+    let mut result = StreamResult::default();
+    if n < k + 2 {
+        return result;
+    }
+    let planes = match metric {
+        Metric::PointCloud => 3,
+        Metric::JointAngle => 1,
+    };
+    // Window starts b run to n − k; diagonals start at b = a + g0.
+    let last = n - k;
+    let g0 = layout.gap.min(k).max(1);
+    let ring_rows = BLOCK * (k.div_ceil(BLOCK) + 1);
+    let mut ring = vec![0.0f32; planes * ring_rows * n];
+    let mut e_prev = vec![0.0f32; planes * n];
+    let mut e_cur = vec![0.0f32; planes * n];
+    let mut d_rows = vec![f32::INFINITY; 3 * n];
+    let stats = (metric == Metric::PointCloud).then(|| point_cloud_stats(features));
+    let operands = (metric == Metric::PointCloud).then(|| GemmOperands::new(features));
+    let col_ok: Vec<bool> = (0..n).map(|b| layout.valid(b)).collect();
+    let mut computed_until = 0usize; // G rows [0, computed_until) are in the ring
+    let rounding = 1e-5f32;
+
+    let g = |p: usize, r: usize| -> usize { (p * ring_rows + r % ring_rows) * n };
+
+    for a in 0..=last {
+        if a % 256 == 0 {
+            progress(a as f32 / n as f32);
+        }
+        while computed_until < (a + k).min(n) {
+            let r0 = computed_until;
+            let r1 = (r0 + BLOCK).min(n);
+            let c0 = r0.saturating_sub(1);
+            match &operands {
+                Some(ops) => ops.fill(features, &mut ring, ring_rows, n, r0, r1, c0),
+                None => {
+                    for r in r0..r1 {
+                        let row = &mut ring[g(0, r)..g(0, r) + n];
+                        for (c, v) in row.iter_mut().enumerate().skip(c0) {
+                            *v = features.joint_angle_frame(r, c) as f32;
+                        }
+                    }
+                }
+            }
+            computed_until = r1;
+        }
+        let lo = a + g0;
+        // Running sums along every diagonal of the whole database (windows that cross clips
+        // are computed too, then masked), restarted every RESTART rows to bound f32 drift.
+        if lo <= last {
+            let restart = a % RESTART == 0;
+            for p in 0..planes {
+                let cur = &mut e_cur[p * n..(p + 1) * n];
+                if restart {
+                    let cur = &mut cur[lo..=last];
+                    cur.fill(0.0);
+                    for f in 0..k {
+                        let row = &ring[g(p, a + f) + lo + f..g(p, a + f) + last + f + 1];
+                        for (c, &v) in cur.iter_mut().zip(row) {
+                            *c += v;
+                        }
+                    }
+                } else {
+                    let mut sum = 0.0f32;
+                    for f in 0..k {
+                        sum += ring[g(p, a + f) + lo + f];
+                    }
+                    cur[lo] = sum;
+                    let from = lo + 1;
+                    if from <= last {
+                        let len = last + 1 - from;
+                        let prev = &e_prev[p * n + from - 1..p * n + from - 1 + len];
+                        let gnew = &ring[g(p, a + k - 1) + from + k - 1..][..len];
+                        let gold = &ring[g(p, a - 1) + from - 1..][..len];
+                        let cur = &mut cur[from..from + len];
+                        for (((c, &pv), &nv), &ov) in cur.iter_mut().zip(prev).zip(gnew).zip(gold) {
+                            *c = pv + nv - ov;
+                        }
+                    }
+                }
+            }
+        }
+        let slot = a % 3;
+        let row_d = &mut d_rows[slot * n..(slot + 1) * n];
+        // Rows a-1..a+1 are read at columns ≥ a − 2 only.
+        row_d[a.saturating_sub(2)..].fill(f32::INFINITY);
+        if layout.valid(a) && lo <= last {
+            let d = &mut row_d[lo..=last];
+            match &stats {
+                Some(st) => {
+                    let (xa, za, sa) = (st.x[a], st.z[a], st.s[a]);
+                    let e1 = &e_cur[lo..=last];
+                    let e2 = &e_cur[n + lo..=n + last];
+                    let e3 = &e_cur[2 * n + lo..=2 * n + last];
+                    let (xb, zb, sb) = (&st.x[lo..=last], &st.z[lo..=last], &st.s[lo..=last]);
+                    let ok = &col_ok[lo..=last];
+                    let cols = e1.iter().zip(e2).zip(e3).zip(xb).zip(zb).zip(sb).zip(ok);
+                    for (out, ((((((&e1, &e2), &e3), &xb), &zb), &sb), &ok)) in
+                        d.iter_mut().zip(cols)
+                    {
+                        let ca = e1 - (xa * xb + za * zb);
+                        let cb = e3 - (xa * zb - za * xb);
+                        let v = (sa + sb - 2.0 * (e2 + (ca * ca + cb * cb).sqrt())).max(0.0);
+                        *out = if ok { v } else { f32::INFINITY };
+                    }
+                }
+                None => {
+                    for ((out, &e), &ok) in
+                        d.iter_mut().zip(&e_cur[lo..=last]).zip(&col_ok[lo..=last])
+                    {
+                        *out = if ok { e } else { f32::INFINITY };
+                    }
+                }
+            }
+            // Same-clip pairs closer than the gap are not compared.
+            let end_a = layout.clip_end[layout.clip_of[a] as usize];
+            let band_end = (a + layout.gap).min(end_a).min(last + 1);
+            if band_end > lo {
+                row_d[lo..band_end].fill(f32::INFINITY);
+            }
+            let compared = row_d[lo..=last].iter().filter(|v| v.is_finite()).count();
+            result.cells += compared as u64;
+            if a % SAMPLE == 0 {
+                let first = lo.div_ceil(SAMPLE) * SAMPLE;
+                result.samples.extend(
+                    (first..=last)
+                        .step_by(SAMPLE)
+                        .map(|b| row_d[b])
+                        .filter(|v| v.is_finite()),
+                );
+            }
+        }
+        if let Some(sink) = row_sink.as_deref_mut() {
+            sink(a, &d_rows[slot * n..(slot + 1) * n]);
+        }
+        if a >= 2 {
+            let mag = stats.as_ref().map(|s| &s.mag);
+            find_minima(&d_rows, n, a - 1, layout, mag, rounding, &mut result.minima);
+        }
+        std::mem::swap(&mut e_prev, &mut e_cur);
+    }
+    progress(1.0);
+    result
+}
+
+/// Rows between full recomputations of the window sums (bounds the f32 drift of the running
+/// sums to this many additions).
+const RESTART: usize = 256;
+
+/// The point-cloud positions laid out for three GEMMs: per frame `[x… z… y…]` and
+/// `[z… −x…]` over the used joints.
+struct GemmOperands {
+    j: usize,
+    xzy: Vec<f32>,
+    zx: Vec<f32>,
+}
+
+impl GemmOperands {
+    fn new(f: &Features) -> Self {
+        let (n, j) = (f.n, f.joints);
+        let mut xzy = Vec::with_capacity(n * 3 * j);
+        let mut zx = Vec::with_capacity(n * 2 * j);
+        for r in 0..n {
+            let p = &f.positions[r * j..(r + 1) * j];
+            xzy.extend(p.iter().map(|v| v.x));
+            xzy.extend(p.iter().map(|v| v.z));
+            xzy.extend(p.iter().map(|v| v.y));
+            zx.extend(p.iter().map(|v| v.z));
+            zx.extend(p.iter().map(|v| -v.x));
+        }
+        Self { j, xzy, zx }
+    }
+
+    /// G rows `[r0, r1)`, columns `[c0, n)`, of the three planes: `Σw(x x′ + z z′)` (inner
+    /// 2J), `Σw y y′` (J) and `Σw(x z′ − z x′)` (2J).
+    #[allow(clippy::too_many_arguments)]
+    fn fill(
+        &self,
+        f: &Features,
+        ring: &mut [f32],
+        ring_rows: usize,
+        n: usize,
+        r0: usize,
+        r1: usize,
+        c0: usize,
+    ) {
+        let j = self.j;
+        let m = r1 - r0;
+        let mut w = Vec::with_capacity(m * 3 * j);
+        for r in r0..r1 {
+            let row = &self.xzy[r * 3 * j..(r + 1) * 3 * j];
+            for (i, &v) in row.iter().enumerate() {
+                w.push(v * f.weights[i % j] as f32);
+            }
+        }
+        let cols = n - c0;
+        let slot = r0 % ring_rows;
+        let s3 = 3 * j as isize;
+        let s2 = 2 * j as isize;
+        // (plane, a offset, inner, b matrix, b offset, b row stride)
+        let gemms: [(usize, usize, usize, &[f32], usize, isize); 3] = [
+            (0, 0, 2 * j, &self.xzy, c0 * 3 * j, s3),
+            (1, 2 * j, j, &self.xzy, c0 * 3 * j + 2 * j, s3),
+            (2, 0, 2 * j, &self.zx, c0 * 2 * j, s2),
+        ];
+        for (plane, a_off, inner, bm, b_off, b_stride) in gemms {
+            let c_off = (plane * ring_rows + slot) * n + c0;
+            assert!(c_off + (m - 1) * n + cols <= ring.len());
+            assert!(b_off + (cols - 1) * b_stride as usize + inner <= bm.len());
+            // SAFETY: checked above: `w` holds m rows of 3j values (row stride 3j, columns
+            // a_off..a_off+inner read); `bm` has rows c0..n (row stride b_stride, `inner`
+            // values from the offset read); ring rows slot..slot+m are contiguous (blocks are
+            // aligned to BLOCK, ring_rows is a multiple of it), columns c0..n written.
+            unsafe {
+                matrixmultiply::sgemm(
+                    m,
+                    inner,
+                    cols,
+                    1.0,
+                    w.as_ptr().add(a_off),
+                    s3,
+                    1,
+                    bm.as_ptr().add(b_off),
+                    1,
+                    b_stride,
+                    0.0,
+                    ring.as_mut_ptr().add(c_off),
+                    n as isize,
+                    1,
+                );
+            }
+        }
+    }
+}
+
+/// Appends the local minima of row `a` (its 8 neighbours all compared, and not lower).
+#[inline(always)]
+fn find_minima(
+    d_rows: &[f32],
+    n: usize,
+    a: usize,
+    layout: &Layout,
+    mag: Option<&Vec<f32>>,
+    rounding: f32,
+    out: &mut Vec<Candidate>,
+) {
+    if !layout.valid(a) {
+        return;
+    }
+    let row = |r: usize| &d_rows[(r % 3) * n..(r % 3 + 1) * n];
+    let (up, mid, down) = (row(a - 1), row(a), row(a + 1));
+    let mut mask: Vec<u8> = Vec::new();
+    for (_, lo, hi) in layout.ranges(a) {
+        let (lo, hi) = (lo.max(1), hi.min(n - 2));
+        if lo > hi {
+            continue;
+        }
+        // A branch-free first pass (vectorises): no lower neighbour left, right, up or down.
+        let m = &mid[lo..=hi];
+        let (l, r) = (&mid[lo - 1..hi], &mid[lo + 1..=hi + 1]);
+        let (u, dn) = (&up[lo..=hi], &down[lo..=hi]);
+        mask.clear();
+        mask.extend(
+            m.iter()
+                .zip(l)
+                .zip(r)
+                .zip(u)
+                .zip(dn)
+                .map(|((((&d, &l), &r), &u), &dn)| {
+                    u8::from((d <= l) & (d <= r) & (d <= u) & (d <= dn))
+                }),
+        );
+        let hits = mask.chunks(8).enumerate().flat_map(|(c, chunk)| {
+            let any = chunk.iter().fold(0u8, |acc, &v| acc | v);
+            let base = c * 8;
+            chunk
+                .iter()
+                .enumerate()
+                .filter(move |(_, v)| any != 0 && **v != 0)
+                .map(move |(i, _)| base + i)
+        });
+        for i in hits {
+            let b = lo + i;
+            let d = mid[b];
+            let neighbours = [
+                up[b - 1],
+                up[b],
+                up[b + 1],
+                mid[b - 1],
+                mid[b + 1],
+                down[b - 1],
+                down[b],
+                down[b + 1],
+            ];
+            if neighbours.iter().all(|&v| d <= v && v.is_finite()) {
+                let next = neighbours.iter().fold(f32::INFINITY, |m, &v| m.min(v));
+                let scale = mag.map_or(1.0, |m| m[a] + m[b]).max(1e-6) * rounding;
+                out.push(Candidate {
+                    a: a as u32,
+                    b: b as u32,
+                    d,
+                    margin: (next - d) / scale,
+                });
+            }
+        }
+    }
+}

@@ -1,0 +1,396 @@
+//! Motion graph construction: invariants on the sample and on CMU subject 16, both graph
+//! shapes and both metrics, metric properties, errors, and the cache.
+
+mod common;
+
+use bevy_motion_graph::Clip;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::graph::{
+    CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams, Metric, MotionGraph,
+    Threshold, build_graph,
+};
+use glam::Vec3;
+
+fn sample() -> Database {
+    Database::load_dir(&common::sample_dir(), None, 120.0).unwrap()
+}
+
+/// Checks every invariant the graph promises.
+fn check_invariants(db: &Database, g: &MotionGraph) {
+    let n = g.nodes.len();
+    assert!(n >= 2);
+    assert_eq!(g.edge_start.len(), n + 1);
+    assert_eq!(*g.edge_start.last().unwrap() as usize, g.edges.len());
+    let field = DistanceField::new(db, &g.params);
+    let k = g.params.window;
+    for (i, node) in g.nodes.iter().enumerate() {
+        assert!(node.start <= node.end);
+        assert!((node.end as usize) < db.clips[node.clip as usize].frame_count());
+        let out = g.out_edges(i);
+        assert!(!out.is_empty(), "node {i} has no way out");
+        let total: f64 = out.iter().map(|e| e.probability).sum();
+        assert!(
+            (total - 1.0).abs() <= 1e-9,
+            "node {i}: probabilities sum to {total}"
+        );
+        for e in out {
+            assert_eq!(e.from as usize, i);
+            assert!((e.to as usize) < n, "edge to a removed node");
+            assert!(e.probability > 0.0 && e.probability <= 1.0);
+            let (from, to) = (g.nodes[e.from as usize], g.nodes[e.to as usize]);
+            match e.kind {
+                EdgeKind::Continuation => {
+                    assert_eq!(from.clip, to.clip);
+                    assert_eq!(to.start, from.end + 1, "continuations follow clip order");
+                    assert_eq!((e.source.frame, e.target.frame), (from.end, to.start));
+                    assert_eq!(e.cost, 0.0);
+                }
+                EdgeKind::Transition => {
+                    assert_eq!((e.source.clip, e.target.clip), (from.clip, to.clip));
+                    match g.params.mode {
+                        GraphMode::Transitions => {
+                            assert_eq!(from.end + 1, e.source.frame);
+                            assert_eq!(to.start, e.target.frame + 1);
+                        }
+                        GraphMode::Segments => {
+                            assert_eq!(from.end as usize + 1 - k, e.source.frame as usize);
+                            assert_eq!(to.start as usize + k - 1, e.target.frame as usize);
+                        }
+                    }
+                    assert!(e.cost <= g.report.threshold, "{} > threshold", e.cost);
+                    let a = field.global(e.source);
+                    let b = field.global(e.target) + 1 - k;
+                    let (d, _) = field.distance(a, b);
+                    assert!((d - e.cost).abs() <= 1e-9 * (1.0 + d), "{d} vs {}", e.cost);
+                    if g.params.mode == GraphMode::Transitions && e.shift == 0 {
+                        for (da, db_) in [
+                            (-1, -1),
+                            (-1, 0),
+                            (-1, 1),
+                            (0, -1),
+                            (0, 1),
+                            (1, -1),
+                            (1, 0),
+                            (1, 1),
+                        ] {
+                            let (na, nb) = ((a as i64 + da) as usize, (b as i64 + db_) as usize);
+                            assert!(field.comparable(na, nb));
+                            assert!(
+                                field.distance(na, nb).0 >= d - 1e-12,
+                                "transition at ({a}, {b}) is not a local minimum"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Strongly connected: every node reaches every other, forwards and backwards.
+    for reverse in [false, true] {
+        let mut seen = vec![false; n];
+        let mut stack = vec![0usize];
+        seen[0] = true;
+        while let Some(i) = stack.pop() {
+            for e in g.edges.iter() {
+                let (u, v) = if reverse {
+                    (e.to, e.from)
+                } else {
+                    (e.from, e.to)
+                };
+                if u as usize == i && !seen[v as usize] {
+                    seen[v as usize] = true;
+                    stack.push(v as usize);
+                }
+            }
+        }
+        assert!(
+            seen.iter().all(|&s| s),
+            "not strongly connected (reverse: {reverse})"
+        );
+    }
+    assert_eq!(g.report.nodes_in_scc, n);
+    assert_eq!(g.report.nodes_before_scc, n + g.report.nodes_removed);
+}
+
+#[test]
+fn transition_graph_of_the_sample_keeps_its_invariants() {
+    let db = sample();
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    check_invariants(&db, &g);
+    assert!(
+        g.transition_count() >= 50,
+        "{} transitions",
+        g.transition_count()
+    );
+    assert!(
+        g.report.frames_kept * 2 >= db.frame_count(),
+        "{:?}",
+        g.report
+    );
+    assert!(
+        g.edges.iter().any(|e| e.shift != 0),
+        "no transition was snapped"
+    );
+    assert!(
+        g.edges
+            .iter()
+            .filter(|e| e.kind == EdgeKind::Transition)
+            .any(|e| e.shift == 0)
+    );
+}
+
+#[test]
+fn segment_graph_of_the_sample_keeps_its_invariants() {
+    let db = sample();
+    let params = GraphParams {
+        mode: GraphMode::Segments,
+        window: 20,
+        segment: 60,
+        threshold: Threshold::Quantile(0.1),
+        ..GraphParams::default()
+    };
+    let g = build_graph(&db, &params).unwrap();
+    check_invariants(&db, &g);
+    for node in &g.nodes {
+        assert!(
+            node.len() >= 60 && node.len() < 120,
+            "segment of {} frames",
+            node.len()
+        );
+    }
+    assert!(
+        g.report.nodes_in_scc * 10 >= g.report.nodes_before_scc * 6,
+        "{:?}",
+        g.report
+    );
+}
+
+#[test]
+fn joint_angle_metric_builds_both_graph_shapes() {
+    let db = sample();
+    let seg = GraphParams {
+        mode: GraphMode::Segments,
+        metric: Metric::JointAngle,
+        window: 20,
+        threshold: Threshold::Quantile(0.1),
+        ..GraphParams::default()
+    };
+    check_invariants(&db, &build_graph(&db, &seg).unwrap());
+    // The transition shape evaluates joint angles cell by cell: use a smaller database.
+    let small = Database::new(
+        db.skeleton.clone(),
+        db.clips.iter().take(3).map(|c| head(c, 700)).collect(),
+    )
+    .unwrap();
+    let trans = GraphParams {
+        metric: Metric::JointAngle,
+        window: 20,
+        threshold: Threshold::Quantile(0.05),
+        ..GraphParams::default()
+    };
+    check_invariants(&small, &build_graph(&small, &trans).unwrap());
+}
+
+fn head(c: &Clip, frames: usize) -> Clip {
+    let w = c.channels_per_frame();
+    let frames = frames.min(c.frame_count());
+    Clip::from_channels(
+        c.name.clone(),
+        w,
+        c.data()[..frames * w].to_vec(),
+        c.fps,
+        c.angle_unit,
+    )
+    .unwrap()
+}
+
+/// The first clip and a copy turned by `angle` about Y and moved by `(dx, dz)`. The sample's
+/// root has no roll channel (rz = 0), so turning it is adding to ry.
+fn turned_copy(db: &Database, angle_deg: f64, dx: f64, dz: f64) -> Database {
+    let c = head(&db.clips[0], 400);
+    let w = c.channels_per_frame();
+    let mut data = c.data().to_vec();
+    let (s, co) = angle_deg.to_radians().sin_cos();
+    let unit = 0.45 / 0.0254;
+    for f in 0..c.frame_count() {
+        let ch = &mut data[f * w..(f + 1) * w];
+        assert_eq!(ch[5], 0.0);
+        let (x, z) = (ch[0], ch[2]);
+        ch[0] = co * x + s * z + dx * unit;
+        ch[2] = -s * x + co * z + dz * unit;
+        ch[4] += angle_deg;
+    }
+    let copy = Clip::from_channels("turned", w, data, c.fps, c.angle_unit).unwrap();
+    Database::new(db.skeleton.clone(), vec![c, copy]).unwrap()
+}
+
+#[test]
+fn a_clip_and_its_turned_moved_copy_are_at_distance_zero() {
+    let db = turned_copy(&sample(), 73.0, 2.5, -4.0);
+    let n = db.clips[0].frame_count();
+    for metric in [Metric::PointCloud, Metric::JointAngle] {
+        let params = GraphParams {
+            metric,
+            window: 20,
+            ..GraphParams::default()
+        };
+        let field = DistanceField::new(&db, &params);
+        for a in [0, 57, 200, n - 21] {
+            let (d, al) = field.distance(a, n + a);
+            assert!(d < 1e-8, "{metric:?}: distance {d} at frame {a}");
+            // The alignment carries the copy back: 73° the other way.
+            assert!(
+                (al.angle.to_degrees() + 73.0).abs() < 0.05,
+                "{metric:?}: {}",
+                al.angle.to_degrees()
+            );
+        }
+        let (d, _) = field.distance(0, n + 100);
+        assert!(d > 1e-4, "{metric:?}: different frames look the same ({d})");
+    }
+}
+
+#[test]
+fn the_point_cloud_alignment_reproduces_the_minimum() {
+    let db = sample();
+    let params = GraphParams {
+        window: 10,
+        ..GraphParams::default()
+    };
+    let field = DistanceField::new(&db, &params);
+    let s = &db.skeleton;
+    let positions = db.joint_positions();
+    let jc = s.joint_count();
+    let weights = bevy_motion_graph::graph::default_joint_weights(s);
+    let total: f64 = weights.iter().sum();
+    let (a, b) = (100, 3000);
+    let (d, al) = field.distance(a, b);
+    let cost = |al: &bevy_motion_graph::graph::Alignment| {
+        let mut sum = 0.0;
+        for f in 0..10 {
+            for j in 0..jc {
+                let p = positions[(a + f) * jc + j];
+                let q = al.apply(positions[(b + f) * jc + j]);
+                sum += weights[j] / total / 10.0 * (p - q).length_squared() as f64;
+            }
+        }
+        sum
+    };
+    let direct = cost(&al);
+    assert!((direct - d).abs() <= 1e-5 * d.max(1e-3), "{direct} vs {d}");
+    // Any other alignment is worse.
+    for (da, dx, dz) in [
+        (0.05, 0.0, 0.0),
+        (-0.05, 0.0, 0.0),
+        (0.0, 0.05, 0.0),
+        (0.0, 0.0, -0.05),
+    ] {
+        let mut other = al;
+        other.angle += da;
+        other.translation[0] += dx;
+        other.translation[1] += dz;
+        assert!(cost(&other) > direct);
+    }
+    let _ = Vec3::ZERO;
+}
+
+#[test]
+fn no_transition_under_the_threshold_is_a_clear_error() {
+    let db = sample();
+    let params = GraphParams {
+        threshold: Threshold::Absolute(1e-12),
+        ..GraphParams::default()
+    };
+    let err = build_graph(&db, &params).unwrap_err();
+    assert!(matches!(err, GraphError::NoTransitions { .. }), "{err}");
+    assert!(err.to_string().contains("raise the threshold"), "{err}");
+    let seg = GraphParams {
+        mode: GraphMode::Segments,
+        window: 20,
+        ..params
+    };
+    assert!(matches!(
+        build_graph(&db, &seg),
+        Err(GraphError::NoTransitions { .. })
+    ));
+    let bad = GraphParams {
+        mode: GraphMode::Segments,
+        window: 40,
+        segment: 60,
+        ..GraphParams::default()
+    };
+    assert!(matches!(
+        build_graph(&db, &bad),
+        Err(GraphError::InvalidParams(_))
+    ));
+}
+
+#[test]
+fn the_cache_round_trips_and_detects_stale_graphs() {
+    let db = sample();
+    let params = GraphParams::default();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sample.mgraph");
+    let (g, built) = MotionGraph::load_or_build(&path, &db, &params).unwrap();
+    assert!(built);
+    let (again, built) = MotionGraph::load_or_build(&path, &db, &params).unwrap();
+    assert!(!built, "a current cache is loaded, not rebuilt");
+    assert!(g == again, "the loaded graph differs from the saved one");
+    // Other parameters, or other data: stale.
+    let other = GraphParams {
+        threshold: Threshold::Quantile(0.03),
+        ..params.clone()
+    };
+    assert!(!g.is_current(&db, &other));
+    let mut changed = db.clone();
+    changed.clips.pop();
+    assert!(!g.is_current(&changed, &params));
+    let (rebuilt, built) = MotionGraph::load_or_build(&path, &changed, &params).unwrap();
+    assert!(built);
+    assert_eq!(rebuilt.clips.len(), db.clips.len() - 1);
+    // Another version, and garbage, are errors.
+    let text = String::from_utf8(g.to_bytes()).unwrap();
+    let future = text.replacen("\"version\":1", "\"version\":99", 1);
+    assert!(matches!(
+        MotionGraph::from_bytes(future.as_bytes()),
+        Err(CacheError::Version { found: 99, .. })
+    ));
+    assert!(matches!(
+        MotionGraph::from_bytes(b"{\"nope\":1}"),
+        Err(CacheError::Format(_))
+    ));
+    assert!(matches!(
+        MotionGraph::from_bytes(&g.to_bytes()[..100]),
+        Err(CacheError::Format(_))
+    ));
+}
+
+#[test]
+fn cmu_subject_16_graph_keeps_its_invariants() {
+    let Some(dir) = common::mocap_dir("graph cmu") else {
+        return;
+    };
+    let subject = dir.join("16");
+    if !subject.is_dir() {
+        eprintln!("graph cmu: skipped: no subject 16");
+        return;
+    }
+    let db = Database::load_dir(&subject, None, 120.0).unwrap();
+    assert_eq!(db.frame_count(), 17_691);
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    check_invariants(&db, &g);
+    eprintln!(
+        "graph cmu 16: {} nodes, {} transitions, {} of {} frames kept",
+        g.nodes.len(),
+        g.transition_count(),
+        g.report.frames_kept,
+        db.frame_count()
+    );
+    assert!(g.transition_count() >= 100);
+    let seg = GraphParams {
+        mode: GraphMode::Segments,
+        window: 20,
+        ..GraphParams::default()
+    };
+    check_invariants(&db, &build_graph(&db, &seg).unwrap());
+}
