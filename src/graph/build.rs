@@ -59,21 +59,24 @@ pub fn build_graph_with_progress(
         GraphMode::Transitions => {
             let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
             let mut inner = |p: f32| progress(0.05 + 0.9 * p);
-            let found = stream(&features, params.metric, &layout, &mut inner, None);
+            let cap = screen_cap(&features, params.metric, &layout, params.threshold);
+            let found = stream(&features, params.metric, &layout, cap, &mut inner, None);
             report.pairs_compared = found.cells;
             report.local_minima = found.minima.len();
             let threshold = threshold_value(params.threshold, found.samples)?;
             report.threshold = threshold;
             // Best first by the f32 value; a minimum is refined in f64 only when one of its
             // two transitions could still be placed (most are near-duplicates of better ones).
-            let slack = threshold * 1e-3 + 1e-9;
+            let slack = threshold * 0.01;
             let mut minima: Vec<_> = found
                 .minima
                 .iter()
                 .filter(|m| m.d as f64 <= threshold + slack)
                 .copied()
                 .collect();
-            minima.sort_by(|x, y| x.d.total_cmp(&y.d));
+            // Strict f32 minima first, best first; then the cells that only rounding keeps from
+            // being minima, which matter only where the strict ones left room.
+            minima.sort_by(|x, y| y.strict.cmp(&x.strict).then(x.d.total_cmp(&y.d)));
             let best = found
                 .minima
                 .iter()
@@ -92,7 +95,7 @@ pub fn build_graph_with_progress(
                 {
                     continue;
                 }
-                let Some((a, b, d, al)) = refiner.refine(m, threshold) else {
+                let Some((a, b, d, al)) = refiner.refine(m, threshold, true) else {
                     continue;
                 };
                 for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
@@ -266,6 +269,32 @@ fn threshold_value(t: Threshold, mut samples: Vec<f32>) -> Result<f64, GraphErro
     }
 }
 
+/// Below what f32 value streamed cells are screened with the rounding tolerance: about twice
+/// the threshold, estimated for quantile thresholds from exact distances on a coarse grid.
+fn screen_cap(f: &Features, metric: Metric, layout: &Layout, t: Threshold) -> f32 {
+    let q = match t {
+        Threshold::Absolute(v) => return (2.0 * v + 1e-5) as f32,
+        Threshold::Quantile(q) => q,
+    };
+    let n = layout.n;
+    let step = (n / 90).max(1);
+    let mut values = Vec::new();
+    for a in (0..n).step_by(step) {
+        for b in ((a + step / 2)..n).step_by(step) {
+            if layout.comparable(a, b) {
+                values.push(f.exact(metric, a, b).0);
+            }
+        }
+    }
+    if values.is_empty() {
+        return f32::INFINITY;
+    }
+    values.sort_by(f64::total_cmp);
+    // A generous upper estimate: the quantile a few grid samples higher, doubled.
+    let i = (((values.len() - 1) as f64 * q).ceil() as usize + 3).min(values.len() - 1);
+    (2.0 * values[i] + 1e-5) as f32
+}
+
 /// The two transitions of a window pair `(a, b)`: `a → b+k−1` and `b → a+k−1`.
 fn pair(a: usize, b: usize, k: usize, cost: f64, alignment: Alignment) -> [Candidate; 2] {
     [
@@ -316,16 +345,95 @@ impl<'a> Refiner<'a> {
             .or_insert_with(|| f.exact(metric, a, b))
     }
 
+    /// Slides from `(a, b)` along its diagonal while a neighbour there is lower, updating the
+    /// window sums two frames at a time. `None` when the valley leaves the compared region.
+    fn slide(
+        &mut self,
+        mut a: usize,
+        mut b: usize,
+        mut d: f64,
+        mut al: Alignment,
+    ) -> Option<(usize, usize, f64, Alignment)> {
+        let (f, k) = (self.f, self.f.window);
+        let mut sums = f.point_cloud_sums(a, b, 0..k);
+        let add = |s: &mut [f64; 9], t: &[f64; 9], sign: f64| {
+            for (x, y) in s.iter_mut().zip(t) {
+                *x += sign * y;
+            }
+        };
+        let mut dir = 0isize;
+        for _ in 0..4 * k {
+            let mut moved = false;
+            for step in [1isize, -1] {
+                if dir != 0 && step != dir {
+                    continue;
+                }
+                let (na, nb) = (a as isize + step, b as isize + step);
+                if na < 0 {
+                    return None;
+                }
+                let (na, nb) = (na as usize, nb as usize);
+                if !self.layout.comparable(na, nb) {
+                    return None;
+                }
+                let mut next = sums;
+                if step == 1 {
+                    add(&mut next, &f.point_cloud_sums(a, b, 0..1), -1.0);
+                    add(&mut next, &f.point_cloud_sums(a, b, k..k + 1), 1.0);
+                } else {
+                    add(&mut next, &f.point_cloud_sums(a, b, k - 1..k), -1.0);
+                    add(&mut next, &f.point_cloud_sums(na, nb, 0..1), 1.0);
+                }
+                let (nd, nal) = f.point_cloud_finish(&next, na, nb);
+                if nd < d {
+                    (a, b, d, al, sums) = (na, nb, nd, nal, next);
+                    dir = step;
+                    moved = true;
+                    break;
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        Some((a, b, d, al))
+    }
+
     /// The true local minimum near `m`, if it is at most `threshold` and not found before.
+    ///
+    /// With `skip_visited`, a cell that an earlier descent already evaluated is skipped (its
+    /// basin has been searched): the builder's shortcut, not used when every minimum is wanted.
     fn refine(
         &mut self,
         m: &super::stream::Candidate,
         threshold: f64,
+        skip_visited: bool,
     ) -> Option<(usize, usize, f64, Alignment)> {
         let (mut a, mut b) = (m.a as usize, m.b as usize);
+        if skip_visited {
+            // Tolerant candidates cluster around each true minimum: skip cells an earlier
+            // descent evaluated, or that lie within three cells of a minimum already found.
+            let near_seen = (-3isize..=3).any(|da| {
+                (-3isize..=3).any(|db| {
+                    let (na, nb) = (a as isize + da, b as isize + db);
+                    na >= 0 && nb >= 0 && self.seen.contains(&(na as usize, nb as usize))
+                })
+            });
+            if near_seen || self.memo.contains_key(&(a, b)) {
+                return None;
+            }
+        }
         let (mut d, mut al) = self.exact(a, b);
         if m.margin < 1.0 {
-            for _ in 0..64 {
+            for step in 0..=MAX_DESCENT {
+                if step == MAX_DESCENT {
+                    // Still sliding: not near a minimum (its own candidate will find it).
+                    return None;
+                }
+                if self.metric == Metric::PointCloud {
+                    // Valleys run along diagonals: slide along ours first, two frames a step.
+                    (a, b, d, al) = self.slide(a, b, d, al)?;
+                }
                 let mut best = (d, a, b, al);
                 for (da, db) in NEIGHBOURS {
                     let (na, nb) = (a as isize + da, b as isize + db);
@@ -337,6 +445,9 @@ impl<'a> Refiner<'a> {
                     if !self.layout.comparable(na, nb) {
                         // The valley runs into the edge of the compared region.
                         return None;
+                    }
+                    if self.metric == Metric::PointCloud && da == db {
+                        continue; // the slide checked both diagonal neighbours
                     }
                     let (nd, nal) = self.exact(na, nb);
                     if nd < best.0 {
@@ -363,13 +474,17 @@ fn refine_all(
     threshold: f64,
 ) -> Vec<(usize, usize, f64, Alignment)> {
     let mut r = Refiner::new(f, metric, layout);
-    let slack = threshold * 1e-3 + 1e-9;
+    let slack = threshold * 0.05 + 1e-5;
     minima
         .iter()
         .filter(|m| m.d as f64 <= threshold + slack)
-        .filter_map(|m| r.refine(m, threshold))
+        .filter_map(|m| r.refine(m, threshold, false))
         .collect()
 }
+
+/// Most downhill steps from a streamed candidate to the true (f64) minimum: f32 rounding moves
+/// a minimum by a cell or two, not more.
+const MAX_DESCENT: usize = 2;
 
 const NEIGHBOURS: [(isize, isize); 8] = [
     (-1, -1),
@@ -392,18 +507,20 @@ const NEIGHBOURS: [(isize, isize); 8] = [
 struct Cuts<'a> {
     starts: &'a [usize],
     spacing: usize,
-    sets: Vec<BTreeSet<usize>>,
+    /// Whether a node starts at each global frame (clip starts and ends included).
+    cut: Vec<bool>,
 }
 
 impl<'a> Cuts<'a> {
     fn new(starts: &'a [usize], spacing: usize) -> Self {
-        let sets = (0..starts.len() - 1)
-            .map(|c| BTreeSet::from([starts[c], starts[c + 1]]))
-            .collect();
+        let mut cut = vec![false; starts[starts.len() - 1] + 1];
+        for &s in starts {
+            cut[s] = true;
+        }
         Self {
             starts,
             spacing: spacing.max(1),
-            sets,
+            cut,
         }
     }
 
@@ -411,13 +528,17 @@ impl<'a> Cuts<'a> {
         self.starts.partition_point(|&s| s <= f) - 1
     }
 
-    fn free(&self, clip: usize, c: usize) -> bool {
-        let set = &self.sets[clip];
-        set.contains(&c)
-            || set
-                .range(c.saturating_sub(self.spacing - 1)..c + self.spacing)
-                .next()
-                .is_none()
+    /// The cuts within `spacing` of `c` (excluding `c`), as offsets.
+    fn near(&self, c: usize) -> impl Iterator<Item = isize> + '_ {
+        let lo = c.saturating_sub(self.spacing - 1);
+        let hi = (c + self.spacing).min(self.cut.len());
+        (lo..hi)
+            .filter(move |&e| e != c && self.cut[e])
+            .map(move |e| e as isize - c as isize)
+    }
+
+    fn free(&self, c: usize) -> bool {
+        self.cut[c] || self.near(c).next().is_none()
     }
 
     fn fits(&self, t: &Candidate) -> bool {
@@ -426,37 +547,37 @@ impl<'a> Cuts<'a> {
         // The walk must have a piece to leave from and one to enter.
         sc > self.starts[cs]
             && tc < self.starts[ct + 1]
-            && self.free(cs, sc)
-            && self.free(ct, tc)
+            && self.free(sc)
+            && self.free(tc)
             && (cs != ct || sc == tc || sc.abs_diff(tc) >= self.spacing)
     }
 
-    /// Shifts (in frames) that would put one of `t`'s cuts exactly on an existing cut within
-    /// the spacing.
+    /// Shifts (in frames) that would put one of `t`'s cuts exactly on the nearest existing cut
+    /// within the spacing (at most one per cut).
     fn snaps(&self, t: &Candidate) -> Vec<isize> {
-        let (cs, ct) = (self.clip_of(t.source), self.clip_of(t.target));
-        let near = |clip: usize, c: usize| -> Vec<isize> {
-            self.sets[clip]
-                .range(c.saturating_sub(self.spacing - 1)..c + self.spacing)
-                .map(|&e| e as isize - c as isize)
-                .collect()
-        };
-        let mut out = near(cs, t.source);
-        out.extend(near(ct, t.target + 1));
+        let nearest = |c: usize| self.near(c).min_by_key(|d| d.abs());
+        let mut out: Vec<isize> = nearest(t.source)
+            .into_iter()
+            .chain(nearest(t.target + 1))
+            .collect();
         out.sort_by_key(|d| d.abs());
         out.dedup();
-        out.retain(|&d| d != 0);
         out
     }
 
     fn insert(&mut self, t: &Candidate) {
-        let (cs, ct) = (self.clip_of(t.source), self.clip_of(t.target));
-        self.sets[cs].insert(t.source);
-        self.sets[ct].insert(t.target + 1);
+        self.cut[t.source] = true;
+        self.cut[t.target + 1] = true;
     }
 
     fn into_sets(self) -> Vec<BTreeSet<usize>> {
-        self.sets
+        (0..self.starts.len() - 1)
+            .map(|c| {
+                (self.starts[c]..=self.starts[c + 1])
+                    .filter(|&f| self.cut[f])
+                    .collect()
+            })
+            .collect()
     }
 }
 
@@ -465,13 +586,16 @@ fn segment_pairs(cuts: &[BTreeSet<usize>]) -> u64 {
     m * m.saturating_sub(1)
 }
 
+/// Segment cuts, kept transitions, the threshold, and how many were beyond the per-node cap.
+type SegmentCandidates = (Vec<BTreeSet<usize>>, Vec<Candidate>, f64, usize);
+
 /// Segment mode: segment cuts, and the cheapest transitions under the threshold per segment.
 fn segment_candidates(
     f: &Features,
     params: &GraphParams,
     starts: &[usize],
     progress: &mut dyn FnMut(f32),
-) -> Result<(Vec<BTreeSet<usize>>, Vec<Candidate>, f64, usize), GraphError> {
+) -> Result<SegmentCandidates, GraphError> {
     let (len, w) = (params.segment, params.window);
     let clips = starts.len() - 1;
     let mut cuts = Vec::with_capacity(clips);
@@ -714,6 +838,148 @@ fn assign_probabilities(edges: &mut [Edge], edge_start: &[u32], params: &GraphPa
             for e in out.iter_mut() {
                 e.probability /= total;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clip::Clip;
+
+    /// ~1,500 frames of the sample: the first 500 frames of three clips.
+    fn small_db() -> Database {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = Database::load_dir(&dir, None, 120.0).unwrap();
+        let clips = db
+            .clips
+            .iter()
+            .take(3)
+            .map(|c| {
+                let w = c.channels_per_frame();
+                Clip::from_channels(
+                    c.name.clone(),
+                    w,
+                    c.data()[..500 * w].to_vec(),
+                    c.fps,
+                    c.angle_unit,
+                )
+                .unwrap()
+            })
+            .collect();
+        Database::new(db.skeleton, clips).unwrap()
+    }
+
+    /// The fast path (f32 GEMM stream, then f64 refinement) against a naive search: every
+    /// compared cell evaluated exactly, local minima by the same 8-neighbour rule.
+    #[test]
+    fn fast_path_equals_a_naive_search() {
+        let db = small_db();
+        let k = 16;
+        let weights = default_joint_weights(&db.skeleton);
+        let features = Features::new(
+            &db,
+            Metric::PointCloud,
+            &weights,
+            k,
+            &db.joint_positions(),
+            &db.poses(),
+        );
+        let starts = db.clip_starts();
+        let layout = Layout::new(&starts, k, k);
+        let n = layout.n;
+        // Naive: the whole upper triangle in f64.
+        let mut full = vec![f64::INFINITY; n * n];
+        for a in 0..n {
+            for b in a..n {
+                if layout.comparable(a, b) {
+                    full[a * n + b] = features.point_cloud(a, b).0;
+                }
+            }
+        }
+        let at = |a: isize, b: isize| -> f64 {
+            if a < 0 || b < 0 || a as usize >= n || b as usize >= n {
+                return f64::INFINITY;
+            }
+            let (a, b) = (a.min(b) as usize, a.max(b) as usize);
+            full[a * n + b]
+        };
+        let mut naive_minima = Vec::new();
+        for a in 0..n as isize {
+            for b in a..n as isize {
+                let d = at(a, b);
+                if d.is_finite()
+                    && NEIGHBOURS.iter().all(|(da, db)| {
+                        let v = at(a + da, b + db);
+                        v.is_finite() && d <= v
+                    })
+                {
+                    naive_minima.push((a as usize, b as usize, d));
+                }
+            }
+        }
+        let mut values: Vec<f64> = naive_minima.iter().map(|m| m.2).collect();
+        values.sort_by(f64::total_cmp);
+        let threshold = values[values.len() / 3];
+        let mut naive: Vec<(usize, usize)> = naive_minima
+            .iter()
+            .filter(|m| m.2 <= threshold)
+            .map(|m| (m.0, m.1))
+            .collect();
+        naive.sort();
+
+        // Fast: the streamed f32 values, close to the exact ones everywhere.
+        let mut mean = 0.0;
+        let mut count = 0.0;
+        for v in full.iter().filter(|v| v.is_finite()) {
+            mean += v;
+            count += 1.0;
+        }
+        mean /= count;
+        let mut worst = 0.0f64;
+        let mut sink = |a: usize, row: &[f32]| {
+            for b in a..n {
+                let exact = full[a * n + b];
+                if exact.is_finite() {
+                    assert!(row[b].is_finite(), "cell ({a}, {b}) not streamed");
+                    worst = worst.max((row[b] as f64 - exact).abs() / exact.max(mean));
+                } else {
+                    assert!(
+                        !row[b].is_finite(),
+                        "cell ({a}, {b}) streamed but not comparable"
+                    );
+                }
+            }
+        };
+        let found = stream(
+            &features,
+            Metric::PointCloud,
+            &layout,
+            f32::INFINITY,
+            &mut |_| {},
+            Some(&mut sink),
+        );
+        // The f32 screen is within 1e-3 of each value (relative to it, or to the mean distance
+        // for values below the mean); the transitions themselves are exact.
+        assert!(
+            worst <= 1e-3,
+            "f32 stream off by {worst:e} relative (mean distance {mean:e})"
+        );
+        eprintln!("f32 screen: worst relative error {worst:e}");
+        let refined = refine_all(
+            &features,
+            Metric::PointCloud,
+            &layout,
+            &found.minima,
+            threshold,
+        );
+        let mut fast: Vec<(usize, usize)> = refined.iter().map(|r| (r.0, r.1)).collect();
+        fast.sort();
+        assert!(naive.len() > 20, "only {} naive transitions", naive.len());
+        assert_eq!(fast, naive, "the fast path found other transitions");
+        for r in &refined {
+            let exact = full[r.0 * n + r.1];
+            assert!((r.2 - exact).abs() <= 1e-4 * exact.abs().max(1e-12));
         }
     }
 }

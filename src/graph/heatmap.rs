@@ -61,6 +61,7 @@ pub fn write_heatmap(
         &features,
         params.metric,
         &layout,
+        0.0,
         &mut |_| {},
         Some(&mut sink),
     );

@@ -198,6 +198,9 @@ impl Features {
         match metric {
             Metric::PointCloud => {
                 out.positions.reserve(n * used.len());
+                let mean_height =
+                    (0..n).map(|f| positions_all[f * jc].y as f64).sum::<f64>() / n.max(1) as f64;
+                let mean_height = mean_height as f32;
                 let starts = db.clip_starts();
                 for c in 0..db.clips.len() {
                     let (a, b) = (starts[c], starts[c + 1]);
@@ -207,7 +210,9 @@ impl Features {
                         mean[1] += out.root_ground[f][1];
                     }
                     let m = [mean[0] / (b - a) as f64, mean[1] / (b - a) as f64];
-                    let mv = Vec3::new(m[0] as f32, 0.0, m[1] as f32);
+                    // Heights shift by the database's mean root height: the same for every
+                    // window, so distances do not change, and the y cross terms stay small.
+                    let mv = Vec3::new(m[0] as f32, mean_height, m[1] as f32);
                     for f in a..b {
                         out.shift[f] = [mv.x as f64, mv.z as f64];
                         for &j in &used {
@@ -267,12 +272,52 @@ impl Features {
 
     #[inline(always)]
     fn point_cloud_impl(&self, a: usize, b: usize) -> (f64, Alignment) {
+        self.point_cloud_finish(&self.point_cloud_sums_impl(a, b, 0..self.window), a, b)
+    }
+
+    /// The nine weighted sums of the point-cloud distance over frame pairs `(a+f, b+f)`,
+    /// `f ∈ frames` (f64): Σx, Σz of each window, Σ|p|² of each, Σ y y′, Σ(x x′ + z z′) and
+    /// Σ(x z′ − z x′). A window's sums are the sum of its frames' sums, so moving one cell
+    /// along the diagonal costs two frames.
+    pub(crate) fn point_cloud_sums(
+        &self,
+        a: usize,
+        b: usize,
+        frames: std::ops::Range<usize>,
+    ) -> [f64; 9] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { self.point_cloud_sums_avx2(a, b, frames) };
+        }
+        self.point_cloud_sums_impl(a, b, frames)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn point_cloud_sums_avx2(
+        &self,
+        a: usize,
+        b: usize,
+        frames: std::ops::Range<usize>,
+    ) -> [f64; 9] {
+        self.point_cloud_sums_impl(a, b, frames)
+    }
+
+    #[inline(always)]
+    fn point_cloud_sums_impl(
+        &self,
+        a: usize,
+        b: usize,
+        frames: std::ops::Range<usize>,
+    ) -> [f64; 9] {
         // Four lanes of nine sums, so the loop vectorises; folded at the end.
         let j = self.padded;
         let [px, py, pz] = &self.exact_xyz;
         let mut acc = [[0.0f64; 4]; 9];
         let lanes = |v: &[f64], at: usize| -> [f64; 4] { [v[at], v[at + 1], v[at + 2], v[at + 3]] };
-        for f in 0..self.window {
+        for f in frames {
             let (ra, rb) = ((a + f) * j, (b + f) * j);
             for c in (0..j).step_by(4) {
                 let w = lanes(&self.padded_weights, c);
@@ -291,7 +336,17 @@ impl Features {
                 }
             }
         }
-        let [xa, za, xb, zb, saa, sbb, yy, xx, xz] = acc.map(|l| l.iter().sum::<f64>());
+        acc.map(|l| l.iter().sum::<f64>())
+    }
+
+    /// The distance and alignment from a window pair's sums.
+    pub(crate) fn point_cloud_finish(
+        &self,
+        sums: &[f64; 9],
+        a: usize,
+        b: usize,
+    ) -> (f64, Alignment) {
+        let [xa, za, xb, zb, saa, sbb, yy, xx, xz] = *sums;
         let big_a = xx - (xa * xb + za * zb);
         let big_b = xz - (xa * zb - za * xb);
         let d = saa - (xa * xa + za * za) + sbb

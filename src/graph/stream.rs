@@ -14,6 +14,9 @@
 
 use super::metric::{Features, Metric};
 
+/// Sees every streamed row `a` of the distance matrix (`+inf` where not compared).
+pub(crate) type RowSink<'a> = &'a mut dyn FnMut(usize, &[f32]);
+
 /// Rows per GEMM block.
 const BLOCK: usize = 64;
 /// Every `SAMPLE`-th row and column contributes to the distance sample.
@@ -84,6 +87,8 @@ pub(crate) struct Candidate {
     /// How far the nearest neighbour lies above it, in units of the cell's rounding bound:
     /// below 1 the f32 ordering cannot be trusted and the minimum is checked in f64.
     pub margin: f32,
+    /// A strict f32 minimum (else within the rounding bound of a lower neighbour).
+    pub strict: bool,
 }
 
 /// What the stream found.
@@ -141,22 +146,25 @@ fn point_cloud_stats(f: &Features) -> PointCloudStats {
     st
 }
 
-/// Streams the windowed distance matrix of `features` and returns its local minima.
+/// Streams the windowed distance matrix of `features` and returns its local minima: strict
+/// ones everywhere, and, below `screen_cap`, cells within the f32 rounding bound of their
+/// neighbours (so no true minimum under the threshold is lost to f32 noise).
 ///
 /// `row_sink`, when given, sees every computed row `a` (`b ≥ a`; `+inf` where not compared).
 pub(crate) fn stream(
     features: &Features,
     metric: Metric,
     layout: &Layout,
+    screen_cap: f32,
     progress: &mut dyn FnMut(f32),
-    row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+    row_sink: Option<RowSink<'_>>,
 ) -> StreamResult {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports the features the function is compiled for.
-        return unsafe { stream_avx2(features, metric, layout, progress, row_sink) };
+        return unsafe { stream_avx2(features, metric, layout, screen_cap, progress, row_sink) };
     }
-    stream_impl(features, metric, layout, progress, row_sink)
+    stream_impl(features, metric, layout, screen_cap, progress, row_sink)
 }
 
 /// [`stream_impl`] compiled for AVX2 (8-wide f32 loops), chosen at run time.
@@ -166,10 +174,11 @@ fn stream_avx2(
     features: &Features,
     metric: Metric,
     layout: &Layout,
+    screen_cap: f32,
     progress: &mut dyn FnMut(f32),
-    row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+    row_sink: Option<RowSink<'_>>,
 ) -> StreamResult {
-    stream_impl(features, metric, layout, progress, row_sink)
+    stream_impl(features, metric, layout, screen_cap, progress, row_sink)
 }
 
 #[inline(always)]
@@ -177,8 +186,9 @@ fn stream_impl(
     features: &Features,
     metric: Metric,
     layout: &Layout,
+    screen_cap: f32,
     progress: &mut dyn FnMut(f32),
-    mut row_sink: Option<&mut dyn FnMut(usize, &[f32])>,
+    mut row_sink: Option<RowSink<'_>>,
 ) -> StreamResult {
     let n = layout.n;
     let k = layout.k;
@@ -201,8 +211,15 @@ fn stream_impl(
     let stats = (metric == Metric::PointCloud).then(|| point_cloud_stats(features));
     let operands = (metric == Metric::PointCloud).then(|| GemmOperands::new(features));
     let col_ok: Vec<bool> = (0..n).map(|b| layout.valid(b)).collect();
+    let mut ok_prefix = vec![0usize; n + 1];
+    for (i, &ok) in col_ok.iter().enumerate() {
+        ok_prefix[i + 1] = ok_prefix[i] + usize::from(ok);
+    }
+    let mag_max = stats
+        .as_ref()
+        .map_or(0.0, |s| s.mag.iter().fold(0.0f32, |m, &v| m.max(v)));
     let mut computed_until = 0usize; // G rows [0, computed_until) are in the ring
-    let rounding = 1e-5f32;
+    let rounding = 5e-7f32;
 
     let g = |p: usize, r: usize| -> usize { (p * ring_rows + r % ring_rows) * n };
 
@@ -301,8 +318,9 @@ fn stream_impl(
             if band_end > lo {
                 row_d[lo..band_end].fill(f32::INFINITY);
             }
-            let compared = row_d[lo..=last].iter().filter(|v| v.is_finite()).count();
-            result.cells += compared as u64;
+            let valid_cols = ok_prefix[last + 1] - ok_prefix[lo];
+            let banned = ok_prefix[band_end.max(lo)] - ok_prefix[lo];
+            result.cells += (valid_cols - banned) as u64;
             if a % SAMPLE == 0 {
                 let first = lo.div_ceil(SAMPLE) * SAMPLE;
                 result.samples.extend(
@@ -318,7 +336,18 @@ fn stream_impl(
         }
         if a >= 2 {
             let mag = stats.as_ref().map(|s| &s.mag);
-            find_minima(&d_rows, n, a - 1, layout, mag, rounding, &mut result.minima);
+            let cap = screen_cap;
+            find_minima(
+                &d_rows,
+                n,
+                a - 1,
+                layout,
+                mag,
+                mag_max,
+                rounding,
+                cap,
+                &mut result.minima,
+            );
         }
         std::mem::swap(&mut e_prev, &mut e_cur);
     }
@@ -329,6 +358,9 @@ fn stream_impl(
 /// Rows between full recomputations of the window sums (bounds the f32 drift of the running
 /// sums to this many additions).
 const RESTART: usize = 256;
+
+/// One GEMM of a block: (plane, A column offset, inner size, B matrix, B offset, B row stride).
+type Gemm<'a> = (usize, usize, usize, &'a [f32], usize, isize);
 
 /// The point-cloud positions laid out for three GEMMs: per frame `[x… z… y…]` and
 /// `[z… −x…]` over the used joints.
@@ -381,7 +413,7 @@ impl GemmOperands {
         let s3 = 3 * j as isize;
         let s2 = 2 * j as isize;
         // (plane, a offset, inner, b matrix, b offset, b row stride)
-        let gemms: [(usize, usize, usize, &[f32], usize, isize); 3] = [
+        let gemms: [Gemm<'_>; 3] = [
             (0, 0, 2 * j, &self.xzy, c0 * 3 * j, s3),
             (1, 2 * j, j, &self.xzy, c0 * 3 * j + 2 * j, s3),
             (2, 0, 2 * j, &self.zx, c0 * 2 * j, s2),
@@ -416,15 +448,19 @@ impl GemmOperands {
     }
 }
 
-/// Appends the local minima of row `a` (its 8 neighbours all compared, and not lower).
+/// Appends the local minima of row `a` (its 8 neighbours all compared, and not lower by more
+/// than the rounding bound).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn find_minima(
     d_rows: &[f32],
     n: usize,
     a: usize,
     layout: &Layout,
     mag: Option<&Vec<f32>>,
+    mag_max: f32,
     rounding: f32,
+    cap: f32,
     out: &mut Vec<Candidate>,
 ) {
     if !layout.valid(a) {
@@ -438,7 +474,10 @@ fn find_minima(
         if lo > hi {
             continue;
         }
-        // A branch-free first pass (vectorises): no lower neighbour left, right, up or down.
+        // A branch-free first pass (vectorises): no neighbour left, right, up or down lower by
+        // more than the f32 rounding bound. The tolerance keeps minima that f32 noise shifts or
+        // flattens; the f64 descent afterwards finds the true minimum of each basin.
+        let tol = rounding * mag.map_or(1.0, |m| m[a] + mag_max);
         let m = &mid[lo..=hi];
         let (l, r) = (&mid[lo - 1..hi], &mid[lo + 1..=hi + 1]);
         let (u, dn) = (&up[lo..=hi], &down[lo..=hi]);
@@ -450,7 +489,10 @@ fn find_minima(
                 .zip(u)
                 .zip(dn)
                 .map(|((((&d, &l), &r), &u), &dn)| {
-                    u8::from((d <= l) & (d <= r) & (d <= u) & (d <= dn))
+                    let strict = (d <= l) & (d <= r) & (d <= u) & (d <= dn);
+                    let t = d - tol;
+                    let tolerant = (t <= l) & (t <= r) & (t <= u) & (t <= dn) & (d <= cap);
+                    u8::from(strict | tolerant)
                 }),
         );
         let hits = mask.chunks(8).enumerate().flat_map(|(c, chunk)| {
@@ -475,7 +517,8 @@ fn find_minima(
                 down[b],
                 down[b + 1],
             ];
-            if neighbours.iter().all(|&v| d <= v && v.is_finite()) {
+            let slack = if d <= cap { tol } else { 0.0 };
+            if neighbours.iter().all(|&v| d - slack <= v && v.is_finite()) {
                 let next = neighbours.iter().fold(f32::INFINITY, |m, &v| m.min(v));
                 let scale = mag.map_or(1.0, |m| m[a] + m[b]).max(1e-6) * rounding;
                 out.push(Candidate {
@@ -483,6 +526,7 @@ fn find_minima(
                     b: b as u32,
                     d,
                     margin: (next - d) / scale,
+                    strict: next >= d,
                 });
             }
         }
