@@ -166,3 +166,104 @@ fn generate_sample_writes_a_loadable_database() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn build_reports_the_graph_as_json_and_writes_a_loadable_cache() {
+    let db = common::sample_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sample.mgraph");
+    let (code, stdout, err) = mograph(&[
+        "build",
+        "--db",
+        db.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.is_empty(),
+        "no progress bar when stderr is not a terminal: {err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    for key in [
+        "clips",
+        "frames",
+        "nodes",
+        "edges",
+        "transitions",
+        "nodes_in_scc",
+        "nodes_removed",
+    ] {
+        assert!(v[key].as_u64().is_some(), "{key} missing in {v}");
+    }
+    for key in ["parse", "fk", "distance", "graph", "prune", "total"] {
+        assert!(v["seconds"][key].as_f64().unwrap() >= 0.0, "seconds.{key}");
+    }
+    assert_eq!(v["clips"], 9);
+    assert_eq!(v["frames"], 8280);
+    assert_eq!(v["nodes"], v["nodes_in_scc"]);
+    let g = bevy_motion_graph::graph::MotionGraph::load(&out).unwrap();
+    assert_eq!(g.nodes.len() as u64, v["nodes"].as_u64().unwrap());
+    assert_eq!(
+        g.transition_count() as u64,
+        v["transitions"].as_u64().unwrap()
+    );
+
+    let (code, stdout, err) = mograph(&[
+        "build",
+        "--db",
+        db.to_str().unwrap(),
+        "--mode",
+        "segments",
+        "--window",
+        "20",
+        "--segment",
+        "60",
+        "--metric",
+        "joint-angle",
+        "--threshold-quantile",
+        "0.1",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(v["transitions"].as_u64().unwrap() > 0);
+
+    let (code, _, err) = mograph(&[
+        "build",
+        "--db",
+        db.to_str().unwrap(),
+        "--threshold",
+        "1e-12",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("no transition at or below the threshold"),
+        "{err}"
+    );
+}
+
+#[test]
+fn heatmap_draws_the_distance_matrix() {
+    let db = common::sample_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("m.png");
+    let (code, stdout, err) = mograph(&[
+        "heatmap",
+        "--db",
+        db.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        "256",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("transitions marked"), "{stdout}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    assert!(info.width <= 256 && info.width >= 200, "{}", info.width);
+    assert_eq!(info.width, info.height);
+}

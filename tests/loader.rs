@@ -191,3 +191,41 @@ fn a_whole_folder_of_clips_loads() {
         .sum();
     assert!(total as f64 / 120.0 >= 60.0);
 }
+
+#[test]
+fn a_prebuilt_graph_loads_as_an_asset_and_garbage_fails() {
+    use bevy_motion_graph::database::Database;
+    use bevy_motion_graph::graph::{GraphParams, build_graph};
+    use bevy_motion_graph::plugin::MotionGraphAsset;
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+    let db = Database::load_dir(&sample, None, 120.0).unwrap();
+    let graph = build_graph(&db, &GraphParams::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    graph.save(dir.path().join("walk.mgraph")).unwrap();
+    std::fs::write(
+        dir.path().join("bad.mgraph"),
+        b"{\"magic\": \"something else\"}",
+    )
+    .unwrap();
+    let mut app = app(dir.path());
+    let server = app.world().resource::<AssetServer>().clone();
+    let good: Handle<MotionGraphAsset> = server.load("walk.mgraph");
+    let bad: Handle<MotionGraphAsset> = server.load("bad.mgraph");
+    run_until(&mut app, |app| {
+        settled(app, good.id()) && settled(app, bad.id())
+    });
+    let loaded = app
+        .world()
+        .resource::<Assets<MotionGraphAsset>>()
+        .get(&good)
+        .unwrap();
+    assert!(loaded.0 == graph);
+    let LoadState::Failed(e) = server.load_state(bad.id()) else {
+        panic!("garbage should fail");
+    };
+    assert!(
+        e.to_string()
+            .contains("bad.mgraph: not a bevy_motion_graph .mgraph file"),
+        "{e}"
+    );
+}

@@ -59,7 +59,14 @@ pub fn build_graph_with_progress(
         GraphMode::Transitions => {
             let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
             let mut inner = |p: f32| progress(0.05 + 0.9 * p);
-            let cap = screen_cap(&features, params.metric, &layout, params.threshold);
+            // The builder takes strict f32 minima (each refined to the true minimum of its
+            // basin); the rounding-tolerant screen that also catches the few minima f32 noise
+            // hides (`exhaustive`) costs more refinement than its extra transitions are worth.
+            let cap = if params.exhaustive {
+                screen_cap(&features, params.metric, &layout, params.threshold)
+            } else {
+                f32::NEG_INFINITY
+            };
             let found = stream(&features, params.metric, &layout, cap, &mut inner, None);
             report.pairs_compared = found.cells;
             report.local_minima = found.minima.len();
@@ -484,7 +491,7 @@ fn refine_all(
 
 /// Most downhill steps from a streamed candidate to the true (f64) minimum: f32 rounding moves
 /// a minimum by a cell or two, not more.
-const MAX_DESCENT: usize = 2;
+const MAX_DESCENT: usize = 8;
 
 const NEIGHBOURS: [(isize, isize); 8] = [
     (-1, -1),
@@ -552,16 +559,13 @@ impl<'a> Cuts<'a> {
             && (cs != ct || sc == tc || sc.abs_diff(tc) >= self.spacing)
     }
 
-    /// Shifts (in frames) that would put one of `t`'s cuts exactly on the nearest existing cut
-    /// within the spacing (at most one per cut).
+    /// Shifts (in frames) that would put one of `t`'s cuts exactly on an existing cut within
+    /// the spacing, smallest first (at most four).
     fn snaps(&self, t: &Candidate) -> Vec<isize> {
-        let nearest = |c: usize| self.near(c).min_by_key(|d| d.abs());
-        let mut out: Vec<isize> = nearest(t.source)
-            .into_iter()
-            .chain(nearest(t.target + 1))
-            .collect();
+        let mut out: Vec<isize> = self.near(t.source).chain(self.near(t.target + 1)).collect();
         out.sort_by_key(|d| d.abs());
         out.dedup();
+        out.truncate(4);
         out
     }
 

@@ -82,11 +82,14 @@ pub fn write_heatmap(
         };
         rgb[p * 3..p * 3 + 3].copy_from_slice(&c);
     }
+    // Clip boundaries: a faint line, so many clips do not hide the matrix.
     for &s in &starts[1..starts.len() - 1] {
         let p = s / scale;
         for q in 0..side {
             for idx in [p * side + q, q * side + p] {
-                rgb[idx * 3..idx * 3 + 3].copy_from_slice(&[150, 150, 150]);
+                for c in &mut rgb[idx * 3..idx * 3 + 3] {
+                    *c = ((*c as u16 * 3 + 150) / 4) as u8;
+                }
             }
         }
     }

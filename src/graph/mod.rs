@@ -94,6 +94,11 @@ pub struct GraphParams {
     pub min_node: Option<usize>,
     /// Most transitions kept per segment (segment mode).
     pub max_transitions_per_node: usize,
+    /// Transition mode: also screen cells that f32 rounding keeps from being local minima, so
+    /// every true minimum under the threshold is a candidate (as a naive f64 search finds
+    /// them). Off by default: it costs a few tenths of a second on 17k frames and adds about
+    /// 2 % more minima, most of which the cut spacing then drops.
+    pub exhaustive: bool,
 }
 
 impl Default for GraphParams {
@@ -110,6 +115,7 @@ impl Default for GraphParams {
             min_gap: None,
             min_node: None,
             max_transitions_per_node: 8,
+            exhaustive: false,
         }
     }
 }

@@ -1,0 +1,68 @@
+//! Motion graph construction over CMU subject 16 (17,691 frames) and over subjects 16, 09 and
+//! 02 together (33,966 frames), default parameters (point cloud, window 40, transition points):
+//! parse, FK, distances, minima, graph and SCC. Falls back to the bundled sample when the CMU
+//! folder (`$MOCAP_DIR`, default `../shared/mocap/cmu`) is absent.
+
+use bevy_motion_graph::clip::Clip;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::graph::{GraphParams, build_graph};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::path::PathBuf;
+
+fn cmu_root() -> PathBuf {
+    std::env::var_os("MOCAP_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu"))
+}
+
+fn benches(c: &mut Criterion) {
+    let root = cmu_root();
+    let params = GraphParams::default();
+    let mut g = c.benchmark_group("graph build");
+    g.sample_size(10);
+    if root.join("16").is_dir() {
+        let dir = root.join("16");
+        g.bench_function("CMU 16: parse + full build", |b| {
+            b.iter(|| {
+                let db = Database::load_dir(&dir, None, 120.0).unwrap();
+                build_graph(&db, &params).unwrap().nodes.len()
+            })
+        });
+        // The three subjects have different skeletons: retarget their clips' channels onto
+        // subject 16's skeleton (same topology and channel layout) to build one graph.
+        let base = Database::load_dir(&dir, None, 120.0).unwrap();
+        let mut clips: Vec<Clip> = base.clips.clone();
+        for s in ["09", "02"] {
+            if let Ok(other) = Database::load_dir(&root.join(s), None, 120.0) {
+                clips.extend(other.clips.into_iter().filter(|c| c.fits(&base.skeleton)));
+            }
+        }
+        let all = Database::new(base.skeleton.clone(), clips).unwrap();
+        let frames = all.frame_count();
+        g.bench_function(format!("CMU 16+09+02 ({frames} frames): build"), |b| {
+            b.iter(|| build_graph(&all, &params).unwrap().nodes.len())
+        });
+    } else {
+        eprintln!(
+            "benches: {} not found; using the bundled sample",
+            root.join("16").display()
+        );
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        g.bench_function("sample: parse + full build", |b| {
+            b.iter(|| {
+                let db = Database::load_dir(&dir, None, 120.0).unwrap();
+                build_graph(&db, &params).unwrap().nodes.len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = graph;
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_secs(2))
+        .measurement_time(std::time::Duration::from_secs(15));
+    targets = benches
+}
+criterion_main!(graph);
