@@ -282,9 +282,16 @@ fn stream_impl(
         }
         let slot = a % 3;
         let row_d = &mut d_rows[slot * n..(slot + 1) * n];
-        // Rows a-1..a+1 are read at columns ≥ a − 2 only.
-        row_d[a.saturating_sub(2)..].fill(f32::INFINITY);
-        if layout.valid(a) && lo <= last {
+        // Rows a-1..a+1 are read at columns ≥ a − 2 only; columns lo..=last are written below
+        // when the row is compared at all.
+        let compared_row = layout.valid(a) && lo <= last;
+        if compared_row {
+            row_d[a.saturating_sub(2)..lo].fill(f32::INFINITY);
+            row_d[last + 1..].fill(f32::INFINITY);
+        } else {
+            row_d[a.saturating_sub(2)..].fill(f32::INFINITY);
+        }
+        if compared_row {
             let d = &mut row_d[lo..=last];
             match &stats {
                 Some(st) => {
