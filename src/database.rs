@@ -116,6 +116,24 @@ impl Database {
         out
     }
 
+    /// Every frame's pose and world joint positions (frame-major, [`Skeleton::joint_count`]
+    /// positions per frame), converting each frame once.
+    pub fn poses_and_positions(&self) -> (Vec<Pose>, Vec<Vec3>) {
+        let joints = self.skeleton.joint_count();
+        let mut poses = Vec::with_capacity(self.frame_count());
+        let mut positions = Vec::with_capacity(self.frame_count() * joints);
+        let mut fk = JointTransforms::with_joints(joints);
+        for c in &self.clips {
+            for f in 0..c.frame_count() {
+                let pose = c.pose(&self.skeleton, f);
+                forward_kinematics(&self.skeleton, &pose, &mut fk);
+                positions.extend_from_slice(&fk.positions);
+                poses.push(pose);
+            }
+        }
+        (poses, positions)
+    }
+
     /// Every frame's world joint positions (frame-major, [`Skeleton::joint_count`] per frame).
     pub fn joint_positions(&self) -> Vec<Vec3> {
         let joints = self.skeleton.joint_count();

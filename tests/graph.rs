@@ -237,7 +237,8 @@ fn a_clip_and_its_turned_moved_copy_are_at_distance_zero() {
         let field = DistanceField::new(&db, &params);
         for a in [0, 57, 200, n - 21] {
             let (d, al) = field.distance(a, n + a);
-            assert!(d < 1e-8, "{metric:?}: distance {d} at frame {a}");
+            // f32 poses: the noise floor is ~1e-7 rad, ~1e-7 m.
+            assert!(d < 1e-6, "{metric:?}: distance {d} at frame {a}");
             // The alignment carries the copy back: 73° the other way.
             assert!(
                 (al.angle.to_degrees() + 73.0).abs() < 0.05,

@@ -40,8 +40,7 @@ pub fn build_graph_with_progress(
         .joint_weights
         .clone()
         .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-    let poses = db.poses();
-    let positions = db.joint_positions();
+    let (poses, positions) = db.poses_and_positions();
     let features = Features::new(db, params.metric, &weights, k, &positions, &poses);
     drop(positions);
     drop(poses);
@@ -452,9 +451,6 @@ impl<'a> Refiner<'a> {
                     if !self.layout.comparable(na, nb) {
                         // The valley runs into the edge of the compared region.
                         return None;
-                    }
-                    if self.metric == Metric::PointCloud && da == db {
-                        continue; // the slide checked both diagonal neighbours
                     }
                     let (nd, nal) = self.exact(na, nb);
                     if nd < best.0 {
@@ -886,7 +882,7 @@ mod tests {
             Metric::PointCloud,
             &weights,
             k,
-            &db.joint_positions(),
+            &db.poses_and_positions().1,
             &db.poses(),
         );
         let starts = db.clip_starts();

@@ -36,8 +36,7 @@ pub fn write_heatmap(
         .joint_weights
         .clone()
         .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-    let poses = db.poses();
-    let positions = db.joint_positions();
+    let (poses, positions) = db.poses_and_positions();
     let features = Features::new(db, params.metric, &weights, k, &positions, &poses);
     let starts = db.clip_starts();
     let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));

@@ -66,8 +66,8 @@ impl Alignment {
 
 /// Default weight of a joint, by its CMU-style name: legs and spine count most, arms less;
 /// wrists, hands, fingers, thumbs and toes count nothing (they are noisy and matter little for
-/// transitions), nor do the hip joints and necks, which move rigidly with the root and the
-/// thorax/head already counted. Every joint dropped makes the distance matrix cheaper.
+/// transitions), nor do the hip joints, necks and clavicles, which move almost rigidly with the
+/// root, thorax and head already counted. Every joint dropped makes the distance matrix cheaper.
 pub fn default_joint_weight(name: &str) -> f64 {
     let n = name.to_ascii_lowercase();
     let table: &[(&str, f64)] = &[
@@ -84,7 +84,7 @@ pub fn default_joint_weight(name: &str) -> f64 {
         ("thorax", 0.8),
         ("neck", 0.0),
         ("head", 0.4),
-        ("clavicle", 0.3),
+        ("clavicle", 0.0),
         ("humerus", 0.5),
         ("radius", 0.3),
         ("root", 1.0),

@@ -527,7 +527,9 @@ fn find_minima(
             let slack = if d <= cap { tol } else { 0.0 };
             if neighbours.iter().all(|&v| d - slack <= v && v.is_finite()) {
                 let next = neighbours.iter().fold(f32::INFINITY, |m, &v| m.min(v));
-                let scale = mag.map_or(1.0, |m| m[a] + m[b]).max(1e-6) * rounding;
+                // The f32 ordering is trusted only beyond a conservative bound (40× the
+                // screening tolerance): the f32 error at a cell can exceed the tolerance.
+                let scale = mag.map_or(1.0, |m| m[a] + m[b]).max(1e-6) * rounding * 40.0;
                 out.push(Candidate {
                     a: a as u32,
                     b: b as u32,
