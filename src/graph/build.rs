@@ -1,6 +1,6 @@
 //! Building a [`MotionGraph`] from a database.
 
-use super::metric::{Alignment, Features, Metric, default_joint_weights};
+use super::metric::{Alignment, Features, Metric};
 use super::stream::{Layout, stream};
 use super::{
     BuildReport, ClipInfo, Edge, EdgeKind, FrameRef, GraphError, GraphMode, GraphParams,
@@ -36,14 +36,7 @@ pub fn build_graph_with_progress(
     let t0 = Instant::now();
     let mut seconds = Timings::default();
     let k = params.window;
-    let weights = params
-        .joint_weights
-        .clone()
-        .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-    let (poses, positions) = db.poses_and_positions();
-    let features = Features::new(db, params.metric, &weights, k, &positions, &poses);
-    drop(positions);
-    drop(poses);
+    let (features, layout) = Features::for_params(db, params);
     seconds.fk = t0.elapsed().as_secs_f64();
     progress(0.05);
 
@@ -56,7 +49,6 @@ pub fn build_graph_with_progress(
     let t1 = Instant::now();
     let (cuts, transitions) = match params.mode {
         GraphMode::Transitions => {
-            let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
             let mut inner = |p: f32| progress(0.05 + 0.9 * p);
             // The builder takes strict f32 minima (each refined to the true minimum of its
             // basin); the rounding-tolerant screen that also catches the few minima f32 noise
@@ -846,6 +838,7 @@ fn assign_probabilities(edges: &mut [Edge], edge_start: &[u32], params: &GraphPa
 mod tests {
     use super::*;
     use crate::clip::Clip;
+    use crate::graph::metric::default_joint_weights;
 
     /// ~1,500 frames of the sample: the first 500 frames of three clips.
     fn small_db() -> Database {

@@ -1,6 +1,6 @@
 //! Exact windowed distances between frames of a database, for inspection and tests.
 
-use super::metric::{Alignment, Features, Metric, default_joint_weights};
+use super::metric::{Alignment, Features, Metric};
 use super::stream::Layout;
 use super::{FrameRef, GraphParams};
 use crate::database::Database;
@@ -19,21 +19,8 @@ pub struct DistanceField {
 impl DistanceField {
     /// Computes poses, forward kinematics and the metric's per-frame features.
     pub fn new(db: &Database, params: &GraphParams) -> Self {
-        let weights = params
-            .joint_weights
-            .clone()
-            .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-        let k = params.window;
-        let features = Features::new(
-            db,
-            params.metric,
-            &weights,
-            k,
-            &db.joint_positions(),
-            &db.poses(),
-        );
+        let (features, layout) = Features::for_params(db, params);
         let starts = db.clip_starts();
-        let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
         Self {
             features,
             layout,

@@ -1,7 +1,7 @@
 //! The picture of the frame distance matrix (Kovar 2002, Figure 2), with transitions marked.
 
-use super::metric::{Features, default_joint_weights};
-use super::stream::{Layout, stream};
+use super::metric::Features;
+use super::stream::stream;
 use super::{EdgeKind, GraphParams, MotionGraph};
 use crate::database::Database;
 use std::path::Path;
@@ -32,14 +32,8 @@ pub fn write_heatmap(
     options: &HeatmapOptions,
 ) -> std::io::Result<(usize, usize)> {
     let k = params.window;
-    let weights = params
-        .joint_weights
-        .clone()
-        .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-    let (poses, positions) = db.poses_and_positions();
-    let features = Features::new(db, params.metric, &weights, k, &positions, &poses);
+    let (features, layout) = Features::for_params(db, params);
     let starts = db.clip_starts();
-    let layout = Layout::new(&starts, k, params.min_gap.unwrap_or(k).max(1));
     let n = layout.n;
     let side = n.clamp(1, options.size.max(1));
     let scale = n.div_ceil(side);

@@ -146,6 +146,24 @@ pub(crate) struct Features {
 }
 
 impl Features {
+    /// Poses, forward kinematics and features of `db` for the metric, window and joint weights
+    /// of `params`, with the comparison layout (which windows exist, which pairs are compared).
+    pub(crate) fn for_params(
+        db: &Database,
+        params: &super::GraphParams,
+    ) -> (Self, super::stream::Layout) {
+        let k = params.window;
+        let weights = params
+            .joint_weights
+            .clone()
+            .unwrap_or_else(|| default_joint_weights(&db.skeleton));
+        let (poses, positions) = db.poses_and_positions();
+        let features = Self::new(db, params.metric, &weights, k, &positions, &poses);
+        let layout =
+            super::stream::Layout::new(&db.clip_starts(), k, params.min_gap.unwrap_or(k).max(1));
+        (features, layout)
+    }
+
     pub(crate) fn new(
         db: &Database,
         metric: Metric,
