@@ -8,6 +8,7 @@ pub mod graph;
 pub mod plugin;
 pub mod sample;
 pub mod skeleton;
+pub mod synthesis;
 
 pub use clip::Clip;
 pub use skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};

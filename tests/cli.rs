@@ -267,3 +267,50 @@ fn heatmap_draws_the_distance_matrix() {
     assert!(info.width <= 256 && info.width >= 200, "{}", info.width);
     assert_eq!(info.width, info.height);
 }
+
+#[test]
+fn synth_writes_a_standard_amc_and_a_transition_log() {
+    let db = common::sample_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, log) = (tmp.path().join("walk.amc"), tmp.path().join("walk.json"));
+    let run = |seed: Option<&str>| {
+        let mut args = vec![
+            "synth",
+            "--db",
+            db.to_str().unwrap(),
+            "--seconds",
+            "20",
+            "--out",
+            out.to_str().unwrap(),
+            "--log",
+            log.to_str().unwrap(),
+        ];
+        if let Some(s) = seed {
+            args.extend(["--seed", s]);
+        }
+        let (code, stdout, err) = mograph(&args);
+        assert_eq!(code, 0, "{err}");
+        assert!(stdout.contains("2400 frames"), "{stdout}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&log).unwrap()).unwrap();
+        v.as_array().unwrap().clone()
+    };
+    let seeded = run(Some("5"));
+    assert_eq!(seeded, run(Some("5")), "a seed reproduces the walk");
+    assert_ne!(run(None), run(None), "runs without a seed differ");
+    let first = &seeded[0];
+    for key in ["time_s", "cost"] {
+        assert!(first[key].as_f64().is_some(), "{key}");
+    }
+    assert!(
+        first["from"]["clip"]
+            .as_str()
+            .unwrap()
+            .starts_with("sample_")
+    );
+    assert!(first["to"]["frame"].as_u64().is_some());
+    // The AMC reads back against the database's skeleton.
+    let s = read_asf(db.join("sample.asf")).unwrap();
+    let clip = read_amc(&out, &s, 120.0).unwrap();
+    assert_eq!(clip.frame_count(), 2400);
+}

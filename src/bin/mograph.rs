@@ -79,6 +79,29 @@ enum Command {
         #[arg(long, default_value_t = 1024)]
         size: usize,
     },
+    /// Synthesize motion by a random walk over the graph and write it as AMC.
+    Synth {
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// A prebuilt graph (from `build --out`) of the same --db; built when absent.
+        #[arg(long = "graph")]
+        graph_file: Option<PathBuf>,
+        /// Seconds of motion.
+        #[arg(long)]
+        seconds: f64,
+        /// Random seed (default: a different walk every run).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Blend curve: the assignment's ease-in/ease-out sine, or Kovar's cubic.
+        #[arg(long, value_enum, default_value = "sine")]
+        curve: CurveArg,
+        /// The AMC file to write (for the database's skeleton).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the transitions taken as JSON.
+        #[arg(long)]
+        log: Option<PathBuf>,
+    },
     /// Write the synthetic sample database (sample.asf and sample_*.amc) into DIR.
     GenerateSample {
         /// Output folder.
@@ -119,6 +142,12 @@ struct GraphArgs {
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum CurveArg {
+    Sine,
+    Cubic,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -194,6 +223,23 @@ fn main() -> ExitCode {
         Command::GenerateSample { dir, seed } => generate(&dir, seed),
         Command::Build { graph, out, json } => build(&graph, out.as_deref(), json),
         Command::Heatmap { graph, out, size } => heatmap(&graph, &out, size),
+        Command::Synth {
+            graph,
+            graph_file,
+            seconds,
+            seed,
+            curve,
+            out,
+            log,
+        } => synth(
+            &graph,
+            graph_file.as_deref(),
+            seconds,
+            seed,
+            curve,
+            &out,
+            log.as_deref(),
+        ),
     };
     match result {
         Ok(text) => {
@@ -452,5 +498,77 @@ fn heatmap(args: &GraphArgs, out: &Path, size: usize) -> Result<String, Failure>
         "wrote {} ({w}x{h}, {} transitions marked)\n",
         out.display(),
         graph.transition_count()
+    ))
+}
+
+fn synth(
+    args: &GraphArgs,
+    graph_file: Option<&Path>,
+    seconds: f64,
+    seed: Option<u64>,
+    curve: CurveArg,
+    out: &Path,
+    log: Option<&Path>,
+) -> Result<String, Failure> {
+    use bevy_motion_graph::synthesis::{BlendCurve, poses_to_clip, synthesize_random};
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(Failure(format!(
+            "--seconds must be positive, got {seconds}"
+        )));
+    }
+    let t = Instant::now();
+    let (db, graph) = match graph_file {
+        Some(path) => {
+            let db = args.load()?;
+            let g =
+                MotionGraph::load(path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+            if g.database_hash != db.content_hash() {
+                return Err(Failure(format!(
+                    "{}: the graph was built from other data than {}; rebuild it",
+                    path.display(),
+                    args.db.display()
+                )));
+            }
+            (db, g)
+        }
+        None => {
+            let (db, g, _) = build_with_bar(args)?;
+            (db, g)
+        }
+    };
+    let prepared = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let frames = (seconds * db.clips[0].fps).round().max(1.0) as usize;
+    let curve = match curve {
+        CurveArg::Sine => BlendCurve::Sine,
+        CurveArg::Cubic => BlendCurve::KovarCubic,
+    };
+    let motion = synthesize_random(&db, &graph, frames, seed, curve);
+    let name = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut clip = poses_to_clip(&db.skeleton, &motion.poses, db.clips[0].fps, &name);
+    clip.comments.push(format!(
+        " synthesized by bevy_motion_graph from {}",
+        args.db.display()
+    ));
+    let text = bevy_motion_graph::formats::write_amc_with(&clip, &db.skeleton, Some(6))
+        .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    std::fs::write(out, text)
+        .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
+    if let Some(log) = log {
+        let json = serde_json::to_string_pretty(&motion.transitions).unwrap_or_default();
+        std::fs::write(log, json)
+            .map_err(|e| Failure(format!("{}: cannot write: {e}", log.display())))?;
+    }
+    Ok(format!(
+        "wrote {} ({} frames, {:.1} s, {} transitions) in {:.3} s (graph ready in {:.3} s)\n",
+        out.display(),
+        motion.poses.len(),
+        motion.poses.len() as f64 / db.clips[0].fps,
+        motion.transitions.len(),
+        t.elapsed().as_secs_f64(),
+        prepared
     ))
 }
