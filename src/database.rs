@@ -136,18 +136,7 @@ impl Database {
 
     /// Every frame's world joint positions (frame-major, [`Skeleton::joint_count`] per frame).
     pub fn joint_positions(&self) -> Vec<Vec3> {
-        let joints = self.skeleton.joint_count();
-        let mut out = Vec::with_capacity(self.frame_count() * joints);
-        let mut pose = Pose::rest(&self.skeleton);
-        let mut fk = JointTransforms::with_joints(joints);
-        for c in &self.clips {
-            for f in 0..c.frame_count() {
-                c.pose_into(&self.skeleton, f, &mut pose);
-                forward_kinematics(&self.skeleton, &pose, &mut fk);
-                out.extend_from_slice(&fk.positions);
-            }
-        }
-        out
+        self.poses_and_positions().1
     }
 
     /// A stable 64-bit FNV-1a hash of the skeleton and every clip's name, rate and channel

@@ -9,7 +9,6 @@ use bevy_motion_graph::graph::{
     CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams, Metric, MotionGraph,
     Threshold, build_graph,
 };
-use glam::Vec3;
 
 fn sample() -> Database {
     Database::load_dir(&common::sample_dir(), None, 120.0).unwrap()
@@ -292,7 +291,6 @@ fn the_point_cloud_alignment_reproduces_the_minimum() {
         other.translation[1] += dz;
         assert!(cost(&other) > direct);
     }
-    let _ = Vec3::ZERO;
 }
 
 #[test]

@@ -870,14 +870,8 @@ mod tests {
         let db = small_db();
         let k = 16;
         let weights = default_joint_weights(&db.skeleton);
-        let features = Features::new(
-            &db,
-            Metric::PointCloud,
-            &weights,
-            k,
-            &db.poses_and_positions().1,
-            &db.poses(),
-        );
+        let (poses, positions) = db.poses_and_positions();
+        let features = Features::new(&db, Metric::PointCloud, &weights, k, &positions, &poses);
         let starts = db.clip_starts();
         let layout = Layout::new(&starts, k, k);
         let n = layout.n;
