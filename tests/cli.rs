@@ -314,3 +314,79 @@ fn synth_writes_a_standard_amc_and_a_transition_log() {
     let clip = read_amc(&out, &s, 120.0).unwrap();
     assert_eq!(clip.frame_count(), 2400);
 }
+
+#[test]
+fn synth_follows_a_path_from_a_prebuilt_graph_and_refuses_bad_options() {
+    let db = common::sample_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let graph = tmp.path().join("sample.mgraph");
+    let (code, _, err) = mograph(&[
+        "build",
+        "--db",
+        db.to_str().unwrap(),
+        "--out",
+        graph.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let path = tmp.path().join("path.json");
+    std::fs::write(&path, r#"[[0, 0], {"x": 0, "z": 6}, [5, 6]]"#).unwrap();
+    let out = tmp.path().join("path.amc");
+    // No --db: the graph records its folder.
+    let (code, stdout, err) = mograph(&[
+        "synth",
+        "--graph",
+        graph.to_str().unwrap(),
+        "--seconds",
+        "60",
+        "--path",
+        path.to_str().unwrap(),
+        "--blend",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let s = read_asf(db.join("sample.asf")).unwrap();
+    let clip = read_amc(&out, &s, 120.0).unwrap();
+    // The 11 m path ends well before the 60 s limit, near its last point.
+    assert!(clip.frame_count() < 60 * 120, "{stdout}");
+    let last = clip.pose(&s, clip.frame_count() - 1).root_translation;
+    let miss = ((last.x - 5.0).powi(2) + (last.z - 6.0).powi(2)).sqrt();
+    assert!(miss < 1.0, "ended {miss} m from the path's end");
+    // Bad paths and options: exit 1, one line naming the cause.
+    let bad = tmp.path().join("bad.json");
+    for (text, want) in [
+        ("[[1, 1]]", "at least two distinct points"),
+        ("[[0, 0], [1, ", "bad.json:1: not a path"),
+        ("{\"x\": 1}", "not a path"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let (code, _, err) = mograph(&[
+            "synth",
+            "--graph",
+            graph.to_str().unwrap(),
+            "--seconds",
+            "5",
+            "--path",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 1);
+        assert!(err.contains(want), "{text}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--graph",
+        graph.to_str().unwrap(),
+        "--seconds",
+        "5",
+        "--blend",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--blend"), "{err}");
+}

@@ -1,59 +1,183 @@
-//! Synthesized motion against its source, on the sample and on CMU subject 16: smoothness, root
-//! continuity and toe sliding (the synthesis issue's quality measures).
+//! Synthesized motion against its source, on the sample and on CMU subject 16: the synthesis
+//! issue's quality bars (smoothness, root continuity, toe sliding, variety, coverage) and path
+//! following.
 
 mod common;
 
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{GraphParams, build_graph};
-use bevy_motion_graph::synthesis::{BlendCurve, motion_stats, synthesize_random};
+use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
+use bevy_motion_graph::synthesis::{
+    GroundPath, PoseTable, SynthesisOptions, Synthesized, motion_stats, synthesize,
+};
+use std::collections::HashSet;
 
-type Stats = bevy_motion_graph::synthesis::MotionStats;
+fn run(
+    db: &Database,
+    g: &MotionGraph,
+    t: &PoseTable,
+    seconds: usize,
+    seed: Option<u64>,
+) -> Synthesized {
+    let o = SynthesisOptions {
+        frames: seconds * 120,
+        seed,
+        ..Default::default()
+    };
+    synthesize(db, g, t, &o)
+}
 
-/// Source and synthesized measures for five minutes (seeded) of a random walk.
-fn measure(db: &Database, seconds: usize, label: &str) -> (Stats, Stats) {
+/// Every quality bar of the issue, for five minutes (seeded) with default parameters.
+fn quality_bars(db: &Database, label: &str) {
     let g = build_graph(db, &GraphParams::default()).unwrap();
+    let table = PoseTable::new(db);
     let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
     let src = motion_stats(&db.skeleton, &source);
-    let m = synthesize_random(db, &g, seconds * 120, Some(11), BlendCurve::Sine);
-    let syn = motion_stats(&db.skeleton, &[m.poses]);
+    let m = run(db, &g, &table, 300, Some(11));
+    let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses));
     eprintln!(
         "{label}: source {src:?}\n{label}: synthesized {syn:?} ({} transitions)",
         m.transitions.len()
     );
-    (src, syn)
-}
-
-#[test]
-fn sample_synthesis_is_as_smooth_as_its_source() {
-    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
-    let (src, syn) = measure(&db, 300, "sample");
+    assert_eq!(m.poses.len(), 300 * 120);
+    assert!(
+        m.poses
+            .iter()
+            .all(|p| p.root_translation.is_finite() && p.rotations.iter().all(|q| q.is_finite()))
+    );
+    assert!(
+        syn.accel_p99 <= 1.1 * src.accel_p99,
+        "{label}: {syn:?} vs {src:?}"
+    );
     assert!(
         syn.root_step_max <= 1.5 * src.root_step_p999,
-        "{syn:?} vs {src:?}"
+        "{label}: {syn:?} vs {src:?}"
     );
     assert!(
-        syn.accel_p99 <= 1.1 * src.accel_p99 + 1e-4,
-        "{syn:?} vs {src:?}"
+        syn.toe_slide <= src.toe_slide,
+        "{label}: {syn:?} vs {src:?}"
+    );
+    // Two unseeded runs take different transitions.
+    let a = run(db, &g, &table, 60, None);
+    let b = run(db, &g, &table, 60, None);
+    let seq = |m: &Synthesized| {
+        m.transitions
+            .iter()
+            .map(|t| {
+                (
+                    t.from.clip.clone(),
+                    t.from.frame,
+                    t.to.clip.clone(),
+                    t.to.frame,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(
+        seq(&a),
+        seq(&b),
+        "{label}: two unseeded runs took the same transitions"
+    );
+    // The same seed reproduces the run.
+    let again = run(db, &g, &table, 60, Some(11));
+    assert_eq!(seq(&again), seq(&run(db, &g, &table, 60, Some(11))));
+    // Ten minutes visit at least 80 % of the nodes.
+    let long = run(db, &g, &table, 600, Some(5));
+    let seen: HashSet<u32> = long.nodes.iter().copied().collect();
+    let share = seen.len() as f64 / g.nodes.len() as f64;
+    eprintln!(
+        "{label}: ten minutes visited {:.1} % of {} nodes",
+        share * 100.0,
+        g.nodes.len()
+    );
+    assert!(
+        share >= 0.8,
+        "{label}: ten minutes visited {:.1} % of the nodes",
+        share * 100.0
     );
 }
 
-#[test]
-fn cmu_16_synthesis_measures() {
-    let Some(dir) = common::mocap_dir("synthesis cmu") else {
-        return;
+/// Follows an L-shaped path and checks the root stays near it and stops at its end.
+fn follows_a_path(db: &Database, label: &str) {
+    let g = build_graph(db, &GraphParams::default()).unwrap();
+    let table = PoseTable::new(db);
+    let path = GroundPath::new(&[[0.0, 0.0], [0.0, 8.0], [6.0, 8.0]]).unwrap();
+    let o = SynthesisOptions {
+        frames: 120 * 60,
+        seed: Some(2),
+        path: Some(path.clone()),
+        ..Default::default()
     };
+    let m = synthesize(db, &g, &table, &o);
+    let mut fk = JointTransforms::default();
+    let roots: Vec<[f64; 2]> = m
+        .poses
+        .iter()
+        .map(|p| {
+            forward_kinematics(&db.skeleton, p, &mut fk);
+            [fk.positions[0].x as f64, fk.positions[0].z as f64]
+        })
+        .collect();
+    let to_path = |q: [f64; 2]| {
+        path.points()
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let ab = [b[0] - a[0], b[1] - a[1]];
+                let t = (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1])
+                    / (ab[0] * ab[0] + ab[1] * ab[1]))
+                    .clamp(0.0, 1.0);
+                ((q[0] - a[0] - t * ab[0]).powi(2) + (q[1] - a[1] - t * ab[1]).powi(2)).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mean = roots.iter().map(|&q| to_path(q)).sum::<f64>() / roots.len() as f64;
+    let end = *roots.last().unwrap();
+    let miss = ((end[0] - 6.0).powi(2) + (end[1] - 8.0).powi(2)).sqrt();
+    eprintln!(
+        "{label}: path of {:.0} m followed in {:.1} s, mean distance {mean:.3} m, ends {miss:.2} m from its end",
+        path.length(),
+        m.poses.len() as f64 / 120.0
+    );
+    assert!(
+        m.poses.len() < 120 * 60,
+        "{label}: never reached the path's end"
+    );
+    assert!(mean < 0.5, "{label}: mean distance to the path {mean} m");
+    assert!(miss < 1.0, "{label}: ended {miss} m from the path's end");
+}
+
+#[test]
+fn sample_meets_the_quality_bars() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    quality_bars(&db, "sample");
+}
+
+#[test]
+fn sample_follows_a_path() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    follows_a_path(&db, "sample");
+}
+
+fn cmu_16() -> Option<Database> {
+    let dir = common::mocap_dir("synthesis cmu")?;
     if !dir.join("16").is_dir() {
         eprintln!("synthesis cmu: skipped: no subject 16 in {}", dir.display());
-        return;
+        return None;
     }
-    let db = Database::load_dir(&dir.join("16"), None, 120.0).unwrap();
-    let (src, syn) = measure(&db, 300, "cmu 16");
-    assert!(
-        syn.root_step_max <= 1.5 * src.root_step_p999,
-        "{syn:?} vs {src:?}"
-    );
-    assert!(syn.accel_p99 <= 1.1 * src.accel_p99, "{syn:?} vs {src:?}");
-    // Toe sliding is measured, not yet bounded: without foot-skate cleanup it is within about
-    // 10 % of the source's (see the README); the cleanup is still to come.
-    assert!(syn.toe_slide <= 1.5 * src.toe_slide, "{syn:?} vs {src:?}");
+    Some(Database::load_dir(&dir.join("16"), None, 120.0).unwrap())
+}
+
+#[test]
+fn cmu_16_meets_the_quality_bars() {
+    if let Some(db) = cmu_16() {
+        quality_bars(&db, "cmu 16");
+    }
+}
+
+#[test]
+fn cmu_16_follows_a_path() {
+    if let Some(db) = cmu_16() {
+        follows_a_path(&db, "cmu 16");
+    }
 }

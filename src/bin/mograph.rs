@@ -79,28 +79,13 @@ enum Command {
         #[arg(long, default_value_t = 1024)]
         size: usize,
     },
-    /// Synthesize motion by a random walk over the graph and write it as AMC.
+    /// Synthesize motion by a random walk (or by following a path) over the graph and write it
+    /// as AMC.
     Synth {
         #[command(flatten)]
         graph: GraphArgs,
-        /// A prebuilt graph (from `build --out`) of the same --db; built when absent.
-        #[arg(long = "graph")]
-        graph_file: Option<PathBuf>,
-        /// Seconds of motion.
-        #[arg(long)]
-        seconds: f64,
-        /// Random seed (default: a different walk every run).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Blend curve: the assignment's ease-in/ease-out sine, or Kovar's cubic.
-        #[arg(long, value_enum, default_value = "sine")]
-        curve: CurveArg,
-        /// The AMC file to write (for the database's skeleton).
-        #[arg(long)]
-        out: PathBuf,
-        /// Also write the transitions taken as JSON.
-        #[arg(long)]
-        log: Option<PathBuf>,
+        #[command(flatten)]
+        synth: SynthArgs,
     },
     /// Write the synthetic sample database (sample.asf and sample_*.amc) into DIR.
     GenerateSample {
@@ -114,10 +99,43 @@ enum Command {
 }
 
 #[derive(clap::Args)]
-struct GraphArgs {
-    /// Folder with one .asf and the .amc clips.
+struct SynthArgs {
+    /// A prebuilt graph (from `build --out`); its database folder is used unless --db is given.
+    /// Built from --db when absent.
+    #[arg(long = "graph")]
+    graph_file: Option<PathBuf>,
+    /// Seconds of motion (the most, when following a path).
     #[arg(long)]
-    db: PathBuf,
+    seconds: f64,
+    /// Random seed (default: a different walk every run).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Follow this ground path: a JSON array of [x, z] points in metres; stops at its end.
+    #[arg(long)]
+    path: Option<PathBuf>,
+    /// Blend length in frames (default: the graph's window).
+    #[arg(long)]
+    blend: Option<usize>,
+    /// Blend curve: the assignment's ease-in/ease-out sine, or Kovar's cubic.
+    #[arg(long, value_enum, default_value = "sine")]
+    curve: CurveArg,
+    /// Skip the foot-skate cleanup.
+    #[arg(long)]
+    no_cleanup: bool,
+    /// The AMC file to write (for the database's skeleton).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the transitions taken as JSON.
+    #[arg(long)]
+    log: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct GraphArgs {
+    /// Folder with one .asf and the .amc clips (for `synth --graph`, the folder the graph was
+    /// built from by default).
+    #[arg(long)]
+    db: Option<PathBuf>,
     /// The skeleton (default: the only .asf in --db).
     #[arg(long)]
     skeleton: Option<PathBuf>,
@@ -184,15 +202,21 @@ impl GraphArgs {
         }
     }
 
+    fn db(&self) -> Result<&Path, Failure> {
+        self.db.as_deref().ok_or_else(|| {
+            Failure("--db DIR is required (the folder with the .asf and .amc files)".into())
+        })
+    }
+
     fn load(&self) -> Result<Database, Failure> {
+        self.load_from(self.db()?)
+    }
+
+    fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(Failure(format!("--fps must be positive, got {}", self.fps)));
         }
-        Ok(Database::load_dir(
-            &self.db,
-            self.skeleton.as_deref(),
-            self.fps,
-        )?)
+        Ok(Database::load_dir(dir, self.skeleton.as_deref(), self.fps)?)
     }
 }
 
@@ -223,23 +247,7 @@ fn main() -> ExitCode {
         Command::GenerateSample { dir, seed } => generate(&dir, seed),
         Command::Build { graph, out, json } => build(&graph, out.as_deref(), json),
         Command::Heatmap { graph, out, size } => heatmap(&graph, &out, size),
-        Command::Synth {
-            graph,
-            graph_file,
-            seconds,
-            seed,
-            curve,
-            out,
-            log,
-        } => synth(
-            &graph,
-            graph_file.as_deref(),
-            seconds,
-            seed,
-            curve,
-            &out,
-            log.as_deref(),
-        ),
+        Command::Synth { graph, synth: opts } => synth(&graph, &opts),
     };
     match result {
         Ok(text) => {
@@ -421,13 +429,22 @@ fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph, f64), Fail
     let graph = build_graph_with_progress(&db, &args.params(), &mut |p| {
         bar.set_position((p * 1000.0) as u64)
     })
-    .map_err(|e| Failure(format!("{}: {e}", args.db.display())))?;
+    .map_err(|e| {
+        Failure(format!(
+            "{}: {e}",
+            args.db()
+                .map(|d| d.display().to_string())
+                .unwrap_or_default()
+        ))
+    })?;
     bar.finish_and_clear();
     Ok((db, graph, parse))
 }
 
 fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<String, Failure> {
-    let (_, graph, parse) = build_with_bar(args)?;
+    let (_, mut graph, parse) = build_with_bar(args)?;
+    let dir = args.db()?;
+    graph.source = Some(std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()));
     if let Some(out) = out {
         graph
             .save(out)
@@ -501,63 +518,86 @@ fn heatmap(args: &GraphArgs, out: &Path, size: usize) -> Result<String, Failure>
     ))
 }
 
-fn synth(
-    args: &GraphArgs,
-    graph_file: Option<&Path>,
-    seconds: f64,
-    seed: Option<u64>,
-    curve: CurveArg,
-    out: &Path,
-    log: Option<&Path>,
-) -> Result<String, Failure> {
-    use bevy_motion_graph::synthesis::{BlendCurve, poses_to_clip, synthesize_random};
+fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failure> {
+    use bevy_motion_graph::synthesis::{
+        BlendCurve, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
+    };
+    let seconds = opts.seconds;
     if !(seconds.is_finite() && seconds > 0.0) {
         return Err(Failure(format!(
             "--seconds must be positive, got {seconds}"
         )));
     }
+    if opts.blend == Some(0) {
+        return Err(Failure("--blend must be at least 1 frame".into()));
+    }
+    let path = match &opts.path {
+        Some(file) => Some(read_path(file)?),
+        None => None,
+    };
     let t = Instant::now();
-    let (db, graph) = match graph_file {
-        Some(path) => {
-            let db = args.load()?;
+    let (db, graph, dir) = match &opts.graph_file {
+        Some(file) => {
             let g =
-                MotionGraph::load(path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+                MotionGraph::load(file).map_err(|e| Failure(format!("{}: {e}", file.display())))?;
+            let dir = match (&args.db, &g.source) {
+                (Some(d), _) => d.clone(),
+                (None, Some(s)) => s.clone(),
+                (None, None) => {
+                    return Err(Failure(format!(
+                        "{}: the graph does not record its database folder; pass --db DIR",
+                        file.display()
+                    )));
+                }
+            };
+            let db = args.load_from(&dir)?;
             if g.database_hash != db.content_hash() {
                 return Err(Failure(format!(
                     "{}: the graph was built from other data than {}; rebuild it",
-                    path.display(),
-                    args.db.display()
+                    file.display(),
+                    dir.display()
                 )));
             }
-            (db, g)
+            (db, g, dir)
         }
         None => {
             let (db, g, _) = build_with_bar(args)?;
-            (db, g)
+            (db, g, args.db()?.to_path_buf())
         }
     };
+    let table = PoseTable::new(&db);
     let prepared = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let frames = (seconds * db.clips[0].fps).round().max(1.0) as usize;
-    let curve = match curve {
-        CurveArg::Sine => BlendCurve::Sine,
-        CurveArg::Cubic => BlendCurve::KovarCubic,
+    let fps = db.clips[0].fps;
+    let options = SynthesisOptions {
+        frames: (seconds * fps).round().max(1.0) as usize,
+        seed: opts.seed,
+        curve: match opts.curve {
+            CurveArg::Sine => BlendCurve::Sine,
+            CurveArg::Cubic => BlendCurve::KovarCubic,
+        },
+        blend: opts.blend,
+        path,
+        cleanup: !opts.no_cleanup,
+        ..Default::default()
     };
-    let motion = synthesize_random(&db, &graph, frames, seed, curve);
-    let name = out
+    let motion = synthesize(&db, &graph, &table, &options);
+    let name = opts
+        .out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut clip = poses_to_clip(&db.skeleton, &motion.poses, db.clips[0].fps, &name);
+    let mut clip = poses_to_clip(&db.skeleton, &motion.poses, fps, &name);
     clip.comments.push(format!(
         " synthesized by bevy_motion_graph from {}",
-        args.db.display()
+        dir.display()
     ));
+    let out = &opts.out;
     let text = bevy_motion_graph::formats::write_amc_with(&clip, &db.skeleton, Some(6))
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     std::fs::write(out, text)
         .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
-    if let Some(log) = log {
+    if let Some(log) = &opts.log {
         let json = serde_json::to_string_pretty(&motion.transitions).unwrap_or_default();
         std::fs::write(log, json)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", log.display())))?;
@@ -566,9 +606,37 @@ fn synth(
         "wrote {} ({} frames, {:.1} s, {} transitions) in {:.3} s (graph ready in {:.3} s)\n",
         out.display(),
         motion.poses.len(),
-        motion.poses.len() as f64 / db.clips[0].fps,
+        motion.poses.len() as f64 / fps,
         motion.transitions.len(),
         t.elapsed().as_secs_f64(),
         prepared
     ))
+}
+
+/// Reads a ground path: a JSON array of `[x, z]` points in metres (or of `{"x":…, "z":…}`).
+fn read_path(file: &Path) -> Result<bevy_motion_graph::synthesis::GroundPath, Failure> {
+    #[derive(serde::Deserialize)]
+    #[serde(untagged)]
+    enum Point {
+        Pair([f64; 2]),
+        Named { x: f64, z: f64 },
+    }
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| Failure(format!("{}: cannot read: {e}", file.display())))?;
+    let points: Vec<Point> = serde_json::from_str(&text).map_err(|e| {
+        Failure(format!(
+            "{}:{}: not a path (a JSON array of [x, z] points): {e}",
+            file.display(),
+            e.line()
+        ))
+    })?;
+    let points: Vec<[f64; 2]> = points
+        .into_iter()
+        .map(|p| match p {
+            Point::Pair(p) => p,
+            Point::Named { x, z } => [x, z],
+        })
+        .collect();
+    bevy_motion_graph::synthesis::GroundPath::new(&points)
+        .map_err(|e| Failure(format!("{}: {e}", file.display())))
 }

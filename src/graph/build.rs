@@ -191,6 +191,7 @@ pub fn build_graph_with_progress(
         edges,
         edge_start,
         report,
+        source: None,
     })
 }
 

@@ -81,7 +81,9 @@ pub struct GraphParams {
     pub threshold: Threshold,
     /// One weight per joint (root first); `None` for [`default_joint_weights`].
     pub joint_weights: Option<Vec<f64>>,
-    /// Probability of the continuation edge at a node that also has transitions.
+    /// Probability of the continuation edge at a node that also has transitions (0.7: ten
+    /// minutes of plain random walk on CMU subject 16 visited 84–89 % of the nodes over four
+    /// seeds; 0.5 visited 77–81 %, 0.9 57–79 %).
     pub continuation_share: f64,
     /// σ of `exp(−cost/σ)`; `None` for the median transition cost.
     pub sigma: Option<f64>,
@@ -110,7 +112,7 @@ impl Default for GraphParams {
             segment: 60,
             threshold: Threshold::Quantile(0.02),
             joint_weights: None,
-            continuation_share: 0.5,
+            continuation_share: 0.7,
             sigma: None,
             min_gap: None,
             min_node: None,
@@ -271,6 +273,10 @@ pub struct MotionGraph {
     pub edge_start: Vec<u32>,
     /// What the build found and removed.
     pub report: BuildReport,
+    /// The database folder it was built from, when known (`mograph build --out` records it,
+    /// so `mograph synth --graph G.mgraph` finds the clips without `--db`).
+    #[serde(default)]
+    pub source: Option<std::path::PathBuf>,
 }
 
 impl MotionGraph {

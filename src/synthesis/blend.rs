@@ -20,11 +20,17 @@ pub enum BlendCurve {
 /// 1 at the end (for [`BlendCurve::KovarCubic`], `1 − α(f)`, which reaches 1 at `f = n − 1`),
 /// monotone in between.
 pub fn blend_weight(curve: BlendCurve, f: usize, n: usize) -> f32 {
+    blend_weight_at(curve, f.min(n.saturating_sub(1)) as f32, n)
+}
+
+/// [`blend_weight`] at a fractional frame `f` in `[0, n − 1]` (clamped), for playback between
+/// mocap frames.
+pub fn blend_weight_at(curve: BlendCurve, f: f32, n: usize) -> f32 {
     if n <= 1 {
         return 1.0;
     }
-    let f = f.min(n - 1) as f64;
     let n = n as f64;
+    let f = (f as f64).clamp(0.0, n - 1.0);
     let w = match curve {
         BlendCurve::Sine => {
             (1.0 + (std::f64::consts::PI * f / (n - 1.0) - std::f64::consts::FRAC_PI_2).sin()) / 2.0

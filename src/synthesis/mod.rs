@@ -1,17 +1,29 @@
 //! Synthesis building blocks: blend weights, pose alignment and blending, and random walks over
 //! a [`crate::graph::MotionGraph`].
 //!
-//! Groundwork for the synthesis issue: random-walk synthesis with alignment and blending, and
-//! export to AMC. Path following, steering and foot-skate cleanup are still to come.
+//! [`Player`] plays a walk incrementally (the Bevy runtime calls it every frame);
+//! [`synthesize`] uses it offline: random walks or path following ([`plan_path`], branch and
+//! bound), foot-skate cleanup ([`clean_foot_skate`]), and export to AMC ([`poses_to_clip`]).
 
 mod blend;
+mod cleanup;
 mod evaluate;
 mod export;
 mod motion;
+mod plan;
+mod player;
+mod table;
 mod walk;
 
-pub use blend::{BlendCurve, align_pose, blend_poses, blend_weight};
+pub use blend::{BlendCurve, align_pose, blend_poses, blend_weight, blend_weight_at};
+pub use cleanup::{CLEANUP_RAMP, clean_foot_skate};
 pub use evaluate::{MotionStats, motion_stats};
 pub use export::{poses_to_clip, quat_to_euler};
-pub use motion::{LoggedFrame, Synthesized, TransitionLog, compose, synthesize_random};
+pub use motion::{
+    LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, compose, synthesize,
+    synthesize_random,
+};
+pub use plan::{GroundPath, PathError, Plan, PlanConfig, PlanStart, plan_path};
+pub use player::{Control, Controller, Player, PlayerConfig, TakenEdge};
+pub use table::{CONTACT_HEIGHT, CONTACT_SPEED, Foot, PoseTable};
 pub use walk::{RandomWalk, Step};

@@ -1,10 +1,13 @@
 //! Endless motion from a graph walk: play each node, and at a transition align the next clip
 //! and blend over the transition's window (the assignment's steps (a)–(d)).
 
-use super::blend::{BlendCurve, align_pose, blend_poses, blend_weight};
-use super::walk::RandomWalk;
+use super::blend::BlendCurve;
+use super::cleanup::clean_foot_skate;
+use super::plan::{GroundPath, PlanConfig, PlanStart, plan_path};
+use super::player::{Control, Controller, Player, PlayerConfig};
+use super::table::PoseTable;
 use crate::database::Database;
-use crate::graph::{Alignment, EdgeKind, FrameRef, MotionGraph};
+use crate::graph::{Alignment, MotionGraph};
 use crate::skeleton::Pose;
 use serde::Serialize;
 
@@ -37,6 +40,8 @@ pub struct Synthesized {
     pub poses: Vec<Pose>,
     /// The transitions taken, in order.
     pub transitions: Vec<TransitionLog>,
+    /// The graph nodes played, in order (consecutive repeats collapsed).
+    pub nodes: Vec<u32>,
 }
 
 /// `outer ∘ inner`: apply `inner`, then `outer`.
@@ -52,12 +57,138 @@ pub fn compose(outer: &Alignment, inner: &Alignment) -> Alignment {
     }
 }
 
-/// Walks `graph` at random (seeded, or from OS entropy) until `frames` poses are made.
+/// What to synthesize.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthesisOptions {
+    /// Most frames to make (a path may end sooner).
+    pub frames: usize,
+    /// Random seed (OS entropy when `None`).
+    pub seed: Option<u64>,
+    /// Blend weight shape.
+    pub curve: BlendCurve,
+    /// Blend length in frames (the graph's window when `None`).
+    pub blend: Option<usize>,
+    /// A ground path to follow instead of a random walk; synthesis stops at its end.
+    pub path: Option<GroundPath>,
+    /// Path-search settings.
+    pub plan: PlanConfig,
+    /// Foot-skate cleanup ([`clean_foot_skate`]).
+    pub cleanup: bool,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        Self {
+            frames: 0,
+            seed: None,
+            curve: BlendCurve::Sine,
+            blend: None,
+            path: None,
+            plan: PlanConfig::default(),
+            cleanup: true,
+        }
+    }
+}
+
+/// Plays a walk of `graph` (random, or following `options.path`) into world poses, one per
+/// frame at the database rate, logging every transition, and cleans up foot skate.
 ///
 /// Each node is played from where the walk entered it; a continuation plays on; a transition
-/// blends the source's frames `source…source+k−1` with the target's `target−k+1…target`
-/// (aligned by the edge's alignment, composed with the alignment so far) using `curve`, then
-/// plays the target from `target + 1`. The blend length is the graph's window.
+/// blends the source's frames with the target's (aligned by the edge's alignment composed with
+/// the placement so far) and plays the target on after the blend ([`Player`]).
+pub fn synthesize(
+    db: &Database,
+    graph: &MotionGraph,
+    table: &PoseTable,
+    options: &SynthesisOptions,
+) -> Synthesized {
+    let mut controller = Controller::new(options.seed);
+    controller.plan = options.plan;
+    let following = options.path.is_some();
+    let mut origin = Alignment::IDENTITY;
+    if let Some(path) = &options.path {
+        let p = path.points();
+        origin = Alignment {
+            angle: (p[1][0] - p[0][0]).atan2(p[1][1] - p[0][1]),
+            translation: p[0],
+        };
+        controller.set(Control::Path(path.clone()));
+    }
+    let config = PlayerConfig {
+        curve: options.curve,
+        blend: options.blend,
+    };
+    // A path starts from the node whose walk follows it best.
+    let start = options.path.as_ref().map(|path| {
+        let quick = PlanConfig {
+            max_expansions: options.plan.max_expansions / 16 + 1,
+            ..options.plan
+        };
+        (0..graph.nodes.len())
+            .map(|node| {
+                let placement = Player::start_placement(graph, table, node, origin);
+                let start = PlanStart {
+                    node,
+                    entry: graph.nodes[node].start as i64,
+                    placement,
+                    arc: 0.0,
+                    position: origin.translation,
+                };
+                (
+                    plan_path(graph, table, path, start, &quick, options.blend).cost,
+                    node,
+                )
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(0, |(_, n)| n)
+    });
+    let mut player = Player::new(graph, table, &mut controller, start, origin, config);
+    let mut out = Vec::with_capacity(options.frames);
+    let mut contacts = Vec::with_capacity(options.frames * table.feet.len());
+    let mut log = Vec::new();
+    let (mut pose, mut scratch) = (Pose::rest(&db.skeleton), Pose::rest(&db.skeleton));
+    let mut flags = Vec::new();
+    let mut nodes = vec![player.node() as u32];
+    let fps = table.fps;
+    while out.len() < options.frames {
+        player.sample(table, &mut pose, &mut scratch);
+        player.contacts(table, &mut flags);
+        contacts.extend_from_slice(&flags);
+        out.push(pose.clone());
+        let now = out.len() as f64 / fps;
+        player.advance(graph, table, &mut controller, 1.0, |t| {
+            log.push(TransitionLog {
+                time_s: now,
+                from: LoggedFrame {
+                    clip: db.clips[t.source.clip as usize].name.clone(),
+                    frame: t.source.frame,
+                },
+                to: LoggedFrame {
+                    clip: db.clips[t.target.clip as usize].name.clone(),
+                    frame: t.target.frame,
+                },
+                cost: t.cost,
+            })
+        });
+        if player.node() as u32 != *nodes.last().unwrap() {
+            nodes.push(player.node() as u32);
+        }
+        if following && controller.take_arrived() {
+            break;
+        }
+    }
+    if options.cleanup {
+        clean_foot_skate(&db.skeleton, &table.feet, &mut out, &contacts);
+    }
+    Synthesized {
+        poses: out,
+        transitions: log,
+        nodes,
+    }
+}
+
+/// A seeded (or, without a seed, OS-entropy) random walk of `frames` frames with the graph's
+/// blend window and foot-skate cleanup: [`synthesize`] with default options.
 pub fn synthesize_random(
     db: &Database,
     graph: &MotionGraph,
@@ -65,90 +196,18 @@ pub fn synthesize_random(
     seed: Option<u64>,
     curve: BlendCurve,
 ) -> Synthesized {
-    let k = graph.params.window;
-    let mut walk = RandomWalk::new(graph, seed);
-    let mut out = Vec::with_capacity(frames);
-    let mut log = Vec::new();
-    let mut placement = Alignment::IDENTITY;
-    let start = graph.nodes[walk.node()];
-    let mut cursor = FrameRef {
-        clip: start.clip,
-        frame: start.start,
-    };
-    let fps = db.clips[0].fps;
-    let pose_at = |f: FrameRef, a: &Alignment| {
-        let p = db.clips[f.clip as usize].pose(&db.skeleton, f.frame as usize);
-        align_pose(&p, a)
-    };
-    while out.len() < frames {
-        let node = graph.nodes[walk.node()];
-        let step = walk.step();
-        let edge = graph.edges[step.edge];
-        let last = match edge.kind {
-            EdgeKind::Continuation => node.end,
-            EdgeKind::Transition => edge.source.frame.saturating_sub(1),
-        };
-        let mut f = cursor.frame;
-        while f <= last && out.len() < frames {
-            out.push(pose_at(
-                FrameRef {
-                    clip: node.clip,
-                    frame: f,
-                },
-                &placement,
-            ));
-            f += 1;
-        }
-        match edge.kind {
-            EdgeKind::Continuation => {
-                cursor = edge.target;
-            }
-            EdgeKind::Transition => {
-                let next = compose(&placement, &edge.alignment);
-                log.push(TransitionLog {
-                    time_s: out.len() as f64 / fps,
-                    from: LoggedFrame {
-                        clip: db.clips[edge.source.clip as usize].name.clone(),
-                        frame: edge.source.frame,
-                    },
-                    to: LoggedFrame {
-                        clip: db.clips[edge.target.clip as usize].name.clone(),
-                        frame: edge.target.frame,
-                    },
-                    cost: edge.cost,
-                });
-                for b in 0..k {
-                    if out.len() >= frames {
-                        break;
-                    }
-                    let a = pose_at(
-                        FrameRef {
-                            clip: edge.source.clip,
-                            frame: edge.source.frame + b as u32,
-                        },
-                        &placement,
-                    );
-                    let t = pose_at(
-                        FrameRef {
-                            clip: edge.target.clip,
-                            frame: edge.target.frame + 1 + b as u32 - k as u32,
-                        },
-                        &next,
-                    );
-                    out.push(blend_poses(&a, &t, blend_weight(curve, b, k)));
-                }
-                placement = next;
-                cursor = FrameRef {
-                    clip: edge.target.clip,
-                    frame: edge.target.frame + 1,
-                };
-            }
-        }
-    }
-    Synthesized {
-        poses: out,
-        transitions: log,
-    }
+    let table = PoseTable::new(db);
+    synthesize(
+        db,
+        graph,
+        &table,
+        &SynthesisOptions {
+            frames,
+            seed,
+            curve,
+            ..Default::default()
+        },
+    )
 }
 
 #[cfg(test)]

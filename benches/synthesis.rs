@@ -1,0 +1,65 @@
+//! Synthesis: ten minutes (72,000 frames) of random walk over a prebuilt graph, with blending
+//! and foot-skate cleanup, written as AMC text (the "≤ 1 s" case); and a 14 m path
+//! followed by branch and bound. On CMU subject 16 (`$MOCAP_DIR`, default
+//! `../shared/mocap/cmu`) and on the bundled sample.
+
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::write_amc_with;
+use bevy_motion_graph::graph::{GraphParams, build_graph};
+use bevy_motion_graph::synthesis::{
+    GroundPath, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
+};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::path::PathBuf;
+
+fn benches(c: &mut Criterion) {
+    let root = std::env::var_os("MOCAP_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu"));
+    let mut sets = vec![(
+        "sample",
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample"),
+    )];
+    if root.join("16").is_dir() {
+        sets.push(("CMU 16", root.join("16")));
+    }
+    let mut g = c.benchmark_group("synthesis");
+    g.sample_size(10);
+    for (name, dir) in sets {
+        let db = Database::load_dir(&dir, None, 120.0).unwrap();
+        let graph = build_graph(&db, &GraphParams::default()).unwrap();
+        g.bench_function(
+            format!("{name}: 10 min random walk, cleanup, AMC text"),
+            |b| {
+                b.iter(|| {
+                    let table = PoseTable::new(&db);
+                    let o = SynthesisOptions {
+                        frames: 72_000,
+                        seed: Some(1),
+                        ..Default::default()
+                    };
+                    let m = synthesize(&db, &graph, &table, &o);
+                    let clip = poses_to_clip(&db.skeleton, &m.poses, 120.0, "bench");
+                    write_amc_with(&clip, &db.skeleton, Some(6)).unwrap().len()
+                })
+            },
+        );
+        let table = PoseTable::new(&db);
+        let path = GroundPath::new(&[[0.0, 0.0], [0.0, 8.0], [6.0, 8.0]]).unwrap();
+        g.bench_function(format!("{name}: follow a 14 m path"), |b| {
+            b.iter(|| {
+                let o = SynthesisOptions {
+                    frames: 120 * 60,
+                    seed: Some(1),
+                    path: Some(path.clone()),
+                    ..Default::default()
+                };
+                synthesize(&db, &graph, &table, &o).poses.len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(synthesis, benches);
+criterion_main!(synthesis);

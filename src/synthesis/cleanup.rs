@@ -1,0 +1,279 @@
+//! Foot-skate cleanup: feet the source says are planted stay planted through blends and
+//! alignment changes, by two-bone IK on the legs.
+//!
+//! For each run of frames where a foot is planted, the toe is locked at the run's mean ground
+//! position (its height is left as it is); the correction eases in and out over a few frames
+//! around the run. Each frame's leg is then solved so the toe lands on its target: the knee
+//! turns about its own dof axis (so a one-dof knee stays one-dof and the AMC export keeps it)
+//! until the hip–ankle distance is right, then the thigh swings about the hip, and the foot
+//! keeps its world rotation, so the toe lands exactly on its target. A target out of the leg's
+//! reach is brought back within it (the toe then slides a little rather than the knee snapping
+//! straight). The root is not moved. The foot's compensating rotation is exact in memory; an
+//! AMC export keeps what the foot's dofs can express (CMU feet have `rx rz`).
+
+use super::table::Foot;
+use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
+use glam::{Quat, Vec3};
+
+/// Frames over which a lock eases in before a plant and out after it.
+pub const CLEANUP_RAMP: usize = 8;
+
+/// How far (m) inside the leg's full reach a corrected ankle stays.
+const REACH_MARGIN: f32 = 0.004;
+
+/// Locks planted feet. `contacts[frame * feet.len() + foot]` says whether `foot` is planted at
+/// `frame` (e.g. from [`super::Player::contacts`]). Returns the number of frames corrected.
+pub fn clean_foot_skate(
+    skeleton: &Skeleton,
+    feet: &[Foot],
+    poses: &mut [Pose],
+    contacts: &[bool],
+) -> usize {
+    let nf = feet.len();
+    let n = poses.len();
+    if nf == 0 || n == 0 || contacts.len() != n * nf {
+        return 0;
+    }
+    // One FK per frame: toe positions, and each hip's world position and rotation (the legs'
+    // IK never changes them).
+    let mut fk = JointTransforms::default();
+    let mut toes = vec![Vec3::ZERO; n * nf];
+    let mut hips = vec![(Vec3::ZERO, Quat::IDENTITY); n * nf];
+    for (t, pose) in poses.iter().enumerate() {
+        forward_kinematics(skeleton, pose, &mut fk);
+        for (k, f) in feet.iter().enumerate() {
+            toes[t * nf + k] = fk.positions[f.toes + 1];
+            let hip = skeleton.bones[f.femur].parent.map_or(0, |p| p + 1);
+            hips[t * nf + k] = (fk.positions[hip], fk.rotations[hip]);
+        }
+    }
+    let mut corrected = 0;
+    for (k, foot) in feet.iter().enumerate() {
+        let delta = lock_offsets(&toes, contacts, n, nf, k);
+        for t in 0..n {
+            let d = delta[t];
+            if d == Vec3::ZERO {
+                continue;
+            }
+            corrected += 1;
+            let target = toes[t * nf + k] + d;
+            solve_leg(skeleton, foot, &mut poses[t], hips[t * nf + k], target);
+        }
+    }
+    corrected
+}
+
+/// Horizontal toe corrections of foot `k` per frame.
+fn lock_offsets(toes: &[Vec3], contacts: &[bool], n: usize, nf: usize, k: usize) -> Vec<Vec3> {
+    let mut delta = vec![Vec3::ZERO; n];
+    let mut planted = vec![false; n];
+    let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+    let ease = |x: f32| (1.0 - (std::f32::consts::PI * x).cos()) / 2.0;
+    let mut t = 0;
+    let mut runs = Vec::new();
+    while t < n {
+        if !contacts[t * nf + k] {
+            t += 1;
+            continue;
+        }
+        let s = t;
+        while t < n && contacts[t * nf + k] {
+            t += 1;
+        }
+        runs.push((s, t - 1));
+    }
+    for &(s, e) in &runs {
+        let mean = (s..=e).map(|i| horizontal(toes[i * nf + k])).sum::<Vec3>() / (e - s + 1) as f32;
+        for i in s..=e {
+            delta[i] = mean - horizontal(toes[i * nf + k]);
+            planted[i] = true;
+        }
+    }
+    let mut ramps = vec![Vec3::ZERO; n];
+    let r = CLEANUP_RAMP;
+    for &(s, e) in &runs {
+        for j in 1..=r {
+            let w = ease(1.0 - j as f32 / (r + 1) as f32);
+            if s >= j && !planted[s - j] {
+                ramps[s - j] += delta[s] * w;
+            }
+            if e + j < n && !planted[e + j] {
+                ramps[e + j] += delta[e] * w;
+            }
+        }
+    }
+    for i in 0..n {
+        if !planted[i] {
+            delta[i] = ramps[i];
+        }
+    }
+    delta
+}
+
+struct Chain {
+    knee: Vec3,
+    ankle: Vec3,
+    toe: Vec3,
+    m_femur: Quat,
+    m_tibia: Quat,
+    m_foot: Quat,
+}
+
+fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain {
+    let off = |i: usize| {
+        if pose.offsets.is_empty() {
+            sk.bone_offset(i)
+        } else {
+            pose.offsets[i]
+        }
+    };
+    let local = |i: usize| {
+        let c = sk.bone_axis_rotation(i);
+        c * pose.rotations[i + 1] * c.conjugate()
+    };
+    let m_femur = m_hip * local(f.femur);
+    let knee = hip + m_femur * off(f.femur);
+    let m_tibia = m_femur * local(f.tibia);
+    let ankle = knee + m_tibia * off(f.tibia);
+    let m_foot = m_tibia * local(f.foot);
+    let heel = ankle + m_foot * off(f.foot);
+    let m_toes = m_foot * local(f.toes);
+    let toe = heel + m_toes * off(f.toes);
+    Chain {
+        knee,
+        ankle,
+        toe,
+        m_femur,
+        m_tibia,
+        m_foot,
+    }
+}
+
+/// Turns the knee about its first dof axis, then the whole leg about the hip, so the toe
+/// reaches `target`.
+fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat), target: Vec3) {
+    let knee_axis_local = sk.bones[f.tibia]
+        .dof
+        .iter()
+        .find_map(|d| d.rotation_axis())
+        .map_or(Vec3::X, |a| a.unit());
+    // Out of reach (a nearly straight stance leg asked to reach further), the correction is
+    // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
+    // a little instead of the knee snapping straight.
+    let ch = chain(sk, f, pose, hip, m_hip);
+    let w = (ch.m_femur * sk.bone_axis_rotation(f.tibia) * knee_axis_local).normalize();
+    let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
+    let v_par = w * v.dot(w);
+    let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
+    let reach = (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
+        .max(0.0)
+        .sqrt()
+        - REACH_MARGIN;
+    let delta = target - ch.toe;
+    let from_hip = ch.ankle - hip;
+    let target = if (from_hip + delta).length() > reach {
+        // |from_hip + s·delta| = reach, for s in [0, 1].
+        let (a, b, c) = (
+            delta.length_squared(),
+            2.0 * from_hip.dot(delta),
+            from_hip.length_squared() - reach * reach,
+        );
+        let disc = b * b - 4.0 * a * c;
+        let s = if a > 0.0 && disc >= 0.0 && c < 0.0 {
+            ((-b + disc.sqrt()) / (2.0 * a)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ch.toe + delta * s
+    } else {
+        target
+    };
+    // The foot keeps its world rotation, so the toe moves exactly as the ankle does.
+    let goal = ch.ankle + (target - ch.toe);
+    let m_foot = ch.m_foot;
+    // Knee: rotate the shin about the knee's dof axis (world w) so that
+    // |ankle − hip| = |goal − hip|.
+    let v_perp = v - v_par;
+    let want = (goal - hip).length_squared();
+    let p = u.dot(v_perp);
+    let q = u.dot(w.cross(v_perp));
+    let d = (want - u.length_squared() - v.length_squared() - 2.0 * u.dot(v_par)) / 2.0;
+    if r > 1e-9 {
+        // The distance is largest (the knee straight) at β = φ; of the two solutions φ ± a,
+        // the smaller turn keeps the knee on the side of straight it is on.
+        let phi = q.atan2(p);
+        let a = (d / r).clamp(-1.0, 1.0).acos();
+        let wrap = |x: f32| {
+            (x + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+        };
+        let (b1, b2) = (wrap(phi + a), wrap(phi - a));
+        let beta = if b1.abs() <= b2.abs() { b1 } else { b2 };
+        pose.rotations[f.tibia + 1] = (Quat::from_axis_angle(knee_axis_local, beta)
+            * pose.rotations[f.tibia + 1])
+            .normalize();
+    }
+    // Thigh: swing the leg about the hip so the ankle lands on the goal.
+    let ch = chain(sk, f, pose, hip, m_hip);
+    let from = (ch.ankle - hip).normalize_or_zero();
+    let to = (goal - hip).normalize_or_zero();
+    if from == Vec3::ZERO || to == Vec3::ZERO {
+        return;
+    }
+    let swing = Quat::from_rotation_arc(from, to);
+    let m_femur = swing * ch.m_femur;
+    let m_tibia = swing * ch.m_tibia;
+    // R = C⁻¹ · M_parent⁻¹ · M · C for the thigh and the foot.
+    let local = |i: usize, parent: Quat, m: Quat| {
+        let c = sk.bone_axis_rotation(i);
+        (c.conjugate() * parent.conjugate() * m * c).normalize()
+    };
+    pose.rotations[f.femur + 1] = local(f.femur, m_hip, m_femur);
+    pose.rotations[f.foot + 1] = local(f.foot, m_tibia, m_foot);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sliding_planted_foot_is_locked() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let feet = Foot::find(&db.skeleton);
+        assert_eq!(feet.len(), 2);
+        // A standing pose dragged 1 mm per frame sideways: the left foot is declared planted.
+        let base = db.clips[0].pose(&db.skeleton, 0);
+        let mut poses: Vec<Pose> = (0..40)
+            .map(|i| {
+                let mut p = base.clone();
+                p.root_translation.x += 0.001 * i as f32;
+                p
+            })
+            .collect();
+        let contacts: Vec<bool> = (0..40)
+            .flat_map(|i| [(5..25).contains(&i), false])
+            .collect();
+        let toe = |p: &Pose| {
+            let mut fk = JointTransforms::default();
+            forward_kinematics(&db.skeleton, p, &mut fk);
+            fk.positions[feet[0].toes + 1]
+        };
+        let before: Vec<Vec3> = poses.iter().map(toe).collect();
+        assert!(clean_foot_skate(&db.skeleton, &feet, &mut poses, &contacts) > 20);
+        let after: Vec<Vec3> = poses.iter().map(toe).collect();
+        for i in 6..25 {
+            let slide = (after[i] - after[i - 1]).with_y(0.0).length();
+            assert!(slide < 2e-4, "frame {i}: toe moved {slide} m");
+            // The standing leg is almost straight: locks 1 cm away are at the edge of its reach,
+            // where the leg straightens and the toe may drop a millimetre.
+            let drop = (after[i].y - before[i].y).abs();
+            assert!(drop < 2e-3, "frame {i}: toe height changed {drop} m");
+        }
+        // Away from the plant and its ramps nothing changes.
+        assert!((after[39] - before[39]).length() < 1e-6);
+        // The one-dof knee stayed a rotation about its axis.
+        let knee = poses[15].rotations[feet[0].tibia + 1];
+        let (axis, _) = knee.to_axis_angle();
+        assert!(axis.cross(Vec3::X).length() < 1e-3 || knee.angle_between(Quat::IDENTITY) < 1e-4);
+    }
+}

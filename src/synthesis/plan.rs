@@ -1,0 +1,422 @@
+//! Path following by branch and bound over graph walks (Kovar et al. 2002 §5), and steering
+//! toward a point or a heading built on it.
+//!
+//! A walk's cost is the sum, over root positions sampled every few frames, of the squared
+//! ground distance between the walk's root and the target path's point at the same arc length
+//! (past the path's end, its end point). The search looks `horizon` frames ahead, and returns the
+//! first edge of the cheapest walk; the caller commits that node and searches again
+//! (incremental search).
+
+use super::table::PoseTable;
+use crate::graph::{Alignment, EdgeKind, MotionGraph};
+use serde::{Deserialize, Serialize};
+
+/// A polyline on the ground (x, z in metres), parametrised by arc length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroundPath {
+    points: Vec<[f64; 2]>,
+    cumulative: Vec<f64>,
+}
+
+/// Why a path was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PathError {
+    /// Fewer than two distinct points.
+    #[error("a path needs at least two distinct points")]
+    TooShort,
+    /// A coordinate is NaN or infinite.
+    #[error("path point {0} is not finite")]
+    NotFinite(usize),
+}
+
+impl GroundPath {
+    /// A path through `points` (x, z); repeated consecutive points are dropped.
+    pub fn new(points: &[[f64; 2]]) -> Result<Self, PathError> {
+        let mut kept: Vec<[f64; 2]> = Vec::with_capacity(points.len());
+        for (i, p) in points.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(PathError::NotFinite(i));
+            }
+            if kept.last().is_none_or(|q| dist(*q, *p) > 1e-9) {
+                kept.push(*p);
+            }
+        }
+        if kept.len() < 2 {
+            return Err(PathError::TooShort);
+        }
+        let mut cumulative = vec![0.0];
+        for w in kept.windows(2) {
+            cumulative.push(cumulative.last().unwrap() + dist(w[0], w[1]));
+        }
+        Ok(Self {
+            points: kept,
+            cumulative,
+        })
+    }
+
+    /// The points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// Total length (m).
+    pub fn length(&self) -> f64 {
+        *self.cumulative.last().unwrap()
+    }
+
+    /// The arc length of the point of the path closest to `q`, among points at arc length
+    /// `from` or more.
+    pub fn project(&self, q: [f64; 2], from: f64) -> f64 {
+        let mut best = (f64::INFINITY, from.max(0.0));
+        for (i, w) in self.points.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            let (s0, len) = (
+                self.cumulative[i],
+                self.cumulative[i + 1] - self.cumulative[i],
+            );
+            if s0 + len < from {
+                continue;
+            }
+            let ab = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+            let t =
+                ((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]).clamp((from - s0).max(0.0), len);
+            let d = dist(q, [a[0] + t * ab[0], a[1] + t * ab[1]]);
+            if d < best.0 {
+                best = (d, s0 + t);
+            }
+        }
+        best.1
+    }
+
+    /// The point at arc length `s`, clamped to the path.
+    pub fn at(&self, s: f64) -> [f64; 2] {
+        if s <= 0.0 {
+            return self.points[0];
+        }
+        let i = self.cumulative.partition_point(|&c| c <= s);
+        if i >= self.points.len() {
+            return *self.points.last().unwrap();
+        }
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let t = (s - self.cumulative[i - 1]) / (self.cumulative[i] - self.cumulative[i - 1]);
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+}
+
+pub(crate) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Search settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanConfig {
+    /// Frames searched ahead (Kovar's n).
+    pub horizon: usize,
+    /// Most transitions in one searched walk (continuations are free).
+    pub max_transitions: usize,
+    /// Root positions are compared every `stride` frames.
+    pub stride: usize,
+    /// Most walk prefixes expanded per search; the best walk found within the budget is used.
+    pub max_expansions: usize,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        Self {
+            horizon: 600,
+            max_transitions: 5,
+            stride: 20,
+            max_expansions: 20_000,
+        }
+    }
+}
+
+/// Where a search starts: the node about to be played, the clip frame it is entered at, the
+/// placement of its clip, and the arc length and root position reached so far.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanStart {
+    /// Node index.
+    pub node: usize,
+    /// Clip frame the node is entered at.
+    pub entry: i64,
+    /// Placement of the node's clip in the world.
+    pub placement: Alignment,
+    /// Arc length along the walk so far (m).
+    pub arc: f64,
+    /// Root position now (x, z).
+    pub position: [f64; 2],
+}
+
+/// The outcome of a search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    /// The first edge of the best walk (index into `MotionGraph::edges`).
+    pub edge: usize,
+    /// That walk's cost (m²).
+    pub cost: f64,
+    /// Walk prefixes expanded.
+    pub expansions: usize,
+}
+
+/// How a transition is played: the source frame its blend starts at, the target frame the blend
+/// starts at, and the blend length. `blend` is the requested length (the graph's window when
+/// `None`), centred on the edge's window and clamped so it never starts before `entry`.
+pub(crate) fn blend_frames(
+    graph: &MotionGraph,
+    edge: usize,
+    entry: i64,
+    blend: Option<usize>,
+) -> (i64, i64, usize) {
+    let e = graph.edges[edge];
+    let k = graph.params.window as i64;
+    let b = blend.unwrap_or(graph.params.window).max(1) as i64;
+    let o = (k - b) / 2;
+    let mut a_first = e.source.frame as i64 + o;
+    let mut b_first = e.target.frame as i64 - k + 1 + o;
+    if a_first < entry {
+        b_first += entry - a_first;
+        a_first = entry;
+    }
+    (a_first, b_first, b as usize)
+}
+
+/// A walk prefix one edge longer.
+struct Child {
+    edge: usize,
+    cost: f64,
+    arc: f64,
+    pos: [f64; 2],
+    frames: usize,
+    entry: i64,
+    placement: Alignment,
+}
+
+struct Search<'a> {
+    graph: &'a MotionGraph,
+    table: &'a PoseTable,
+    path: &'a GroundPath,
+    cfg: PlanConfig,
+    blend: Option<usize>,
+    best: f64,
+    best_edge: Option<usize>,
+    expansions: usize,
+    budget: usize,
+}
+
+impl Search<'_> {
+    /// Adds the cost of playing `clip` frames `from..=to` under `placement`, sampled every
+    /// `stride` frames; returns the new (cost, arc, position, frames).
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        clip: u32,
+        from: i64,
+        to: i64,
+        placement: &Alignment,
+        mut cost: f64,
+        mut arc: f64,
+        mut pos: [f64; 2],
+        mut frames: usize,
+    ) -> (f64, f64, [f64; 2], usize) {
+        let stride = self.cfg.stride.max(1) as i64;
+        let mut f = from;
+        while f <= to {
+            let f2 = (f + stride - 1).min(to);
+            let r = self.table.roots[self.table.row(clip, f2)];
+            let p = placement.apply(r);
+            let q = [p.x as f64, p.z as f64];
+            arc += dist(pos, q);
+            pos = q;
+            let target = self.path.at(arc);
+            cost += (q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2);
+            frames += (f2 - f + 1) as usize;
+            f = f2 + 1;
+        }
+        (cost, arc, pos, frames)
+    }
+
+    /// Plays edge `e` from `node` entered at `entry`: the cost, arc, position and frames after
+    /// it, and where and how the next node is entered.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &self,
+        e: usize,
+        node: usize,
+        entry: i64,
+        placement: &Alignment,
+        cost: f64,
+        arc: f64,
+        pos: [f64; 2],
+        frames: usize,
+    ) -> Child {
+        let edge = self.graph.edges[e];
+        let n = self.graph.nodes[node];
+        let (last, next_entry, next_place) = match edge.kind {
+            EdgeKind::Continuation => (n.end as i64, edge.target.frame as i64, *placement),
+            EdgeKind::Transition => {
+                let (a_first, b_first, b) = blend_frames(self.graph, e, entry, self.blend);
+                // The blend region moves roughly like the source side.
+                (
+                    a_first + b as i64 - 1,
+                    b_first + b as i64,
+                    super::motion::compose(placement, &edge.alignment),
+                )
+            }
+        };
+        let (cost, arc, pos, frames) =
+            self.run(n.clip, entry, last, placement, cost, arc, pos, frames);
+        Child {
+            edge: e,
+            cost,
+            arc,
+            pos,
+            frames,
+            entry: next_entry,
+            placement: next_place,
+        }
+    }
+
+    /// Depth-first search below a walk prefix: children are tried cheapest first, and any
+    /// prefix already costlier than the best walk is cut (costs only grow).
+    #[allow(clippy::too_many_arguments)]
+    fn dfs(
+        &mut self,
+        transitions: usize,
+        limit: usize,
+        node: usize,
+        entry: i64,
+        placement: Alignment,
+        cost: f64,
+        arc: f64,
+        pos: [f64; 2],
+        frames: usize,
+        first: Option<usize>,
+    ) {
+        let start = self.graph.edge_start[node] as usize;
+        let end = self.graph.edge_start[node + 1] as usize;
+        let mut children: Vec<Child> = (start..end)
+            .filter(|&e| self.graph.edges[e].kind == EdgeKind::Continuation || transitions < limit)
+            .map(|e| self.step(e, node, entry, &placement, cost, arc, pos, frames))
+            .collect();
+        self.expansions += children.len();
+        if children.is_empty() {
+            // A walk cut short by the transition limit is scored (its missing frames charged
+            // at its last error) only in the last, deepest round.
+            if first.is_some() && limit == self.cfg.max_transitions {
+                self.leaf(cost, arc, pos, frames, first);
+            }
+            return;
+        }
+        children.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        for c in children {
+            if c.cost >= self.best || (self.expansions >= self.budget && self.best_edge.is_some()) {
+                continue;
+            }
+            let first = first.or(Some(c.edge));
+            if c.frames >= self.cfg.horizon || c.arc >= self.path.length() + 1.0 {
+                self.leaf(c.cost, c.arc, c.pos, c.frames, first);
+                continue;
+            }
+            let is_transition = self.graph.edges[c.edge].kind == EdgeKind::Transition;
+            self.dfs(
+                transitions + usize::from(is_transition),
+                limit,
+                self.graph.edges[c.edge].to as usize,
+                c.entry,
+                c.placement,
+                c.cost,
+                c.arc,
+                c.pos,
+                c.frames,
+                first,
+            );
+        }
+    }
+
+    /// Scores a walk that ends here: frames it falls short of the horizon are charged at its
+    /// last error.
+    fn leaf(&mut self, cost: f64, arc: f64, pos: [f64; 2], frames: usize, first: Option<usize>) {
+        let t = self.path.at(arc);
+        let err = (pos[0] - t[0]).powi(2) + (pos[1] - t[1]).powi(2);
+        let missing = self.cfg.horizon.saturating_sub(frames) as f64 / self.cfg.stride as f64;
+        let total = cost + missing * err;
+        if total < self.best {
+            self.best = total;
+            self.best_edge = first;
+        }
+    }
+}
+
+/// Searches walks from `start` for the one that best follows `path`, and returns its first
+/// edge. `blend` is the blend length used when playing (the graph's window when `None`).
+pub fn plan_path(
+    graph: &MotionGraph,
+    table: &PoseTable,
+    path: &GroundPath,
+    start: PlanStart,
+    cfg: &PlanConfig,
+    blend: Option<usize>,
+) -> Plan {
+    let mut s = Search {
+        graph,
+        table,
+        path,
+        cfg: *cfg,
+        blend,
+        best: f64::INFINITY,
+        best_edge: None,
+        expansions: 0,
+        budget: cfg.max_expansions,
+    };
+    // Iterative deepening on the number of transitions: walks with few transitions are searched
+    // completely first, and their best cost bounds the deeper searches.
+    for limit in 0..=cfg.max_transitions {
+        if s.expansions >= s.budget {
+            break;
+        }
+        s.dfs(
+            0,
+            limit,
+            start.node,
+            start.entry,
+            start.placement,
+            0.0,
+            start.arc,
+            start.position,
+            0,
+            None,
+        );
+    }
+    Plan {
+        edge: s.best_edge.unwrap_or(graph.edge_start[start.node] as usize),
+        cost: s.best,
+        expansions: s.expansions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_are_parametrised_by_arc_length() {
+        let p = GroundPath::new(&[[0.0, 0.0], [3.0, 0.0], [3.0, 0.0], [3.0, 4.0]]).unwrap();
+        assert_eq!(p.length(), 7.0);
+        assert_eq!(p.at(-1.0), [0.0, 0.0]);
+        assert_eq!(p.at(1.5), [1.5, 0.0]);
+        assert_eq!(p.at(5.0), [3.0, 2.0]);
+        assert_eq!(p.at(99.0), [3.0, 4.0]);
+        assert_eq!(p.project([1.0, -2.0], 0.0), 1.0);
+        assert_eq!(p.project([5.0, 3.0], 0.0), 6.0);
+        // Never back before `from`.
+        assert_eq!(p.project([0.0, 0.0], 2.0), 2.0);
+        assert_eq!(
+            GroundPath::new(&[[1.0, 1.0], [1.0, 1.0]]),
+            Err(PathError::TooShort)
+        );
+        assert_eq!(
+            GroundPath::new(&[[0.0, 0.0], [f64::NAN, 1.0]]),
+            Err(PathError::NotFinite(1))
+        );
+    }
+}

@@ -1,0 +1,574 @@
+//! Incremental playback of a graph walk: what a character does every frame.
+//!
+//! A [`Player`] plays the node it is in, asks its [`Controller`] for the next edge when it enters
+//! a node, aligns the next clip by the edge's alignment, blends over the transition's window with
+//! ease-in/ease-out SLERP, and samples poses at any (fractional) time, interpolating between
+//! mocap frames when the caller's rate is not the capture rate. Offline synthesis
+//! ([`super::synthesize`]) and the Bevy runtime both drive it.
+
+use super::blend::{BlendCurve, blend_weight_at};
+use super::motion::compose;
+use super::plan::{GroundPath, PlanConfig, PlanStart, blend_frames, dist, plan_path};
+use super::table::PoseTable;
+use crate::graph::{Alignment, EdgeKind, FrameRef, MotionGraph, facing_angle};
+use crate::skeleton::Pose;
+use glam::Quat;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::VecDeque;
+
+/// How many of the last nodes entered count as recent for [`Controller::random_edge`].
+pub const RECENT_NODES: usize = 24;
+/// The weight factor of an edge into a recent node.
+pub const RECENT_WEIGHT: f64 = 0.2;
+
+/// What chooses a character's next edge.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum Control {
+    /// A random walk by the edge probabilities, never straight back to the previous node.
+    #[default]
+    Random,
+    /// Follow a ground path (branch and bound, [`plan_path`]); back to [`Control::Random`] at
+    /// its end (within [`Controller::arrive_radius`] of its last point, or after walking twice
+    /// its length). Each search starts from the walker's progress along the path (its closest
+    /// point ahead of the last progress), so a walker pushed off the path is led back to it.
+    Path(GroundPath),
+    /// Walk toward a point on the ground (x, z), re-planned at every node; back to
+    /// [`Control::Random`] once within [`Controller::arrive_radius`].
+    Toward([f64; 2]),
+    /// Walk along a heading (radians about +Y, 0 = +Z), re-planned at every node.
+    Heading(f64),
+}
+
+/// Picks edges: the control mode, its random source and planning state.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    /// The current mode.
+    pub control: Control,
+    /// Search settings for paths and steering.
+    pub plan: PlanConfig,
+    /// Distance (m) at which [`Control::Toward`] and [`Control::Path`] count as arrived.
+    pub arrive_radius: f64,
+    rng: ChaCha8Rng,
+    previous: Option<usize>,
+    recent: VecDeque<u32>,
+    /// Progress (arc length) along the current path.
+    path_arc: f64,
+    /// Distance walked since the current path started.
+    path_walked: f64,
+    path_started: bool,
+    /// Set when a path or a target was reached; cleared by [`Controller::take_arrived`].
+    arrived: bool,
+}
+
+impl Controller {
+    /// A random-walk controller; seeded from OS entropy unless `seed` is given.
+    pub fn new(seed: Option<u64>) -> Self {
+        let seed = seed.unwrap_or_else(|| rand::rng().random());
+        Self {
+            control: Control::Random,
+            plan: PlanConfig::default(),
+            arrive_radius: 0.6,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            previous: None,
+            recent: VecDeque::with_capacity(RECENT_NODES),
+            path_arc: 0.0,
+            path_walked: 0.0,
+            path_started: false,
+            arrived: false,
+        }
+    }
+
+    /// Switches mode (a new path starts counting arc length from the next decision).
+    pub fn set(&mut self, control: Control) {
+        if self.control != control {
+            self.control = control;
+            self.path_started = false;
+            self.arrived = false;
+        }
+    }
+
+    /// Whether the last path or target was reached since the previous call.
+    pub fn take_arrived(&mut self) -> bool {
+        std::mem::take(&mut self.arrived)
+    }
+
+    /// Draws a start node.
+    pub fn start_node(&mut self, graph: &MotionGraph) -> usize {
+        self.rng.random_range(0..graph.nodes.len().max(1))
+    }
+
+    /// A random edge out of `node` by probability, never straight back to the previous node
+    /// when there is another way out, and with edges into recently played nodes weighted down
+    /// by [`RECENT_WEIGHT`] (fewer loops, more of the graph visited).
+    pub fn random_edge(&mut self, graph: &MotionGraph, node: usize) -> usize {
+        let start = graph.edge_start[node] as usize;
+        let out = graph.out_edges(node);
+        let back = |e: &crate::graph::Edge| Some(e.to as usize) == self.previous;
+        let avoid = out.iter().any(|e| !back(e) && e.probability > 0.0);
+        let weight = |e: &crate::graph::Edge| {
+            if avoid && back(e) {
+                0.0
+            } else if self.recent.contains(&e.to) {
+                e.probability * RECENT_WEIGHT
+            } else {
+                e.probability
+            }
+        };
+        let total: f64 = out.iter().map(weight).sum();
+        let mut r = self.rng.random::<f64>() * total;
+        let mut chosen = out.len() - 1;
+        for (i, e) in out.iter().enumerate() {
+            let w = weight(e);
+            if w <= 0.0 {
+                continue;
+            }
+            chosen = i;
+            if r < w {
+                break;
+            }
+            r -= w;
+        }
+        start + chosen
+    }
+
+    /// The next edge out of the node described by `start` (its `arc` is ignored: the
+    /// controller keeps its own).
+    pub fn choose(
+        &mut self,
+        graph: &MotionGraph,
+        table: &PoseTable,
+        mut start: PlanStart,
+        moved: f64,
+        blend: Option<usize>,
+    ) -> usize {
+        let node = start.node;
+        let planned = match &self.control {
+            Control::Random => None,
+            Control::Path(path) => {
+                // Progress along the path: the closest point ahead of the last progress.
+                if !self.path_started {
+                    self.path_started = true;
+                    self.path_arc = 0.0;
+                    self.path_walked = 0.0;
+                }
+                self.path_walked += moved;
+                self.path_arc = path.project(start.position, self.path_arc);
+                let end = *path.points().last().unwrap();
+                // Arrived within the arrival radius of the end, or given up after walking twice
+                // as far as the path is long.
+                if dist(start.position, end) < self.arrive_radius
+                    || self.path_walked >= 2.0 * path.length()
+                {
+                    None
+                } else {
+                    start.arc = self.path_arc;
+                    Some(plan_path(graph, table, path, start, &self.plan, blend).edge)
+                }
+            }
+            Control::Toward(target) => {
+                if dist(start.position, *target) < self.arrive_radius {
+                    None
+                } else {
+                    let path = GroundPath::new(&[start.position, *target]).ok();
+                    path.map(|p| {
+                        start.arc = 0.0;
+                        plan_path(graph, table, &p, start, &self.plan, blend).edge
+                    })
+                }
+            }
+            Control::Heading(angle) => {
+                let far = self.plan.horizon as f64 / table.fps * 4.0;
+                let to = [
+                    start.position[0] + far * angle.sin(),
+                    start.position[1] + far * angle.cos(),
+                ];
+                let p = GroundPath::new(&[start.position, to]).ok();
+                p.map(|p| {
+                    start.arc = 0.0;
+                    plan_path(graph, table, &p, start, &self.plan, blend).edge
+                })
+            }
+        };
+        let edge = match planned {
+            Some(e) => e,
+            None => {
+                if !matches!(self.control, Control::Random | Control::Heading(_)) {
+                    self.control = Control::Random;
+                    self.arrived = true;
+                }
+                self.random_edge(graph, node)
+            }
+        };
+        self.previous = Some(node);
+        if self.recent.len() >= RECENT_NODES {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(graph.edges[edge].to);
+        edge
+    }
+}
+
+/// Playback settings.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlayerConfig {
+    /// Blend weight shape.
+    pub curve: BlendCurve,
+    /// Blend length in frames (the graph's window when `None`).
+    pub blend: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Segment {
+    /// Clip frames `first..first + frames` under `placement`.
+    Play {
+        clip: u32,
+        first: i64,
+        frames: u32,
+        placement: Alignment,
+    },
+    /// `frames` frames blending clip `a` from `a_first` with clip `b` from `b_first`.
+    Blend {
+        edge: u32,
+        a: u32,
+        a_first: i64,
+        b: u32,
+        b_first: i64,
+        frames: u32,
+        from: Alignment,
+        to: Alignment,
+    },
+}
+
+impl Segment {
+    fn frames(&self) -> f64 {
+        match *self {
+            Segment::Play { frames, .. } | Segment::Blend { frames, .. } => frames as f64,
+        }
+    }
+}
+
+/// A transition taken by a player.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TakenEdge {
+    /// Edge index.
+    pub edge: usize,
+    /// Node left.
+    pub from: usize,
+    /// Node entered.
+    pub to: usize,
+    /// Where the blend starts in the source clip.
+    pub source: FrameRef,
+    /// Where the blend ends in the target clip.
+    pub target: FrameRef,
+    /// The edge's cost.
+    pub cost: f64,
+}
+
+/// Plays a graph walk incrementally; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct Player {
+    /// Playback settings.
+    pub config: PlayerConfig,
+    node: usize,
+    segment: Segment,
+    /// Segments queued after the current one, and the node entered after them.
+    after_blend: Option<Segment>,
+    next: (usize, i64, Alignment),
+    /// Frames into the current segment.
+    u: f64,
+    /// Root ground position at the last decision, for arc length.
+    last_decision: [f64; 2],
+    /// Frames played in total.
+    clock: f64,
+}
+
+impl Player {
+    /// A player at the start of `node` (or a node the controller draws), placed so that its
+    /// root starts at `origin`'s translation facing `origin`'s angle.
+    pub fn new(
+        graph: &MotionGraph,
+        table: &PoseTable,
+        controller: &mut Controller,
+        node: Option<usize>,
+        origin: Alignment,
+        config: PlayerConfig,
+    ) -> Self {
+        let node = node
+            .unwrap_or_else(|| controller.start_node(graph))
+            .min(graph.nodes.len() - 1);
+        let n = graph.nodes[node];
+        let placement = Self::start_placement(graph, table, node, origin);
+        let mut player = Player {
+            config,
+            node,
+            segment: Segment::Play {
+                clip: n.clip,
+                first: n.start as i64,
+                frames: 0,
+                placement,
+            },
+            after_blend: None,
+            next: (node, n.start as i64, placement),
+            u: 0.0,
+            last_decision: origin.translation,
+            clock: 0.0,
+        };
+        player.enter(graph, table, controller, node, n.start as i64, placement);
+        player
+    }
+
+    /// The placement that puts `node`'s first frame's root at `origin`'s translation, facing
+    /// `origin`'s angle.
+    pub fn start_placement(
+        graph: &MotionGraph,
+        table: &PoseTable,
+        node: usize,
+        origin: Alignment,
+    ) -> Alignment {
+        let n = graph.nodes[node];
+        let row = table.row(n.clip, n.start as i64);
+        let theta = facing_angle(table.rotations(row)[0]);
+        let turn = Alignment {
+            angle: -theta,
+            translation: [0.0, 0.0],
+        };
+        let p = turn.apply(table.roots[row]);
+        let local = Alignment {
+            angle: -theta,
+            translation: [-(p.x as f64), -(p.z as f64)],
+        };
+        compose(&origin, &local)
+    }
+
+    /// The node being played (the target once a blend starts).
+    pub fn node(&self) -> usize {
+        self.node
+    }
+
+    /// Frames played since the start.
+    pub fn clock(&self) -> f64 {
+        self.clock
+    }
+
+    /// Whether a transition is being blended now.
+    pub fn blending(&self) -> bool {
+        matches!(self.segment, Segment::Blend { .. })
+    }
+
+    /// The clip frame being played (the target's during a blend).
+    pub fn frame(&self) -> FrameRef {
+        match self.segment {
+            Segment::Play { clip, first, .. } => FrameRef {
+                clip,
+                frame: (first + self.u as i64).max(0) as u32,
+            },
+            Segment::Blend { b, b_first, .. } => FrameRef {
+                clip: b,
+                frame: (b_first + self.u as i64).max(0) as u32,
+            },
+        }
+    }
+
+    fn enter(
+        &mut self,
+        graph: &MotionGraph,
+        table: &PoseTable,
+        controller: &mut Controller,
+        node: usize,
+        entry: i64,
+        placement: Alignment,
+    ) {
+        self.node = node;
+        let n = graph.nodes[node];
+        let here = placement.apply(table.roots[table.row(n.clip, entry)]);
+        let position = [here.x as f64, here.z as f64];
+        let moved = dist(self.last_decision, position);
+        self.last_decision = position;
+        let start = PlanStart {
+            node,
+            entry,
+            placement,
+            arc: 0.0,
+            position,
+        };
+        let e = controller.choose(graph, table, start, moved, self.config.blend);
+        let edge = graph.edges[e];
+        let to = edge.to as usize;
+        match edge.kind {
+            EdgeKind::Continuation => {
+                let last = n.end as i64;
+                self.segment = Segment::Play {
+                    clip: n.clip,
+                    first: entry,
+                    frames: (last - entry + 1).max(0) as u32,
+                    placement,
+                };
+                self.after_blend = None;
+                self.next = (to, edge.target.frame as i64, placement);
+            }
+            EdgeKind::Transition => {
+                let (a_first, b_first, b) = blend_frames(graph, e, entry, self.config.blend);
+                let next = compose(&placement, &edge.alignment);
+                self.segment = Segment::Play {
+                    clip: n.clip,
+                    first: entry,
+                    frames: (a_first - entry).max(0) as u32,
+                    placement,
+                };
+                self.after_blend = Some(Segment::Blend {
+                    edge: e as u32,
+                    a: n.clip,
+                    a_first,
+                    b: edge.target.clip,
+                    b_first,
+                    frames: b as u32,
+                    from: placement,
+                    to: next,
+                });
+                self.next = (to, b_first + b as i64, next);
+            }
+        }
+    }
+
+    /// Advances by `frames` mocap frames (seconds × capture rate × speed), calling `taken` for
+    /// every transition whose blend starts.
+    pub fn advance(
+        &mut self,
+        graph: &MotionGraph,
+        table: &PoseTable,
+        controller: &mut Controller,
+        frames: f64,
+        mut taken: impl FnMut(TakenEdge),
+    ) {
+        if !(frames.is_finite() && frames > 0.0) {
+            return;
+        }
+        self.u += frames;
+        self.clock += frames;
+        // Each pass ends a segment; a node has at least one frame, so this terminates.
+        let mut guard = 0;
+        while self.u >= self.segment.frames() && guard < 10_000 {
+            guard += 1;
+            self.u -= self.segment.frames();
+            if let Some(blend) = self.after_blend.take() {
+                if let Segment::Blend { edge, .. } = blend {
+                    let e = graph.edges[edge as usize];
+                    taken(TakenEdge {
+                        edge: edge as usize,
+                        from: e.from as usize,
+                        to: e.to as usize,
+                        source: e.source,
+                        target: e.target,
+                        cost: e.cost,
+                    });
+                    self.node = e.to as usize;
+                }
+                self.segment = blend;
+            } else {
+                let (node, entry, placement) = self.next;
+                self.enter(graph, table, controller, node, entry, placement);
+            }
+        }
+    }
+
+    /// The pose now, in world coordinates, written into `out` (`scratch` holds the second
+    /// pose of a blend).
+    pub fn sample(&self, table: &PoseTable, out: &mut Pose, scratch: &mut Pose) {
+        match self.segment {
+            Segment::Play {
+                clip,
+                first,
+                placement,
+                ..
+            } => {
+                clip_pose(table, clip, first as f64 + self.u, out);
+                place(out, &placement);
+            }
+            Segment::Blend {
+                a,
+                a_first,
+                b,
+                b_first,
+                frames,
+                from,
+                to,
+                ..
+            } => {
+                clip_pose(table, a, a_first as f64 + self.u, out);
+                place(out, &from);
+                clip_pose(table, b, b_first as f64 + self.u, scratch);
+                place(scratch, &to);
+                let w = blend_weight_at(self.config.curve, self.u as f32, frames as usize);
+                out.root_translation = out.root_translation.lerp(scratch.root_translation, w);
+                for (q, qb) in out.rotations.iter_mut().zip(&scratch.rotations) {
+                    // glam's slerp takes the shortest arc.
+                    *q = q.slerp(*qb, w).normalize();
+                }
+                for (o, ob) in out.offsets.iter_mut().zip(&scratch.offsets) {
+                    *o = o.lerp(*ob, w);
+                }
+            }
+        }
+    }
+
+    /// Whether each foot of the table is planted in the source at the frame being played (by
+    /// the heavier side of a blend).
+    pub fn contacts(&self, table: &PoseTable, out: &mut Vec<bool>) {
+        out.clear();
+        let row = match self.segment {
+            Segment::Play { clip, first, .. } => table.row(clip, first + self.u.round() as i64),
+            Segment::Blend {
+                a,
+                a_first,
+                b,
+                b_first,
+                frames,
+                ..
+            } => {
+                if blend_weight_at(self.config.curve, self.u as f32, frames as usize) < 0.5 {
+                    table.row(a, a_first + self.u.round() as i64)
+                } else {
+                    table.row(b, b_first + self.u.round() as i64)
+                }
+            }
+        };
+        out.extend((0..table.feet.len()).map(|f| table.contact(row, f)));
+    }
+}
+
+fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    (a * (1.0 - t) + b * t).normalize()
+}
+
+/// The clip's pose at fractional frame `x` (clamped to the clip).
+fn clip_pose(table: &PoseTable, clip: u32, x: f64, out: &mut Pose) {
+    let f = x.floor();
+    let t = (x - f) as f32;
+    let r0 = table.row(clip, f as i64);
+    let r1 = table.row(clip, f as i64 + 1);
+    out.root_translation = table.roots[r0].lerp(table.roots[r1], t);
+    out.rotations.resize(table.joints, Quat::IDENTITY);
+    let (qa, qb) = (table.rotations(r0), table.rotations(r1));
+    if t == 0.0 || r0 == r1 {
+        out.rotations.copy_from_slice(qa);
+    } else {
+        for j in 0..table.joints {
+            out.rotations[j] = nlerp(qa[j], qb[j], t);
+        }
+    }
+    out.offsets.clear();
+    if !table.offsets.is_empty() {
+        let bones = table.joints - 1;
+        out.offsets.extend(
+            (0..bones)
+                .map(|i| table.offsets[r0 * bones + i].lerp(table.offsets[r1 * bones + i], t)),
+        );
+    }
+}
+
+fn place(pose: &mut Pose, a: &Alignment) {
+    pose.root_translation = a.apply(pose.root_translation);
+    pose.rotations[0] = (a.rotation() * pose.rotations[0]).normalize();
+}

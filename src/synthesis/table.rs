@@ -1,0 +1,198 @@
+//! Every frame of a database as ready poses (rotations as quaternions, root in metres), with the
+//! root's ground track and foot contacts: what playback reads each frame instead of converting
+//! Euler channels again.
+
+use crate::database::Database;
+use crate::graph::FrameRef;
+use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
+use glam::{Quat, Vec3};
+
+/// A foot: the joints a two-bone leg IK needs, as joint indices (0 = root, `1 + i` = the end of
+/// bone `i`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Foot {
+    /// Bone index of the thigh (`lfemur`).
+    pub femur: usize,
+    /// Bone index of the shin (`ltibia`).
+    pub tibia: usize,
+    /// Bone index of the foot (`lfoot`).
+    pub foot: usize,
+    /// Bone index of the toes (`ltoes`), whose end is the contact point.
+    pub toes: usize,
+}
+
+impl Foot {
+    /// The left and right feet of a CMU-style skeleton (`lfemur ltibia lfoot ltoes`, and `r…`),
+    /// each where all four bones exist and form a chain.
+    pub fn find(skeleton: &Skeleton) -> Vec<Foot> {
+        ["l", "r"]
+            .iter()
+            .filter_map(|side| {
+                let b = |n: &str| skeleton.bone_index(&format!("{side}{n}"));
+                let f = Foot {
+                    femur: b("femur")?,
+                    tibia: b("tibia")?,
+                    foot: b("foot")?,
+                    toes: b("toes")?,
+                };
+                let chain = skeleton.bones[f.tibia].parent == Some(f.femur)
+                    && skeleton.bones[f.foot].parent == Some(f.tibia)
+                    && skeleton.bones[f.toes].parent == Some(f.foot);
+                chain.then_some(f)
+            })
+            .collect()
+    }
+}
+
+/// Toe height (m) and speed (m per second) under which a foot counts as planted in the source.
+pub const CONTACT_HEIGHT: f32 = 0.06;
+/// See [`CONTACT_HEIGHT`].
+pub const CONTACT_SPEED: f32 = 1.2;
+
+/// Every frame of a database, decoded once.
+#[derive(Debug, Clone)]
+pub struct PoseTable {
+    /// Joints per pose.
+    pub joints: usize,
+    /// Frame rate (Hz), the database's.
+    pub fps: f64,
+    /// First row of each clip.
+    pub clip_start: Vec<usize>,
+    /// Frames of each clip.
+    pub clip_len: Vec<usize>,
+    /// `rotations[row * joints + j]`, as [`Pose::rotations`].
+    pub rotations: Vec<Quat>,
+    /// Root position of each row (m).
+    pub roots: Vec<Vec3>,
+    /// Per-bone offsets of each row (`row * bones + i`), only for skeletons with bone
+    /// translation dofs.
+    pub offsets: Vec<Vec3>,
+    /// The feet found by [`Foot::find`].
+    pub feet: Vec<Foot>,
+    /// Whether each foot is planted at each row (`row * feet.len() + foot`).
+    pub contacts: Vec<bool>,
+}
+
+impl PoseTable {
+    /// Decodes every frame of `db` and detects foot contacts: a foot is planted where its toe
+    /// end is below [`CONTACT_HEIGHT`] above the clip's lowest toe position and moves slower than
+    /// [`CONTACT_SPEED`]; runs shorter than 4 frames are dropped.
+    pub fn new(db: &Database) -> Self {
+        let sk = &db.skeleton;
+        let joints = sk.joint_count();
+        let bones = sk.bones.len();
+        let with_offsets = sk.has_bone_translation();
+        let feet = Foot::find(sk);
+        let total = db.frame_count();
+        let mut t = PoseTable {
+            joints,
+            fps: db.clips.first().map_or(120.0, |c| c.fps),
+            clip_start: Vec::with_capacity(db.clips.len()),
+            clip_len: Vec::with_capacity(db.clips.len()),
+            rotations: Vec::with_capacity(total * joints),
+            roots: Vec::with_capacity(total),
+            offsets: Vec::new(),
+            feet,
+            contacts: Vec::new(),
+        };
+        let mut pose = Pose::rest(sk);
+        let mut fk = JointTransforms::default();
+        let nf = t.feet.len();
+        let mut toes: Vec<Vec3> = Vec::new();
+        for clip in &db.clips {
+            t.clip_start.push(t.roots.len());
+            t.clip_len.push(clip.frame_count());
+            toes.clear();
+            for i in 0..clip.frame_count() {
+                clip.pose_into(sk, i, &mut pose);
+                t.rotations.extend_from_slice(&pose.rotations);
+                t.roots.push(pose.root_translation);
+                if with_offsets {
+                    if pose.offsets.len() == bones {
+                        t.offsets.extend_from_slice(&pose.offsets);
+                    } else {
+                        t.offsets.extend((0..bones).map(|b| sk.bone_offset(b)));
+                    }
+                }
+                if nf > 0 {
+                    forward_kinematics(sk, &pose, &mut fk);
+                    toes.extend(t.feet.iter().map(|f| fk.positions[f.toes + 1]));
+                }
+            }
+            t.contacts.extend(detect_contacts(&toes, nf, t.fps as f32));
+        }
+        t
+    }
+
+    /// The row of a clip frame (clamped into the clip).
+    pub fn row(&self, clip: u32, frame: i64) -> usize {
+        let c = clip as usize;
+        let last = self.clip_len[c].saturating_sub(1) as i64;
+        self.clip_start[c] + frame.clamp(0, last) as usize
+    }
+
+    /// The row of a frame reference.
+    pub fn row_of(&self, f: FrameRef) -> usize {
+        self.row(f.clip, f.frame as i64)
+    }
+
+    /// Whether `foot` is planted at `row`.
+    pub fn contact(&self, row: usize, foot: usize) -> bool {
+        self.contacts[row * self.feet.len() + foot]
+    }
+
+    /// The rotations of a row.
+    pub fn rotations(&self, row: usize) -> &[Quat] {
+        &self.rotations[row * self.joints..(row + 1) * self.joints]
+    }
+
+    /// Writes the pose of `row` into `pose`.
+    pub fn pose_into(&self, row: usize, pose: &mut Pose) {
+        pose.root_translation = self.roots[row];
+        pose.rotations.clear();
+        pose.rotations.extend_from_slice(self.rotations(row));
+        let bones = self.joints - 1;
+        pose.offsets.clear();
+        if !self.offsets.is_empty() {
+            pose.offsets
+                .extend_from_slice(&self.offsets[row * bones..(row + 1) * bones]);
+        }
+    }
+}
+
+/// Contacts of one clip from its toe positions (`toes[frame * feet + foot]`).
+fn detect_contacts(toes: &[Vec3], feet: usize, fps: f32) -> Vec<bool> {
+    if feet == 0 {
+        return Vec::new();
+    }
+    let frames = toes.len() / feet;
+    let mut out = vec![false; toes.len()];
+    for f in 0..feet {
+        let ground = (0..frames)
+            .map(|i| toes[i * feet + f].y)
+            .fold(f32::INFINITY, f32::min);
+        let at = |i: usize| toes[i * feet + f];
+        for i in 0..frames {
+            let (a, b) = (at(i.saturating_sub(1)), at((i + 1).min(frames - 1)));
+            let span = ((i + 1).min(frames - 1) - i.saturating_sub(1)).max(1) as f32;
+            let speed = (b - a).length() / span * fps;
+            out[i * feet + f] = at(i).y - ground < CONTACT_HEIGHT && speed < CONTACT_SPEED;
+        }
+        // Drop runs too short to be a plant.
+        let mut i = 0;
+        while i < frames {
+            if !out[i * feet + f] {
+                i += 1;
+                continue;
+            }
+            let s = i;
+            while i < frames && out[i * feet + f] {
+                i += 1;
+            }
+            if i - s < 4 {
+                (s..i).for_each(|k| out[k * feet + f] = false);
+            }
+        }
+    }
+    out
+}
