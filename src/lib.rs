@@ -17,6 +17,10 @@ pub use skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 pub mod prelude {
     pub use crate::clip::Clip;
     pub use crate::formats::{ParseError, parse_amc, parse_asf, write_amc, write_asf};
-    pub use crate::plugin::{ClipAsset, MocapAssetPlugin, SkeletonAsset};
+    pub use crate::plugin::{
+        CharacterArrived, CharacterMotion, ClipAsset, FollowPath, GraphReady, GraphStatus,
+        MocapAssetPlugin, MotionCharacter, MotionDatabase, MotionGraphPlugin, MotionGraphSystems,
+        MotionGraphs, Paused, SkeletonAsset, SteerHeading, SteerTarget, TransitionTaken,
+    };
     pub use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 }

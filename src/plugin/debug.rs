@@ -1,0 +1,103 @@
+//! Debug drawing with gizmos (feature `debug-gizmos`): skeleton lines, root trails, planned
+//! paths and steering targets, and a ring marking each character's current node.
+
+use super::runtime::{CharacterMotion, FollowPath, Joint, SteerTarget};
+use bevy::prelude::*;
+use std::collections::VecDeque;
+
+/// Draws every character's skeleton (lines between joints), its root trail, its planned path or
+/// steering target, and a ring under it coloured by its current node (the colour changes at
+/// every node). Runs in `PostUpdate` after transform propagation.
+#[derive(Debug, Clone, Copy)]
+pub struct MotionGraphDebugPlugin {
+    /// Root positions kept in each trail.
+    pub trail: usize,
+}
+
+impl Default for MotionGraphDebugPlugin {
+    fn default() -> Self {
+        Self { trail: 240 }
+    }
+}
+
+/// A character's recent root positions (added by [`MotionGraphDebugPlugin`]).
+#[derive(Component, Debug, Clone, Default)]
+pub struct RootTrail(pub VecDeque<Vec3>);
+
+#[derive(Resource, Clone, Copy)]
+struct TrailLength(usize);
+
+impl Plugin for MotionGraphDebugPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(TrailLength(self.trail)).add_systems(
+            PostUpdate,
+            draw.after(bevy::transform::TransformSystems::Propagate),
+        );
+    }
+}
+
+#[allow(clippy::type_complexity)]
+fn draw(
+    mut commands: Commands,
+    mut gizmos: Gizmos,
+    len: Res<TrailLength>,
+    mut chars: Query<(
+        Entity,
+        &CharacterMotion,
+        &GlobalTransform,
+        Option<&mut RootTrail>,
+        Option<&FollowPath>,
+        Option<&SteerTarget>,
+    )>,
+    joints: Query<&GlobalTransform, With<Joint>>,
+) {
+    for (entity, m, body, trail, path, target) in &mut chars {
+        let sk = &m.graph().database.skeleton;
+        let js = m.joints();
+        for j in 1..js.len() {
+            let parent = sk.joint_parent(j).unwrap_or(0);
+            if let (Ok(a), Ok(b)) = (joints.get(js[parent]), joints.get(js[j])) {
+                gizmos.line(a.translation(), b.translation(), Color::srgb(0.9, 0.9, 0.2));
+            }
+        }
+        let Ok(root) = joints.get(js[0]) else {
+            continue;
+        };
+        let ground = body.translation().with_y(body.translation().y + 0.01);
+        match trail {
+            Some(mut t) => {
+                t.0.push_back(ground);
+                while t.0.len() > len.0 {
+                    t.0.pop_front();
+                }
+                gizmos.linestrip(t.0.iter().copied(), Color::srgb(0.2, 0.6, 1.0));
+            }
+            None => {
+                commands
+                    .entity(entity)
+                    .insert(RootTrail(VecDeque::from([ground])));
+            }
+        }
+        if let Some(p) = path {
+            gizmos.linestrip(
+                p.0.iter().map(|v| v.with_y(0.02)),
+                Color::srgb(1.0, 0.4, 0.1),
+            );
+        }
+        if let Some(t) = target {
+            gizmos.line(ground, t.0.with_y(0.02), Color::srgb(1.0, 0.4, 0.1));
+            gizmos.sphere(
+                Isometry3d::from_translation(t.0.with_y(0.05)),
+                0.1,
+                Color::srgb(1.0, 0.4, 0.1),
+            );
+        }
+        let hue = (m.node() as f32 * 137.5) % 360.0;
+        let _ = root;
+        gizmos.circle(
+            Isometry3d::new(ground, Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+            0.3,
+            Color::hsl(hue, 0.8, 0.5),
+        );
+    }
+}

@@ -1,0 +1,891 @@
+//! The runtime: databases loaded as assets and built into graphs off the main thread, and
+//! characters driven through them every frame.
+
+use super::loaders::{ClipAsset, MotionGraphAsset, SkeletonAsset};
+use crate::clip::Clip;
+use crate::database::Database;
+use crate::graph::{
+    Alignment, FrameRef, GraphParams, MotionGraph, build_graph_with_progress, facing_angle,
+};
+use crate::skeleton::Pose;
+use crate::synthesis::{
+    BlendCurve, Control, Controller, GroundPath, Player, PlayerConfig, PoseTable, TakenEdge,
+};
+use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedHandle};
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, poll_once};
+use glam::{Quat, Vec3};
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// A motion database to load and build a graph from: a folder of one `.asf` and its `.amc`
+/// clips (an asset path), under a name characters refer to. Spawn it as an entity; its
+/// [`GraphStatus`] tells how loading and building go. Changing `params` rebuilds the graph.
+#[derive(Component, Debug, Clone)]
+#[require(GraphStatus)]
+pub struct MotionDatabase {
+    /// The name characters use ([`MotionCharacter::graph`]).
+    pub name: String,
+    /// Asset folder with the skeleton and clips (e.g. `"mocap/sample"`).
+    pub folder: String,
+    /// Graph parameters.
+    pub params: GraphParams,
+    /// A prebuilt graph (`.mgraph` asset path) to use instead of building, when it matches the
+    /// clips and the parameters; otherwise the graph is built.
+    pub prebuilt: Option<String>,
+}
+
+impl MotionDatabase {
+    /// A database with default graph parameters.
+    pub fn new(name: impl Into<String>, folder: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            folder: folder.into(),
+            params: GraphParams::default(),
+            prebuilt: None,
+        }
+    }
+}
+
+/// Where a [`MotionDatabase`] stands.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub enum GraphStatus {
+    /// Loading the folder's files.
+    #[default]
+    Loading,
+    /// Building the graph; `progress` runs from 0 to 1.
+    Building {
+        /// Fraction done.
+        progress: f32,
+    },
+    /// The graph is in [`MotionGraphs`].
+    Ready {
+        /// Nodes in the graph.
+        nodes: usize,
+        /// Edges in the graph.
+        edges: usize,
+        /// Transitions among the edges.
+        transitions: usize,
+        /// Seconds the build took (0 for a prebuilt graph).
+        build_seconds: f64,
+    },
+    /// Nothing could be built.
+    Failed(String),
+}
+
+/// A graph ready for characters: the database, the graph, and the decoded poses.
+#[derive(Debug)]
+pub struct ReadyGraph {
+    /// The database's name.
+    pub name: String,
+    /// Increases each time the database's graph is rebuilt.
+    pub generation: u64,
+    /// Skeleton and clips.
+    pub database: Database,
+    /// The graph.
+    pub graph: MotionGraph,
+    /// Every frame decoded.
+    pub table: PoseTable,
+    /// Clips that could not be loaded, with the loader's message.
+    pub skipped: Vec<String>,
+    /// Seconds the build took.
+    pub build_seconds: f64,
+    /// Each bone's `axis` rotation `C`.
+    axis: Vec<Quat>,
+}
+
+/// How characters blend (from [`super::MotionGraphPlugin`]); read when a character is bound.
+#[derive(Resource, Debug, Clone, Copy, Default)]
+pub struct PlaybackConfig {
+    /// Blend weight shape.
+    pub curve: BlendCurve,
+    /// Blend length in frames (the graph's window when `None`).
+    pub blend: Option<usize>,
+}
+
+/// Every ready graph, by database name.
+#[derive(Resource, Debug, Default)]
+pub struct MotionGraphs {
+    graphs: HashMap<String, Arc<ReadyGraph>>,
+}
+
+impl MotionGraphs {
+    /// The graph of database `name`, once ready.
+    pub fn get(&self, name: &str) -> Option<&Arc<ReadyGraph>> {
+        self.graphs.get(name)
+    }
+
+    /// Names of the ready graphs.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.graphs.keys().map(String::as_str)
+    }
+}
+
+/// Written when a database's graph is ready (again, after a rebuild).
+#[derive(Message, Debug, Clone)]
+pub struct GraphReady {
+    /// The database entity.
+    pub database: Entity,
+    /// The database's name.
+    pub name: String,
+    /// Its generation ([`ReadyGraph::generation`]).
+    pub generation: u64,
+}
+
+/// Written when a database's graph could not be built.
+#[derive(Message, Debug, Clone)]
+pub struct GraphFailed {
+    /// The database entity.
+    pub database: Entity,
+    /// Why.
+    pub error: String,
+}
+
+/// Written for every transition a character takes (when its blend starts).
+#[derive(Message, Debug, Clone, Copy)]
+pub struct TransitionTaken {
+    /// The character entity.
+    pub character: Entity,
+    /// The edge, nodes and frames.
+    pub edge: TakenEdge,
+}
+
+/// Written when a character reaches its [`SteerTarget`] or the end of its [`FollowPath`] (the
+/// component is then removed and it walks at random again).
+#[derive(Message, Debug, Clone, Copy)]
+pub struct CharacterArrived {
+    /// The character entity.
+    pub character: Entity,
+}
+
+/// A character driven through a graph. Spawn it with a `Transform` (where it starts, facing its
+/// +Z); the plugin then spawns one child entity per joint, named after the ASF bones (the root
+/// joint is `root`), or binds to descendants that already carry those names.
+#[derive(Component, Debug, Clone)]
+#[require(Transform)]
+pub struct MotionCharacter {
+    /// The [`MotionDatabase::name`] to use.
+    pub graph: String,
+    /// Random seed (OS entropy when `None`: every run differs).
+    pub seed: Option<u64>,
+    /// Playback speed (1 = as captured).
+    pub speed: f32,
+}
+
+impl MotionCharacter {
+    /// A character on graph `graph`, unseeded, at normal speed.
+    pub fn new(graph: impl Into<String>) -> Self {
+        Self {
+            graph: graph.into(),
+            seed: None,
+            speed: 1.0,
+        }
+    }
+
+    /// With a seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = Some(seed);
+        self
+    }
+
+    /// With a speed.
+    pub fn with_speed(mut self, speed: f32) -> Self {
+        self.speed = speed;
+        self
+    }
+}
+
+/// Walk toward this ground point (y ignored), re-planned at every node; removed on arrival.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct SteerTarget(pub Vec3);
+
+/// Walk along this heading (radians about +Y, 0 = +Z), re-planned at every node.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct SteerHeading(pub f32);
+
+/// Follow this ground path (y ignored; at least two distinct points); removed at its end.
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct FollowPath(pub Vec<Vec3>);
+
+/// Holds a character still in its current pose while present.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Paused;
+
+/// A joint entity of a character: which character, and which joint (0 = root, `1 + i` = the
+/// end of bone `i`).
+#[derive(Component, Debug, Clone, Copy)]
+pub struct Joint {
+    /// The character entity.
+    pub character: Entity,
+    /// Joint index.
+    pub index: u16,
+}
+
+/// A bound character's playback state.
+#[derive(Component)]
+pub struct CharacterMotion {
+    graph: Arc<ReadyGraph>,
+    player: Player,
+    controller: Controller,
+    /// Mocap frames to play at the next transition step.
+    pending: f64,
+    pose: Pose,
+    scratch: Pose,
+    /// Local transform of every joint (index as [`Joint::index`]); the root joint's is relative
+    /// to the character entity.
+    locals: Vec<Transform>,
+    /// The character entity's own transform (root motion).
+    body: Transform,
+    /// The joint entities.
+    joints: Vec<Entity>,
+    /// The last transitions taken, newest last (at most 8).
+    recent: VecDeque<TakenEdge>,
+    control: Control,
+}
+
+impl CharacterMotion {
+    /// The graph being played.
+    pub fn graph(&self) -> &Arc<ReadyGraph> {
+        &self.graph
+    }
+
+    /// The node being played.
+    pub fn node(&self) -> usize {
+        self.player.node()
+    }
+
+    /// The clip frame being played.
+    pub fn frame(&self) -> FrameRef {
+        self.player.frame()
+    }
+
+    /// Whether a transition is being blended.
+    pub fn blending(&self) -> bool {
+        self.player.blending()
+    }
+
+    /// The last transitions taken, newest last.
+    pub fn recent_transitions(&self) -> impl Iterator<Item = &TakenEdge> {
+        self.recent.iter()
+    }
+
+    /// The joint entities (index as [`Joint::index`]).
+    pub fn joints(&self) -> &[Entity] {
+        &self.joints
+    }
+
+    /// The current pose, in world coordinates.
+    pub fn pose(&self) -> &Pose {
+        &self.pose
+    }
+
+    /// Mocap frames played since the character was bound.
+    pub fn clock(&self) -> f64 {
+        self.player.clock()
+    }
+}
+
+/// Loading state of one database entity.
+#[derive(Component)]
+pub(crate) struct DatabaseLoad {
+    /// The folder's `.asf` and `.amc` files, each loaded on its own (one bad clip fails only
+    /// itself), or why the folder could not be listed.
+    files: Result<Vec<UntypedHandle>, String>,
+    prebuilt: Option<Handle<MotionGraphAsset>>,
+    task: Option<Task<Result<Built, String>>>,
+    progress: Arc<AtomicU32>,
+    /// Clip and skeleton asset ids of the folder, to notice changes on disk.
+    ids: Vec<bevy::asset::UntypedAssetId>,
+    dirty: bool,
+    generation: u64,
+}
+
+struct Built {
+    database: Database,
+    graph: MotionGraph,
+    table: PoseTable,
+    skipped: Vec<String>,
+    seconds: f64,
+}
+
+/// Starts loading new databases, assembles loaded ones, builds graphs on the
+/// `AsyncComputeTaskPool` and publishes them.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+pub(crate) fn drive_databases(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    clips: Res<Assets<ClipAsset>>,
+    skeletons: Res<Assets<SkeletonAsset>>,
+    prebuilt: Res<Assets<MotionGraphAsset>>,
+    mut graphs: ResMut<MotionGraphs>,
+    mut dbs: Query<(
+        Entity,
+        Ref<MotionDatabase>,
+        &mut GraphStatus,
+        Option<&mut DatabaseLoad>,
+    )>,
+    mut ready: MessageWriter<GraphReady>,
+    mut failed: MessageWriter<GraphFailed>,
+) {
+    for (entity, db, mut status, load) in &mut dbs {
+        let Some(mut load) = load else {
+            commands.entity(entity).insert(DatabaseLoad {
+                files: list_folder(&server, &db.folder),
+                prebuilt: db.prebuilt.as_ref().map(|p| server.load(p.clone())),
+                task: None,
+                progress: Arc::new(AtomicU32::new(0)),
+                ids: Vec::new(),
+                dirty: true,
+                generation: 0,
+            });
+            continue;
+        };
+        if db.is_changed() && !db.is_added() {
+            load.dirty = true;
+        }
+        let p = f32::from_bits(load.progress.load(Ordering::Relaxed));
+        if let Some(task) = load.task.as_mut() {
+            match block_on(poll_once(task)) {
+                None => {
+                    let building = GraphStatus::Building { progress: p };
+                    if *status != building {
+                        *status = building;
+                    }
+                }
+                Some(result) => {
+                    load.task = None;
+                    match result {
+                        Ok(built) => {
+                            load.generation += 1;
+                            let g = ReadyGraph::new(&db.name, load.generation, built);
+                            *status = GraphStatus::Ready {
+                                nodes: g.graph.nodes.len(),
+                                edges: g.graph.edges.len(),
+                                transitions: g.graph.transition_count(),
+                                build_seconds: g.build_seconds,
+                            };
+                            for s in &g.skipped {
+                                warn!("{}: skipped {s}", db.name);
+                            }
+                            ready.write(GraphReady {
+                                database: entity,
+                                name: db.name.clone(),
+                                generation: g.generation,
+                            });
+                            graphs.graphs.insert(db.name.clone(), Arc::new(g));
+                        }
+                        Err(error) => {
+                            error!("{}: {error}", db.name);
+                            *status = GraphStatus::Failed(error.clone());
+                            failed.write(GraphFailed {
+                                database: entity,
+                                error,
+                            });
+                        }
+                    }
+                }
+            }
+            continue;
+        }
+        if !load.dirty {
+            continue;
+        }
+        // Wait until every file of the folder has settled (loaded or failed).
+        let load = &mut *load;
+        let files = match &load.files {
+            Ok(files) => files,
+            Err(e) => {
+                let error = format!("{}: {e}", db.folder);
+                *status = GraphStatus::Failed(error.clone());
+                failed.write(GraphFailed {
+                    database: entity,
+                    error,
+                });
+                load.dirty = false;
+                continue;
+            }
+        };
+        let settled = files.iter().all(|h| {
+            matches!(server.load_state(h.id()), LoadState::Failed(_))
+                || !matches!(
+                    server.recursive_dependency_load_state(h.id()),
+                    RecursiveDependencyLoadState::Loading | RecursiveDependencyLoadState::NotLoaded
+                )
+        });
+        let prebuilt_settled = load.prebuilt.as_ref().is_none_or(|h| {
+            !matches!(
+                server.load_state(h.id()),
+                LoadState::Loading | LoadState::NotLoaded
+            )
+        });
+        if !(settled && prebuilt_settled) {
+            continue;
+        }
+        load.dirty = false;
+        let (database, skipped, ids) = match assemble(&server, files, &clips, &skeletons) {
+            Ok(x) => x,
+            Err(error) => {
+                let error = format!("{}: {error}", db.folder);
+                *status = GraphStatus::Failed(error.clone());
+                failed.write(GraphFailed {
+                    database: entity,
+                    error,
+                });
+                continue;
+            }
+        };
+        load.ids = ids;
+        let params = db.params.clone();
+        let pre = load
+            .prebuilt
+            .as_ref()
+            .and_then(|h| prebuilt.get(h))
+            .map(|g| g.0.clone())
+            .filter(|g| g.database_hash == database.content_hash() && g.params == params);
+        let progress = load.progress.clone();
+        progress.store(0f32.to_bits(), Ordering::Relaxed);
+        *status = GraphStatus::Building { progress: 0.0 };
+        load.task = Some(AsyncComputeTaskPool::get().spawn(async move {
+            let t = std::time::Instant::now();
+            let graph = match pre {
+                Some(g) => g,
+                None => build_graph_with_progress(&database, &params, &mut |p| {
+                    progress.store((p as f32).to_bits(), Ordering::Relaxed)
+                })
+                .map_err(|e| e.to_string())?,
+            };
+            let table = PoseTable::new(&database);
+            Ok(Built {
+                database,
+                graph,
+                table,
+                skipped,
+                seconds: t.elapsed().as_secs_f64(),
+            })
+        }));
+    }
+}
+
+/// A database from a loaded folder: the skeleton most clips use, every clip that loaded and
+/// fits it (sorted by name); the others are reported.
+#[allow(clippy::type_complexity)]
+fn assemble(
+    server: &AssetServer,
+    files: &[UntypedHandle],
+    clips: &Assets<ClipAsset>,
+    skeletons: &Assets<SkeletonAsset>,
+) -> Result<(Database, Vec<String>, Vec<bevy::asset::UntypedAssetId>), String> {
+    let mut skipped = Vec::new();
+    let mut ids = Vec::new();
+    let mut loaded: Vec<(&ClipAsset, AssetId<SkeletonAsset>)> = Vec::new();
+    for h in files {
+        ids.push(h.id());
+        if let LoadState::Failed(e) = server.load_state(h.id()) {
+            skipped.push(first_line(&e.to_string()));
+            continue;
+        }
+        if let Ok(typed) = h.clone().try_typed::<ClipAsset>() {
+            match clips.get(&typed) {
+                Some(c) => {
+                    ids.push(c.skeleton.id().untyped());
+                    loaded.push((c, c.skeleton.id()));
+                }
+                None => {
+                    if let RecursiveDependencyLoadState::Failed(e) =
+                        server.recursive_dependency_load_state(h.id())
+                    {
+                        skipped.push(first_line(&e.to_string()));
+                    }
+                }
+            }
+        }
+    }
+    let mut counts: HashMap<AssetId<SkeletonAsset>, usize> = HashMap::new();
+    for (_, s) in &loaded {
+        *counts.entry(*s).or_default() += 1;
+    }
+    let Some((&skeleton_id, _)) = counts.iter().max_by_key(|(id, n)| (**n, format!("{id:?}")))
+    else {
+        return Err(if skipped.is_empty() {
+            "no .amc clips in the folder".to_string()
+        } else {
+            format!("no clip loaded: {}", skipped.join("; "))
+        });
+    };
+    let skeleton = skeletons
+        .get(skeleton_id)
+        .ok_or("the clips' skeleton did not load")?
+        .0
+        .clone();
+    let mut chosen: Vec<Clip> = Vec::new();
+    for (c, s) in loaded {
+        if s == skeleton_id && c.clip.fits(&skeleton) {
+            chosen.push(c.clip.clone());
+        } else {
+            skipped.push(format!(
+                "{}: another skeleton than {}",
+                c.clip.name, skeleton.name
+            ));
+        }
+    }
+    chosen.sort_by(|a, b| a.name.cmp(&b.name));
+    let database = Database::new(skeleton, chosen)?;
+    Ok((database, skipped, ids))
+}
+
+/// Bevy's load errors carry a backtrace after the message.
+fn first_line(s: &str) -> String {
+    s.lines().next().unwrap_or_default().to_string()
+}
+
+/// Lists an asset folder through its asset source and starts loading every `.asf` and `.amc`
+/// file in it.
+fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>, String> {
+    use bevy::asset::AssetPath;
+    use bevy::tasks::futures_lite::StreamExt;
+    let path = AssetPath::parse(folder).into_owned();
+    let source = server
+        .get_source(path.source().clone_owned())
+        .map_err(|e| e.to_string())?;
+    let reader = source.reader();
+    let mut listed: Vec<std::path::PathBuf> = block_on(async {
+        let mut stream = reader
+            .read_directory(path.path())
+            .await
+            .map_err(|e| format!("cannot list the folder: {e}"))?;
+        let mut out = Vec::new();
+        while let Some(p) = stream.next().await {
+            out.push(p);
+        }
+        Ok::<_, String>(out)
+    })?;
+    listed.sort();
+    let mut handles = Vec::new();
+    for p in listed {
+        let ext = p
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let asset = AssetPath::from(p).with_source(path.source().clone_owned());
+        match ext.as_str() {
+            "amc" => handles.push(server.load::<ClipAsset>(asset).untyped()),
+            "asf" => handles.push(server.load::<SkeletonAsset>(asset).untyped()),
+            _ => {}
+        }
+    }
+    Ok(handles)
+}
+
+impl ReadyGraph {
+    fn new(name: &str, generation: u64, b: Built) -> Self {
+        let sk = &b.database.skeleton;
+        let axis = (0..sk.bones.len())
+            .map(|i| sk.bone_axis_rotation(i))
+            .collect();
+        ReadyGraph {
+            name: name.to_string(),
+            generation,
+            graph: b.graph,
+            table: b.table,
+            skipped: b.skipped,
+            build_seconds: b.seconds,
+            axis,
+            database: b.database,
+        }
+    }
+}
+
+/// Marks databases whose clips or skeleton changed on disk for a rebuild.
+pub(crate) fn watch_files(
+    mut clip_events: MessageReader<AssetEvent<ClipAsset>>,
+    mut skeleton_events: MessageReader<AssetEvent<SkeletonAsset>>,
+    mut loads: Query<&mut DatabaseLoad>,
+) {
+    let mut changed: Vec<bevy::asset::UntypedAssetId> = Vec::new();
+    for e in clip_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            changed.push(id.untyped());
+        }
+    }
+    for e in skeleton_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            changed.push(id.untyped());
+        }
+    }
+    if changed.is_empty() {
+        return;
+    }
+    for mut load in &mut loads {
+        if load.ids.iter().any(|id| changed.contains(id)) {
+            load.dirty = true;
+        }
+    }
+}
+
+/// Binds new characters (and characters whose graph was rebuilt) to their graph: spawns or
+/// finds the joint entities and starts a player where the character stands.
+#[allow(clippy::type_complexity)]
+pub(crate) fn bind_characters(
+    mut commands: Commands,
+    graphs: Res<MotionGraphs>,
+    mut chars: Query<(
+        Entity,
+        &MotionCharacter,
+        &Transform,
+        Option<&mut CharacterMotion>,
+    )>,
+    children: Query<&Children>,
+    names: Query<&Name>,
+    config: Res<PlaybackConfig>,
+) {
+    for (entity, character, transform, motion) in &mut chars {
+        let Some(graph) = graphs.get(&character.graph) else {
+            continue;
+        };
+        match motion {
+            Some(mut m) if m.graph.generation != graph.generation => {
+                // The graph was rebuilt: carry on from where the root is now.
+                let origin = Alignment {
+                    angle: facing_angle(m.pose.rotations[0]),
+                    translation: [
+                        m.pose.root_translation.x as f64,
+                        m.pose.root_translation.z as f64,
+                    ],
+                };
+                let mut controller = Controller::new(character.seed.map(|s| s ^ graph.generation));
+                controller.set(m.control.clone());
+                let config = m.player.config;
+                m.player = Player::new(
+                    &graph.graph,
+                    &graph.table,
+                    &mut controller,
+                    None,
+                    origin,
+                    config,
+                );
+                m.controller = controller;
+                m.graph = graph.clone();
+            }
+            Some(_) => {}
+            None => {
+                let sk = &graph.database.skeleton;
+                let n = sk.joint_count();
+                // Joints the character already has, by name.
+                let mut found: HashMap<String, Entity> = HashMap::new();
+                let mut stack = vec![entity];
+                while let Some(e) = stack.pop() {
+                    if let Ok(kids) = children.get(e) {
+                        for &k in kids {
+                            if let Ok(name) = names.get(k) {
+                                found.insert(name.as_str().to_string(), k);
+                            }
+                            stack.push(k);
+                        }
+                    }
+                }
+                let mut joints: Vec<Entity> = Vec::with_capacity(n);
+                for j in 0..n {
+                    let name = sk.joint_name(j).to_string();
+                    let parent = sk.joint_parent(j).map_or(entity, |p| joints[p]);
+                    let e = match found.get(&name) {
+                        Some(&e) => e,
+                        None => commands
+                            .spawn((Name::new(name), Transform::default(), ChildOf(parent)))
+                            .id(),
+                    };
+                    commands.entity(e).insert(Joint {
+                        character: entity,
+                        index: j as u16,
+                    });
+                    joints.push(e);
+                }
+                let origin = Alignment {
+                    angle: facing_angle(transform.rotation),
+                    translation: [
+                        transform.translation.x as f64,
+                        transform.translation.z as f64,
+                    ],
+                };
+                let mut controller = Controller::new(character.seed);
+                let player = Player::new(
+                    &graph.graph,
+                    &graph.table,
+                    &mut controller,
+                    None,
+                    origin,
+                    PlayerConfig {
+                        curve: config.curve,
+                        blend: config.blend,
+                    },
+                );
+                let rest = Pose::rest(sk);
+                let mut m = CharacterMotion {
+                    graph: graph.clone(),
+                    player,
+                    controller,
+                    pending: 0.0,
+                    pose: rest.clone(),
+                    scratch: rest,
+                    locals: vec![Transform::IDENTITY; n],
+                    body: *transform,
+                    joints,
+                    recent: VecDeque::new(),
+                    control: Control::Random,
+                };
+                let ground = transform.translation.y;
+                sample_into(&mut m, ground);
+                commands.entity(entity).insert(m);
+            }
+        }
+    }
+}
+
+/// **Advance**: adds the frame's time × speed × capture rate to each character's clock.
+pub(crate) fn advance(
+    time: Res<Time>,
+    mut chars: Query<(&MotionCharacter, &mut CharacterMotion), Without<Paused>>,
+) {
+    let dt = time.delta_secs_f64();
+    chars.par_iter_mut().for_each(|(c, mut m)| {
+        let fps = m.graph.table.fps;
+        m.pending += dt * fps * c.speed.max(0.0) as f64;
+    });
+}
+
+/// **Transition**: applies control components, plays the pending frames (choosing the next
+/// edge at each node's end: random walk, path following or steering) and reports transitions
+/// and arrivals.
+#[allow(clippy::type_complexity)]
+pub(crate) fn transition(
+    mut commands: Commands,
+    mut chars: Query<(
+        Entity,
+        &mut CharacterMotion,
+        Option<&SteerTarget>,
+        Option<&SteerHeading>,
+        Option<&FollowPath>,
+    )>,
+    mut taken: MessageWriter<TransitionTaken>,
+    mut arrived: MessageWriter<CharacterArrived>,
+) {
+    for (entity, mut m, target, heading, path) in &mut chars {
+        let wanted = match (path, target, heading) {
+            (Some(p), _, _) => {
+                let pts: Vec<[f64; 2]> = p.0.iter().map(|v| [v.x as f64, v.z as f64]).collect();
+                match GroundPath::new(&pts) {
+                    Ok(g) => Control::Path(g),
+                    Err(e) => {
+                        warn!("{entity}: FollowPath ignored: {e}");
+                        commands.entity(entity).remove::<FollowPath>();
+                        Control::Random
+                    }
+                }
+            }
+            (None, Some(t), _) => Control::Toward([t.0.x as f64, t.0.z as f64]),
+            (None, None, Some(h)) => Control::Heading(h.0 as f64),
+            _ => Control::Random,
+        };
+        let m = &mut *m;
+        if wanted != m.control {
+            m.control = wanted.clone();
+            m.controller.set(wanted);
+        }
+        let frames = std::mem::take(&mut m.pending);
+        if frames <= 0.0 {
+            continue;
+        }
+        let recent = &mut m.recent;
+        m.player.advance(
+            &m.graph.graph,
+            &m.graph.table,
+            &mut m.controller,
+            frames,
+            |t| {
+                if recent.len() == 8 {
+                    recent.pop_front();
+                }
+                recent.push_back(t);
+                taken.write(TransitionTaken {
+                    character: entity,
+                    edge: t,
+                });
+            },
+        );
+        if m.controller.take_arrived() {
+            arrived.write(CharacterArrived { character: entity });
+            m.control = Control::Random;
+            commands
+                .entity(entity)
+                .remove::<(SteerTarget, FollowPath)>();
+        }
+    }
+}
+
+/// **Blend**: samples each character's pose (blending inside a transition's window) and turns
+/// it into joint-local transforms and root motion.
+pub(crate) fn blend(mut chars: Query<(&Transform, &mut CharacterMotion), Without<Paused>>) {
+    chars.par_iter_mut().for_each(|(t, mut m)| {
+        let ground = t.translation.y;
+        sample_into(&mut m, ground);
+    });
+}
+
+fn sample_into(m: &mut CharacterMotion, ground: f32) {
+    let CharacterMotion {
+        graph,
+        player,
+        pose,
+        scratch,
+        locals,
+        body,
+        ..
+    } = m;
+    player.sample(&graph.table, pose, scratch);
+    let sk = &graph.database.skeleton;
+    // Root motion: the character entity follows the root on the ground, turned to its facing.
+    let root = pose.root_translation;
+    let yaw = Quat::from_rotation_y(facing_angle(pose.rotations[0]) as f32);
+    body.translation = Vec3::new(root.x, ground, root.z);
+    body.rotation = yaw;
+    let inv = yaw.conjugate();
+    locals[0] = Transform {
+        translation: inv * Vec3::new(0.0, root.y, 0.0),
+        rotation: (inv * pose.rotations[0]).normalize(),
+        scale: Vec3::ONE,
+    };
+    for i in 0..sk.bones.len() {
+        let c = graph.axis[i];
+        let local = c * pose.rotations[i + 1] * c.conjugate();
+        let offset = if pose.offsets.is_empty() {
+            sk.bone_offset(i)
+        } else {
+            pose.offsets[i]
+        };
+        locals[i + 1] = Transform {
+            translation: local * offset,
+            rotation: local,
+            scale: Vec3::ONE,
+        };
+    }
+}
+
+/// **Apply pose**: writes the joint entities' `Transform`s and moves the character entity.
+pub(crate) fn apply_pose(
+    mut bodies: Query<(&CharacterMotion, &mut Transform), Without<Joint>>,
+    mut joints: Query<(&Joint, &mut Transform), Without<CharacterMotion>>,
+    motions: Query<&CharacterMotion>,
+) {
+    bodies.par_iter_mut().for_each(|(m, mut t)| {
+        if *t != m.body {
+            *t = m.body;
+        }
+    });
+    joints.par_iter_mut().for_each(|(j, mut t)| {
+        if let Ok(m) = motions.get(j.character)
+            && let Some(l) = m.locals.get(j.index as usize)
+        {
+            *t = *l;
+        }
+    });
+}

@@ -1,0 +1,306 @@
+//! The Bevy runtime, headless: database folder → graph built off the main thread → characters
+//! driven every frame through their joint entities.
+
+mod common;
+
+use bevy::asset::{AssetPlugin, UnapprovedPathMode};
+use bevy::ecs::schedule::{LogLevel, ScheduleBuildSettings};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_motion_graph::prelude::*;
+use std::path::Path;
+use std::time::Duration;
+
+fn app(assets: &Path) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            file_path: assets.to_string_lossy().into_owned(),
+            unapproved_path_mode: UnapprovedPathMode::Allow,
+            ..Default::default()
+        },
+        TransformPlugin,
+        MotionGraphPlugin::default(),
+    ));
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
+    app.finish();
+    app.cleanup();
+    app
+}
+
+fn sample_app() -> App {
+    app(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
+}
+
+/// Updates until the database is ready (or failed); panics after a generous wait.
+fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
+    for _ in 0..20_000 {
+        app.update();
+        let s = app.world().get::<GraphStatus>(db).unwrap().clone();
+        if matches!(s, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
+            return s;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    panic!("the graph was never built");
+}
+
+fn joints_of(app: &App, c: Entity) -> Vec<Entity> {
+    app.world()
+        .get::<CharacterMotion>(c)
+        .unwrap()
+        .joints()
+        .to_vec()
+}
+
+fn world_positions(app: &App, c: Entity) -> Vec<Vec3> {
+    joints_of(app, c)
+        .iter()
+        .map(|&j| app.world().get::<GlobalTransform>(j).unwrap().translation())
+        .collect()
+}
+
+#[derive(Resource, Default)]
+struct Counted(usize, usize);
+
+fn count(
+    mut t: MessageReader<TransitionTaken>,
+    mut a: MessageReader<CharacterArrived>,
+    mut n: ResMut<Counted>,
+) {
+    n.0 += t.read().count();
+    n.1 += a.read().count();
+}
+
+#[test]
+fn sample_folder_to_graph_to_characters_for_100000_frames() {
+    let mut app = sample_app();
+    app.init_resource::<Counted>().add_systems(Last, count);
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    let status = wait_ready(&mut app, db);
+    let GraphStatus::Ready { nodes, .. } = status else {
+        panic!("{status:?}");
+    };
+    assert!(nodes > 100);
+    let seeds = [1u64, 1, 2];
+    let chars: Vec<Entity> = seeds
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            app.world_mut()
+                .spawn((
+                    MotionCharacter::new("sample").with_seed(s),
+                    Transform::from_xyz(0.0, 0.0, 3.0 * i as f32 * 0.0),
+                ))
+                .id()
+        })
+        .collect();
+    app.update();
+    // One entity per joint, named after the bones, parented as in the hierarchy.
+    let graphs = app.world().resource::<MotionGraphs>();
+    let sk = graphs.get("sample").unwrap().database.skeleton.clone();
+    let joints = joints_of(&app, chars[0]);
+    assert_eq!(joints.len(), sk.joint_count());
+    for (j, &e) in joints.iter().enumerate() {
+        assert_eq!(
+            app.world().get::<Name>(e).unwrap().as_str(),
+            sk.joint_name(j)
+        );
+        let parent = app.world().get::<ChildOf>(e).unwrap().parent();
+        let want = sk.joint_parent(j).map_or(chars[0], |p| joints[p]);
+        assert_eq!(parent, want, "joint {}", sk.joint_name(j));
+    }
+    let start = world_positions(&app, chars[0]);
+    let mut diverged = false;
+    for frame in 0..100_000 {
+        app.update();
+        if frame % 5_000 == 0 || frame == 99_999 {
+            let a = world_positions(&app, chars[0]);
+            let b = world_positions(&app, chars[1]);
+            let c = world_positions(&app, chars[2]);
+            assert!(a.iter().chain(&c).all(|p| p.is_finite()), "frame {frame}");
+            assert_eq!(a, b, "the same seed reproduces the motion (frame {frame})");
+            diverged |= a != c;
+        }
+    }
+    assert!(diverged, "different seeds diverge");
+    let end = world_positions(&app, chars[0]);
+    assert!((end[0] - start[0]).length() > 5.0, "the character moved");
+    let counted = app.world().resource::<Counted>();
+    // 100,000 frames at 60 Hz are ~28 minutes: hundreds of transitions for three characters.
+    assert!(counted.0 > 300, "{} transitions", counted.0);
+    let m = app.world().get::<CharacterMotion>(chars[2]).unwrap();
+    assert!(m.recent_transitions().count() > 0);
+    assert!(
+        (m.clock() - 100_001.0 * 2.0).abs() < 10.0,
+        "clock {}",
+        m.clock()
+    );
+}
+
+#[test]
+fn steering_reaches_a_target_and_paths_are_followed() {
+    let mut app = sample_app();
+    app.init_resource::<Counted>().add_systems(Last, count);
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    wait_ready(&mut app, db);
+    let c = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("sample").with_seed(4),
+            SteerTarget(Vec3::new(6.0, 0.0, 6.0)),
+        ))
+        .id();
+    let mut arrived_at = None;
+    for frame in 0..60 * 60 {
+        app.update();
+        if app.world().resource::<Counted>().1 > 0 {
+            arrived_at = Some(frame);
+            break;
+        }
+    }
+    let frame = arrived_at.expect("never arrived");
+    let p = app.world().get::<Transform>(c).unwrap().translation;
+    assert!(
+        (p - Vec3::new(6.0, 0.0, 6.0)).length() < 1.0,
+        "arrived at {p}"
+    );
+    assert!(
+        app.world().get::<SteerTarget>(c).is_none(),
+        "target removed on arrival"
+    );
+    eprintln!("steering: arrived after {:.1} s", frame as f64 / 60.0);
+    // A path: the character ends near its end.
+    app.world_mut().entity_mut(c).insert(FollowPath(vec![
+        p,
+        p + Vec3::new(0.0, 0.0, 5.0),
+        p + Vec3::new(-5.0, 0.0, 5.0),
+    ]));
+    for _ in 0..60 * 60 {
+        app.update();
+        if app.world().get::<FollowPath>(c).is_none() {
+            break;
+        }
+    }
+    assert!(
+        app.world().get::<FollowPath>(c).is_none(),
+        "path never finished"
+    );
+    let q = app.world().get::<Transform>(c).unwrap().translation;
+    assert!(
+        (q - (p + Vec3::new(-5.0, 0.0, 5.0))).length() < 1.0,
+        "ended at {q}"
+    );
+    // Paused characters hold still.
+    app.world_mut().entity_mut(c).insert(Paused);
+    app.update();
+    let held = world_positions(&app, c);
+    for _ in 0..30 {
+        app.update();
+    }
+    assert_eq!(held, world_positions(&app, c));
+}
+
+#[test]
+fn a_malformed_clip_is_reported_and_the_graph_built_from_the_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("db");
+    std::fs::create_dir(&dir).unwrap();
+    for e in std::fs::read_dir(common::sample_dir()).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    let good = std::fs::read_to_string(dir.join("sample_walk_01.amc")).unwrap();
+    let broken: String = good
+        .lines()
+        .take(40)
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("root ", "root x ");
+    std::fs::write(dir.join("sample_broken.amc"), broken).unwrap();
+    let mut app = app(tmp.path());
+    let db = app.world_mut().spawn(MotionDatabase::new("db", "db")).id();
+    let status = wait_ready(&mut app, db);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let g = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("db")
+        .unwrap()
+        .clone();
+    assert_eq!(g.database.clips.len(), 9);
+    assert_eq!(g.skipped.len(), 1, "{:?}", g.skipped);
+    assert!(
+        g.skipped[0].contains("sample_broken.amc"),
+        "{}",
+        g.skipped[0]
+    );
+    // A rebuild (as on a file change) publishes a new generation; characters carry on.
+    let c = app
+        .world_mut()
+        .spawn(MotionCharacter::new("db").with_seed(3))
+        .id();
+    for _ in 0..30 {
+        app.update();
+    }
+    app.world_mut()
+        .get_mut::<MotionDatabase>(db)
+        .unwrap()
+        .params
+        .window = 30;
+    wait_ready(&mut app, db);
+    app.update();
+    app.update();
+    let m = app.world().get::<CharacterMotion>(c).unwrap();
+    assert_eq!(m.graph().generation, 2);
+    assert_eq!(m.graph().graph.params.window, 30);
+    assert!(world_positions(&app, c).iter().all(|p| p.is_finite()));
+}
+
+#[test]
+fn a_folder_without_clips_fails_with_a_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("empty")).unwrap();
+    let mut app = app(tmp.path());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("e", "empty"))
+        .id();
+    let status = wait_ready(&mut app, db);
+    let GraphStatus::Failed(msg) = status else {
+        panic!("{status:?}");
+    };
+    assert!(msg.contains("no .amc clips"), "{msg}");
+}
+
+#[test]
+fn the_plugins_systems_have_no_schedule_ambiguities() {
+    let mut app = sample_app();
+    let strict = |s: &mut Schedule| {
+        s.set_build_settings(ScheduleBuildSettings {
+            ambiguity_detection: LogLevel::Error,
+            ..Default::default()
+        });
+    };
+    app.edit_schedule(Update, strict);
+    app.edit_schedule(PostUpdate, strict);
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    app.world_mut().spawn(MotionCharacter::new("sample"));
+    // Building the schedules with ambiguity detection at `Error` panics on any ambiguity.
+    wait_ready(&mut app, db);
+    for _ in 0..10 {
+        app.update();
+    }
+}
