@@ -1,0 +1,33 @@
+//! One frame (`App::update`) of 2,000 characters, headless on one thread, on CMU subject 16 (or
+//! the sample): `MotionGraphPlugin` against bevy_animation's `AnimationPlayer` on the same
+//! 31-joint hierarchies. Throughput is in character-frames.
+//!
+//! `cargo bench --bench runtime --features animation-compare`
+
+#[path = "../examples/common/stress.rs"]
+mod stress;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+fn benches(c: &mut Criterion) {
+    let (folder, label) = stress::default_mocap();
+    let n = 2000;
+    let mut g = c.benchmark_group("runtime");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(n as u64));
+    let mut app = stress::motion_graph_app(&folder, n);
+    g.bench_function(
+        format!("{label}: {n} motion-graph characters, one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    drop(app);
+    let mut app = stress::animation_player_app(&folder, n);
+    g.bench_function(
+        format!("{label}: {n} AnimationPlayer characters, one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    g.finish();
+}
+
+criterion_group!(runtime, benches);
+criterion_main!(runtime);

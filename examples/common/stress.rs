@@ -1,0 +1,192 @@
+//! Shared by `examples/stress.rs` and `benches/runtime.rs`: many characters driven by
+//! `MotionGraphPlugin`, and the same hierarchies driven by bevy_animation's `AnimationPlayer`,
+//! both headless on one thread.
+
+#![allow(dead_code)]
+
+use bevy::animation::{
+    AnimatedBy, AnimationClip, AnimationPlayer, AnimationPlugin, AnimationTargetId, animated_field,
+    graph::{AnimationGraph, AnimationGraphHandle},
+    prelude::{AnimatableCurve, AnimatableKeyframeCurve},
+};
+use bevy::app::{TaskPoolOptions, TaskPoolPlugin};
+use bevy::asset::{AssetPlugin, UnapprovedPathMode};
+use bevy::prelude::*;
+
+use bevy::time::TimeUpdateStrategy;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// CMU subject 16 when present (`$MOCAP_DIR/16`, default `../shared/mocap/cmu/16`), else the
+/// bundled sample: (absolute folder, label).
+pub fn default_mocap() -> (PathBuf, &'static str) {
+    let root = std::env::var_os("MOCAP_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu"));
+    if root.join("16").is_dir() {
+        (root.join("16"), "CMU 16")
+    } else {
+        (
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample"),
+            "sample",
+        )
+    }
+}
+
+fn base_app(assets: &Path) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins.set(TaskPoolPlugin {
+            task_pool_options: TaskPoolOptions::with_num_threads(1),
+        }),
+        AssetPlugin {
+            file_path: assets.to_string_lossy().into_owned(),
+            unapproved_path_mode: UnapprovedPathMode::Allow,
+            ..Default::default()
+        },
+        TransformPlugin,
+    ));
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
+    app
+}
+
+/// An app with `characters` motion-graph characters on the database in `folder`, warmed up.
+pub fn motion_graph_app(folder: &Path, characters: usize) -> App {
+    let mut app = base_app(folder.parent().unwrap());
+    app.add_plugins(MotionGraphPlugin::default());
+    app.finish();
+    app.cleanup();
+    let name = folder.file_name().unwrap().to_string_lossy().into_owned();
+    let db = app.world_mut().spawn(MotionDatabase::new("db", name)).id();
+    for _ in 0..100_000 {
+        app.update();
+        match app.world().get::<GraphStatus>(db).unwrap() {
+            GraphStatus::Ready { .. } => break,
+            GraphStatus::Failed(e) => panic!("{e}"),
+            _ => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+    let side = (characters as f32).sqrt().ceil() as usize;
+    for i in 0..characters {
+        let (x, z) = ((i % side) as f32 * 3.0, (i / side) as f32 * 3.0);
+        app.world_mut().spawn((
+            MotionCharacter::new("db").with_seed(i as u64),
+            Transform::from_xyz(x, 0.0, z),
+        ));
+    }
+    for _ in 0..60 {
+        app.update();
+    }
+    app
+}
+
+/// The same joint hierarchies (names, parents, offsets) animated by one `AnimationPlayer` each,
+/// playing a clip of the database (its first 4 s, looped) with a rotation curve per joint and a
+/// translation curve on the root.
+pub fn animation_player_app(folder: &Path, characters: usize) -> App {
+    let db = Database::load_dir(folder, None, 120.0).unwrap();
+    let sk = &db.skeleton;
+    let clip = &db.clips[0];
+    let frames = clip.frame_count().min(480);
+    let poses: Vec<_> = (0..frames).map(|f| clip.pose(sk, f)).collect();
+    let mut anim = AnimationClip::default();
+    let names: Vec<Name> = (0..sk.joint_count())
+        .map(|j| Name::new(sk.joint_name(j).to_string()))
+        .collect();
+    for (j, name) in names.iter().enumerate() {
+        let id = AnimationTargetId::from_name(name);
+        let keys = poses.iter().enumerate().map(|(f, p)| {
+            let q = if j == 0 {
+                p.rotations[0]
+            } else {
+                let c = sk.bone_axis_rotation(j - 1);
+                c * p.rotations[j] * c.conjugate()
+            };
+            (f as f32 / 120.0, q)
+        });
+        anim.add_curve_to_target(
+            id,
+            AnimatableCurve::new(
+                animated_field!(Transform::rotation),
+                AnimatableKeyframeCurve::new(keys).unwrap(),
+            ),
+        );
+        if j == 0 {
+            let keys = poses
+                .iter()
+                .enumerate()
+                .map(|(f, p)| (f as f32 / 120.0, p.root_translation));
+            anim.add_curve_to_target(
+                id,
+                AnimatableCurve::new(
+                    animated_field!(Transform::translation),
+                    AnimatableKeyframeCurve::new(keys).unwrap(),
+                ),
+            );
+        }
+    }
+    let mut app = base_app(folder);
+    app.add_plugins(AnimationPlugin);
+    app.finish();
+    app.cleanup();
+    let clip_handle = app
+        .world_mut()
+        .resource_mut::<Assets<AnimationClip>>()
+        .add(anim);
+    let (graph, node) = AnimationGraph::from_clip(clip_handle);
+    let graph = app
+        .world_mut()
+        .resource_mut::<Assets<AnimationGraph>>()
+        .add(graph);
+    let side = (characters as f32).sqrt().ceil() as usize;
+    for i in 0..characters {
+        let mut player = AnimationPlayer::default();
+        player.play(node).repeat();
+        let body = app
+            .world_mut()
+            .spawn((
+                player,
+                AnimationGraphHandle(graph.clone()),
+                Transform::from_xyz((i % side) as f32 * 3.0, 0.0, (i / side) as f32 * 3.0),
+            ))
+            .id();
+        let mut joints: Vec<Entity> = Vec::with_capacity(names.len());
+        for (j, name) in names.iter().enumerate() {
+            let parent = sk.joint_parent(j).map_or(body, |p| joints[p]);
+            let translation = if j == 0 {
+                Vec3::ZERO
+            } else {
+                sk.bone_offset(j - 1)
+            };
+            let e = app
+                .world_mut()
+                .spawn((
+                    name.clone(),
+                    AnimationTargetId::from_name(name),
+                    AnimatedBy(body),
+                    Transform::from_translation(translation),
+                    ChildOf(parent),
+                ))
+                .id();
+            joints.push(e);
+        }
+    }
+    for _ in 0..60 {
+        app.update();
+    }
+    app
+}
+
+/// Microseconds per character-frame over `frames` updates (everything `App::update` does:
+/// advance, transitions, blends, pose writes, transform propagation).
+pub fn time_frames(app: &mut App, characters: usize, frames: usize) -> f64 {
+    let t = Instant::now();
+    for _ in 0..frames {
+        app.update();
+    }
+    t.elapsed().as_secs_f64() * 1e6 / (characters * frames) as f64
+}
