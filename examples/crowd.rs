@@ -113,6 +113,10 @@ fn main() {
         .to_string_lossy()
         .into_owned();
     let shot = args.screenshot.is_some();
+    if let Some(path) = &args.screenshot {
+        // The app exits once the file exists: start without it.
+        let _ = std::fs::remove_file(path);
+    }
     App::new()
         .add_plugins(
             DefaultPlugins
@@ -527,15 +531,17 @@ fn log_transitions(
 
 #[allow(clippy::too_many_arguments)]
 fn panel(
-    real: Res<Time<Real>>,
+    mut last: Local<Option<std::time::Instant>>,
     mut fps: Local<f64>,
     scene: Res<Scene>,
     dbs: Query<(&MotionDatabase, &GraphStatus)>,
     chars: Query<(Entity, Option<&CharacterMotion>), With<MotionCharacter>>,
     mut text: Query<&mut Text, With<Panel>>,
 ) {
-    // Frames per second of wall-clock time (smoothed).
-    let dt = real.delta_secs_f64();
+    // Frames per second of wall-clock time (smoothed; `Time` may run on a fixed clock).
+    let now = std::time::Instant::now();
+    let dt = last.map_or(0.0, |l| (now - l).as_secs_f64());
+    *last = Some(now);
     if dt > 0.0 {
         *fps = if *fps == 0.0 {
             1.0 / dt

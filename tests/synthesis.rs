@@ -181,3 +181,28 @@ fn cmu_16_follows_a_path() {
         follows_a_path(&db, "cmu 16");
     }
 }
+
+#[test]
+fn shorter_and_longer_blends_stay_continuous() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    let table = PoseTable::new(&db);
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let src = motion_stats(&db.skeleton, &source);
+    for blend in [1, 10, 80, 200] {
+        let o = SynthesisOptions {
+            frames: 120 * 120,
+            seed: Some(3),
+            blend: Some(blend),
+            ..Default::default()
+        };
+        let m = synthesize(&db, &g, &table, &o);
+        let s = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses));
+        assert_eq!(m.poses.len(), 120 * 120);
+        assert!(
+            s.root_step_max <= 1.5 * src.root_step_p999,
+            "blend {blend}: {s:?} vs {src:?}"
+        );
+        assert!(!m.transitions.is_empty());
+    }
+}

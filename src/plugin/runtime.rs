@@ -451,7 +451,7 @@ pub(crate) fn drive_databases(
             let graph = match pre {
                 Some(g) => g,
                 None => build_graph_with_progress(&database, &params, &mut |p| {
-                    progress.store((p as f32).to_bits(), Ordering::Relaxed)
+                    progress.store(p.to_bits(), Ordering::Relaxed)
                 })
                 .map_err(|e| e.to_string())?,
             };
