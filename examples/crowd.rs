@@ -395,6 +395,7 @@ fn sorted(chars: impl Iterator<Item = Entity>) -> Vec<Entity> {
     v
 }
 
+#[allow(clippy::too_many_arguments)]
 fn click_to_steer(
     mut commands: Commands,
     buttons: Res<ButtonInput<MouseButton>>,
@@ -438,14 +439,12 @@ fn click_to_steer(
 fn dress_characters(
     mut commands: Commands,
     meshes: Res<Meshes>,
-    graphs: Res<MotionGraphs>,
     new: Query<(Entity, &CharacterMotion), Added<CharacterMotion>>,
     scene: Res<Scene>,
     chars: Query<Entity, With<MotionCharacter>>,
     mut materials: Query<(&ChildOf, &mut MeshMaterial3d<StandardMaterial>), With<BonePart>>,
     joints: Query<&Joint>,
 ) {
-    let _ = &graphs;
     for (_, m) in &new {
         let sk = &m.graph().database.skeleton;
         for (j, &e) in m.joints().iter().enumerate() {

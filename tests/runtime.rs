@@ -63,6 +63,13 @@ fn world_positions(app: &App, c: Entity) -> Vec<Vec3> {
         .collect()
 }
 
+fn spawn_sample_database(app: &mut App) -> Entity {
+    app.world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id()
+}
+
+/// Transitions and arrivals seen so far.
 #[derive(Resource, Default)]
 struct Counted(usize, usize);
 
@@ -79,25 +86,19 @@ fn count(
 fn sample_folder_to_graph_to_characters_for_100000_frames() {
     let mut app = sample_app();
     app.init_resource::<Counted>().add_systems(Last, count);
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("sample", "mocap/sample"))
-        .id();
+    let db = spawn_sample_database(&mut app);
     let status = wait_ready(&mut app, db);
     let GraphStatus::Ready { nodes, .. } = status else {
         panic!("{status:?}");
     };
     assert!(nodes > 100);
     let seeds = [1u64, 1, 2];
+    // All start at the origin, so the two seeded alike must match exactly.
     let chars: Vec<Entity> = seeds
         .iter()
-        .enumerate()
-        .map(|(i, &s)| {
+        .map(|&s| {
             app.world_mut()
-                .spawn((
-                    MotionCharacter::new("sample").with_seed(s),
-                    Transform::from_xyz(0.0, 0.0, 3.0 * i as f32 * 0.0),
-                ))
+                .spawn(MotionCharacter::new("sample").with_seed(s))
                 .id()
         })
         .collect();
@@ -148,10 +149,7 @@ fn sample_folder_to_graph_to_characters_for_100000_frames() {
 fn steering_reaches_a_target_and_paths_are_followed() {
     let mut app = sample_app();
     app.init_resource::<Counted>().add_systems(Last, count);
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("sample", "mocap/sample"))
-        .id();
+    let db = spawn_sample_database(&mut app);
     wait_ready(&mut app, db);
     let c = app
         .world_mut()
@@ -293,14 +291,76 @@ fn the_plugins_systems_have_no_schedule_ambiguities() {
     };
     app.edit_schedule(Update, strict);
     app.edit_schedule(PostUpdate, strict);
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("sample", "mocap/sample"))
-        .id();
+    let db = spawn_sample_database(&mut app);
     app.world_mut().spawn(MotionCharacter::new("sample"));
     // Building the schedules with ambiguity detection at `Error` panics on any ambiguity.
     wait_ready(&mut app, db);
     for _ in 0..10 {
         app.update();
     }
+}
+
+#[test]
+fn two_databases_at_once_one_from_a_prebuilt_graph() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("walks");
+    std::fs::create_dir(&dir).unwrap();
+    for e in std::fs::read_dir(common::sample_dir()).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    // A prebuilt graph with a marker, to see that it is the one used.
+    let db = bevy_motion_graph::database::Database::load_dir(&dir, None, 120.0).unwrap();
+    let params = bevy_motion_graph::graph::GraphParams::default();
+    let mut g = bevy_motion_graph::graph::build_graph(&db, &params).unwrap();
+    g.report.pairs_compared = 424242;
+    g.save(tmp.path().join("walks.mgraph")).unwrap();
+    // The same clips under another name, built in the app.
+    let other = tmp.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, other.join(p.file_name().unwrap())).unwrap();
+    }
+    let mut app = app(tmp.path());
+    let mut pre = MotionDatabase::new("pre", "walks");
+    pre.prebuilt = Some("walks.mgraph".into());
+    let a = app.world_mut().spawn(pre).id();
+    let b = app
+        .world_mut()
+        .spawn(MotionDatabase::new("built", "other"))
+        .id();
+    wait_ready(&mut app, a);
+    wait_ready(&mut app, b);
+    let graphs = app.world().resource::<MotionGraphs>();
+    assert_eq!(
+        graphs.get("pre").unwrap().graph.report.pairs_compared,
+        424242
+    );
+    assert_ne!(
+        graphs.get("built").unwrap().graph.report.pairs_compared,
+        424242
+    );
+    let c1 = app
+        .world_mut()
+        .spawn(MotionCharacter::new("pre").with_seed(1))
+        .id();
+    let c2 = app
+        .world_mut()
+        .spawn(MotionCharacter::new("built").with_seed(1))
+        .id();
+    for _ in 0..200 {
+        app.update();
+    }
+    for c in [c1, c2] {
+        assert!(world_positions(&app, c).iter().all(|p| p.is_finite()));
+    }
+    assert_eq!(
+        app.world().get::<CharacterMotion>(c1).unwrap().graph().name,
+        "pre"
+    );
+    assert_eq!(
+        app.world().get::<CharacterMotion>(c2).unwrap().graph().name,
+        "built"
+    );
 }
