@@ -364,3 +364,47 @@ fn two_databases_at_once_one_from_a_prebuilt_graph() {
         "built"
     );
 }
+
+#[test]
+fn bad_control_input_is_dropped_and_the_character_walks_on() {
+    let mut app = sample_app();
+    let db = spawn_sample_database(&mut app);
+    wait_ready(&mut app, db);
+    let c = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("sample").with_seed(9),
+            SteerTarget(Vec3::new(f32::NAN, 0.0, 1.0)),
+        ))
+        .id();
+    let lost = app
+        .world_mut()
+        .spawn(MotionCharacter::new("no such graph"))
+        .id();
+    for _ in 0..10 {
+        app.update();
+    }
+    assert!(
+        app.world().get::<SteerTarget>(c).is_none(),
+        "a NaN target is removed"
+    );
+    app.world_mut()
+        .entity_mut(c)
+        .insert(FollowPath(vec![Vec3::ONE]));
+    for _ in 0..10 {
+        app.update();
+    }
+    assert!(
+        app.world().get::<FollowPath>(c).is_none(),
+        "a one-point path is removed"
+    );
+    let before = world_positions(&app, c);
+    for _ in 0..60 {
+        app.update();
+    }
+    let after = world_positions(&app, c);
+    assert!(after.iter().all(|p| p.is_finite()));
+    assert_ne!(before, after, "it walks on at random");
+    // A character naming no database is left unbound (and warned about), not a panic.
+    assert!(app.world().get::<CharacterMotion>(lost).is_none());
+}

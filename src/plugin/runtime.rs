@@ -638,9 +638,19 @@ pub(crate) fn bind_characters(
     children: Query<&Children>,
     names: Query<&Name>,
     config: Res<PlaybackConfig>,
+    databases: Query<&MotionDatabase>,
+    mut warned: Local<std::collections::HashSet<Entity>>,
 ) {
     for (entity, character, transform, motion) in &mut chars {
         let Some(graph) = graphs.get(&character.graph) else {
+            // Waiting for its graph is normal; naming one no database provides is a mistake.
+            if !databases.iter().any(|d| d.name == character.graph) && warned.insert(entity) {
+                let known: Vec<&str> = databases.iter().map(|d| d.name.as_str()).collect();
+                warn!(
+                    "{entity}: MotionCharacter names graph `{}`, but no MotionDatabase has that name (known: {known:?})",
+                    character.graph
+                );
+            }
             continue;
         };
         match motion {
@@ -782,8 +792,18 @@ pub(crate) fn transition(
                     }
                 }
             }
-            (None, Some(t), _) => Control::Toward([t.0.x as f64, t.0.z as f64]),
-            (None, None, Some(h)) => Control::Heading(h.0 as f64),
+            (None, Some(t), _) if t.0.is_finite() => Control::Toward([t.0.x as f64, t.0.z as f64]),
+            (None, Some(t), _) => {
+                warn!("{entity}: SteerTarget {} ignored: not finite", t.0);
+                commands.entity(entity).remove::<SteerTarget>();
+                Control::Random
+            }
+            (None, None, Some(h)) if h.0.is_finite() => Control::Heading(h.0 as f64),
+            (None, None, Some(h)) => {
+                warn!("{entity}: SteerHeading {} ignored: not finite", h.0);
+                commands.entity(entity).remove::<SteerHeading>();
+                Control::Random
+            }
             _ => Control::Random,
         };
         let m = &mut *m;
