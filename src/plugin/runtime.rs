@@ -625,7 +625,7 @@ pub(crate) fn watch_files(
 
 /// Binds new characters (and characters whose graph was rebuilt) to their graph: spawns or
 /// finds the joint entities and starts a player where the character stands.
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub(crate) fn bind_characters(
     mut commands: Commands,
     graphs: Res<MotionGraphs>,
