@@ -342,7 +342,11 @@ pub(crate) fn drive_databases(
             continue;
         };
         if db.is_changed() && !db.is_added() {
+            // New parameters or another folder: list the folder again (files added since are
+            // picked up) and rebuild.
             load.dirty = true;
+            load.files = list_folder(&server, &db.folder);
+            *status = GraphStatus::Loading;
         }
         let p = f32::from_bits(load.progress.load(Ordering::Relaxed));
         if let Some(task) = load.task.as_mut() {
