@@ -436,6 +436,7 @@ fn click_to_steer(
 
 /// Gives each newly bound character a mannequin: a sphere on every joint and a capsule along
 /// every bone.
+#[allow(clippy::too_many_arguments)]
 fn dress_characters(
     mut commands: Commands,
     meshes: Res<Meshes>,
@@ -444,14 +445,21 @@ fn dress_characters(
     chars: Query<Entity, With<MotionCharacter>>,
     mut materials: Query<(&ChildOf, &mut MeshMaterial3d<StandardMaterial>), With<BonePart>>,
     joints: Query<&Joint>,
+    mut coloured: Local<Option<Option<Entity>>>,
 ) {
-    for (_, m) in &new {
+    let selected = selected_entity(&scene, &sorted(chars.iter()));
+    for (character, m) in &new {
         let sk = &m.graph().database.skeleton;
+        let material = if Some(character) == selected {
+            meshes.selected.clone()
+        } else {
+            meshes.body.clone()
+        };
         for (j, &e) in m.joints().iter().enumerate() {
             commands.entity(e).insert(Visibility::default());
             commands.spawn((
                 Mesh3d(meshes.joint.clone()),
-                MeshMaterial3d(meshes.body.clone()),
+                MeshMaterial3d(material.clone()),
                 Transform::default(),
                 ChildOf(e),
                 BonePart,
@@ -466,7 +474,7 @@ fn dress_characters(
             }
             commands.spawn((
                 Mesh3d(meshes.bone.clone()),
-                MeshMaterial3d(meshes.body.clone()),
+                MeshMaterial3d(material.clone()),
                 Transform {
                     translation: -off / 2.0,
                     rotation: Quat::from_rotation_arc(Vec3::Y, off / len),
@@ -477,8 +485,11 @@ fn dress_characters(
             ));
         }
     }
-    // Colour the selected character.
-    let selected = selected_entity(&scene, &sorted(chars.iter()));
+    // New characters are dressed in their colour; recolour when the selection changes.
+    if *coloured == Some(selected) {
+        return;
+    }
+    *coloured = Some(selected);
     for (parent, mut mat) in &mut materials {
         let Ok(joint) = joints.get(parent.parent()) else {
             continue;

@@ -63,6 +63,17 @@ fn world_positions(app: &App, c: Entity) -> Vec<Vec3> {
         .collect()
 }
 
+/// A copy of the bundled sample in `root/name`.
+fn copy_sample(root: &Path, name: &str) -> std::path::PathBuf {
+    let dir = root.join(name);
+    std::fs::create_dir(&dir).unwrap();
+    for e in std::fs::read_dir(common::sample_dir()).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
 fn spawn_sample_database(app: &mut App) -> Entity {
     app.world_mut()
         .spawn(MotionDatabase::new("sample", "mocap/sample"))
@@ -211,12 +222,7 @@ fn steering_reaches_a_target_and_paths_are_followed() {
 #[test]
 fn a_malformed_clip_is_reported_and_the_graph_built_from_the_rest() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("db");
-    std::fs::create_dir(&dir).unwrap();
-    for e in std::fs::read_dir(common::sample_dir()).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = copy_sample(tmp.path(), "db");
     let good = std::fs::read_to_string(dir.join("sample_walk_01.amc")).unwrap();
     let broken: String = good
         .lines()
@@ -303,12 +309,7 @@ fn the_plugins_systems_have_no_schedule_ambiguities() {
 #[test]
 fn two_databases_at_once_one_from_a_prebuilt_graph() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("walks");
-    std::fs::create_dir(&dir).unwrap();
-    for e in std::fs::read_dir(common::sample_dir()).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = copy_sample(tmp.path(), "walks");
     // A prebuilt graph with a marker, to see that it is the one used.
     let db = bevy_motion_graph::database::Database::load_dir(&dir, None, 120.0).unwrap();
     let params = bevy_motion_graph::graph::GraphParams::default();
@@ -316,12 +317,7 @@ fn two_databases_at_once_one_from_a_prebuilt_graph() {
     g.report.pairs_compared = 424242;
     g.save(tmp.path().join("walks.mgraph")).unwrap();
     // The same clips under another name, built in the app.
-    let other = tmp.path().join("other");
-    std::fs::create_dir(&other).unwrap();
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, other.join(p.file_name().unwrap())).unwrap();
-    }
+    copy_sample(tmp.path(), "other");
     let mut app = app(tmp.path());
     let mut pre = MotionDatabase::new("pre", "walks");
     pre.prebuilt = Some("walks.mgraph".into());

@@ -91,8 +91,6 @@ pub struct ReadyGraph {
     pub skipped: Vec<String>,
     /// Seconds the build took.
     pub build_seconds: f64,
-    /// Each bone's `axis` rotation `C`.
-    axis: Vec<Quat>,
 }
 
 /// How characters blend (from [`super::MotionGraphPlugin`]); read when a character is bound.
@@ -241,7 +239,6 @@ pub struct CharacterMotion {
     joints: Vec<Entity>,
     /// The last transitions taken, newest last (at most 8).
     recent: VecDeque<TakenEdge>,
-    control: Control,
 }
 
 impl CharacterMotion {
@@ -583,10 +580,6 @@ fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>,
 
 impl ReadyGraph {
     fn new(name: &str, generation: u64, b: Built) -> Self {
-        let sk = &b.database.skeleton;
-        let axis = (0..sk.bones.len())
-            .map(|i| sk.bone_axis_rotation(i))
-            .collect();
         ReadyGraph {
             name: name.to_string(),
             generation,
@@ -594,7 +587,6 @@ impl ReadyGraph {
             table: b.table,
             skipped: b.skipped,
             build_seconds: b.seconds,
-            axis,
             database: b.database,
         }
     }
@@ -668,7 +660,7 @@ pub(crate) fn bind_characters(
                     ],
                 };
                 let mut controller = Controller::new(character.seed.map(|s| s ^ graph.generation));
-                controller.set(m.control.clone());
+                controller.set(m.controller.control.clone());
                 let config = m.player.config;
                 m.player = Player::new(
                     &graph.graph,
@@ -745,7 +737,6 @@ pub(crate) fn bind_characters(
                     body: *transform,
                     joints,
                     recent: VecDeque::new(),
-                    control: Control::Random,
                 };
                 let ground = transform.translation.y;
                 sample_into(&mut m, ground);
@@ -776,45 +767,63 @@ pub(crate) fn transition(
     mut chars: Query<(
         Entity,
         &mut CharacterMotion,
-        Option<&SteerTarget>,
-        Option<&SteerHeading>,
-        Option<&FollowPath>,
+        Option<Ref<SteerTarget>>,
+        Option<Ref<SteerHeading>>,
+        Option<Ref<FollowPath>>,
     )>,
     mut taken: MessageWriter<TransitionTaken>,
     mut arrived: MessageWriter<CharacterArrived>,
 ) {
     for (entity, mut m, target, heading, path) in &mut chars {
-        let wanted = match (path, target, heading) {
-            (Some(p), _, _) => {
-                let pts: Vec<[f64; 2]> = p.0.iter().map(|v| [v.x as f64, v.z as f64]).collect();
-                match GroundPath::new(&pts) {
-                    Ok(g) => Control::Path(g),
-                    Err(e) => {
-                        warn!("{entity}: FollowPath ignored: {e}");
-                        commands.entity(entity).remove::<FollowPath>();
-                        Control::Random
+        // The control components are read again only when one changed or another one (or
+        // none) now decides: a path is not rebuilt every frame.
+        let present = match (&path, &target, &heading) {
+            (Some(_), _, _) => 1,
+            (None, Some(_), _) => 2,
+            (None, None, Some(_)) => 3,
+            _ => 0,
+        };
+        let current = match m.controller.control {
+            Control::Random => 0,
+            Control::Path(_) => 1,
+            Control::Toward(_) => 2,
+            Control::Heading(_) => 3,
+        };
+        let changed = path.as_ref().is_some_and(|p| p.is_changed())
+            || target.as_ref().is_some_and(|t| t.is_changed())
+            || heading.as_ref().is_some_and(|h| h.is_changed());
+        if changed || present != current {
+            let wanted = match (&path, &target, &heading) {
+                (Some(p), _, _) => {
+                    let pts: Vec<[f64; 2]> = p.0.iter().map(|v| [v.x as f64, v.z as f64]).collect();
+                    match GroundPath::new(&pts) {
+                        Ok(g) => Control::Path(g),
+                        Err(e) => {
+                            warn!("{entity}: FollowPath ignored: {e}");
+                            commands.entity(entity).remove::<FollowPath>();
+                            Control::Random
+                        }
                     }
                 }
-            }
-            (None, Some(t), _) if t.0.is_finite() => Control::Toward([t.0.x as f64, t.0.z as f64]),
-            (None, Some(t), _) => {
-                warn!("{entity}: SteerTarget {} ignored: not finite", t.0);
-                commands.entity(entity).remove::<SteerTarget>();
-                Control::Random
-            }
-            (None, None, Some(h)) if h.0.is_finite() => Control::Heading(h.0 as f64),
-            (None, None, Some(h)) => {
-                warn!("{entity}: SteerHeading {} ignored: not finite", h.0);
-                commands.entity(entity).remove::<SteerHeading>();
-                Control::Random
-            }
-            _ => Control::Random,
-        };
-        let m = &mut *m;
-        if wanted != m.control {
-            m.control = wanted.clone();
+                (None, Some(t), _) if t.0.is_finite() => {
+                    Control::Toward([t.0.x as f64, t.0.z as f64])
+                }
+                (None, Some(t), _) => {
+                    warn!("{entity}: SteerTarget {} ignored: not finite", t.0);
+                    commands.entity(entity).remove::<SteerTarget>();
+                    Control::Random
+                }
+                (None, None, Some(h)) if h.0.is_finite() => Control::Heading(h.0 as f64),
+                (None, None, Some(h)) => {
+                    warn!("{entity}: SteerHeading {} ignored: not finite", h.0);
+                    commands.entity(entity).remove::<SteerHeading>();
+                    Control::Random
+                }
+                _ => Control::Random,
+            };
             m.controller.set(wanted);
         }
+        let m = &mut *m;
         let frames = std::mem::take(&mut m.pending);
         if frames <= 0.0 {
             continue;
@@ -838,7 +847,6 @@ pub(crate) fn transition(
         );
         if m.controller.take_arrived() {
             arrived.write(CharacterArrived { character: entity });
-            m.control = Control::Random;
             commands
                 .entity(entity)
                 .remove::<(SteerTarget, FollowPath)>();
@@ -879,7 +887,7 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
         scale: Vec3::ONE,
     };
     for i in 0..sk.bones.len() {
-        let c = graph.axis[i];
+        let c = sk.bone_axis_rotation(i);
         let local = c * pose.rotations[i + 1] * c.conjugate();
         let offset = if pose.offsets.is_empty() {
             sk.bone_offset(i)

@@ -47,28 +47,34 @@ pub fn blend_weight_at(curve: BlendCurve, f: f32, n: usize) -> f32 {
 /// angle about Y and its root position carried by the alignment.
 pub fn align_pose(pose: &Pose, alignment: &Alignment) -> Pose {
     let mut out = pose.clone();
-    out.root_translation = alignment.apply(pose.root_translation);
-    out.rotations[0] = (alignment.rotation() * pose.rotations[0]).normalize();
+    align_pose_in_place(&mut out, alignment);
     out
+}
+
+/// [`align_pose`] without a copy.
+pub fn align_pose_in_place(pose: &mut Pose, alignment: &Alignment) {
+    pose.root_translation = alignment.apply(pose.root_translation);
+    pose.rotations[0] = (alignment.rotation() * pose.rotations[0]).normalize();
 }
 
 /// Blends two poses of one skeleton: root position by lerp, every joint rotation by SLERP on
 /// the shortest arc, bone offsets (when present) by lerp. `w` is the weight of `b`.
 pub fn blend_poses(a: &Pose, b: &Pose, w: f32) -> Pose {
     let mut out = a.clone();
-    out.root_translation = a.root_translation.lerp(b.root_translation, w);
-    for (o, (qa, qb)) in out
-        .rotations
-        .iter_mut()
-        .zip(a.rotations.iter().zip(&b.rotations))
-    {
-        // glam's slerp takes the shortest arc (it flips `qb` when the dot product is negative).
-        *o = qa.slerp(*qb, w).normalize();
-    }
-    for (o, (pa, pb)) in out.offsets.iter_mut().zip(a.offsets.iter().zip(&b.offsets)) {
-        *o = pa.lerp(*pb, w);
-    }
+    blend_into(&mut out, b, w);
     out
+}
+
+/// [`blend_poses`] in place: `a` becomes the blend of `a` and `b`.
+pub fn blend_into(a: &mut Pose, b: &Pose, w: f32) {
+    a.root_translation = a.root_translation.lerp(b.root_translation, w);
+    for (qa, qb) in a.rotations.iter_mut().zip(&b.rotations) {
+        // glam's slerp takes the shortest arc (it flips `qb` when the dot product is negative).
+        *qa = qa.slerp(*qb, w).normalize();
+    }
+    for (pa, pb) in a.offsets.iter_mut().zip(&b.offsets) {
+        *pa = pa.lerp(*pb, w);
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 //! straight). The root is not moved. The foot's compensating rotation is exact in memory; an
 //! AMC export keeps what the foot's dofs can express (CMU feet have `rx rz`).
 
-use super::table::Foot;
+use super::table::{Foot, contact_runs};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::{Quat, Vec3};
 
@@ -69,19 +69,7 @@ fn lock_offsets(toes: &[Vec3], contacts: &[bool], n: usize, nf: usize, k: usize)
     let mut planted = vec![false; n];
     let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
     let ease = |x: f32| (1.0 - (std::f32::consts::PI * x).cos()) / 2.0;
-    let mut t = 0;
-    let mut runs = Vec::new();
-    while t < n {
-        if !contacts[t * nf + k] {
-            t += 1;
-            continue;
-        }
-        let s = t;
-        while t < n && contacts[t * nf + k] {
-            t += 1;
-        }
-        runs.push((s, t - 1));
-    }
+    let runs = contact_runs(contacts, n, nf, k);
     for &(s, e) in &runs {
         let mean = (s..=e).map(|i| horizontal(toes[i * nf + k])).sum::<Vec3>() / (e - s + 1) as f32;
         for i in s..=e {

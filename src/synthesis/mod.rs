@@ -15,7 +15,10 @@ mod player;
 mod table;
 mod walk;
 
-pub use blend::{BlendCurve, align_pose, blend_poses, blend_weight, blend_weight_at};
+pub use blend::{
+    BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
+    blend_weight_at,
+};
 pub use cleanup::{CLEANUP_RAMP, clean_foot_skate};
 pub use evaluate::{MotionStats, motion_stats};
 pub use export::{poses_to_clip, quat_to_euler};

@@ -6,7 +6,7 @@
 //! mocap frames when the caller's rate is not the capture rate. Offline synthesis
 //! ([`super::synthesize`]) and the Bevy runtime both drive it.
 
-use super::blend::{BlendCurve, blend_weight_at};
+use super::blend::{BlendCurve, align_pose_in_place, blend_into, blend_weight_at};
 use super::motion::compose;
 use super::plan::{GroundPath, PlanConfig, PlanStart, blend_frames, dist, plan_path};
 use super::table::PoseTable;
@@ -200,12 +200,29 @@ impl Controller {
                 self.random_edge(graph, node)
             }
         };
+        self.record(graph, node, edge);
+        edge
+    }
+
+    /// A random-walk step: [`Controller::random_edge`], remembered as taken.
+    pub fn walk(&mut self, graph: &MotionGraph, node: usize) -> usize {
+        let edge = self.random_edge(graph, node);
+        self.record(graph, node, edge);
+        edge
+    }
+
+    /// Forgets the nodes played so far (the previous and the recent ones).
+    pub fn forget(&mut self) {
+        self.previous = None;
+        self.recent.clear();
+    }
+
+    fn record(&mut self, graph: &MotionGraph, node: usize, edge: usize) {
         self.previous = Some(node);
         if self.recent.len() >= RECENT_NODES {
             self.recent.pop_front();
         }
         self.recent.push_back(graph.edges[edge].to);
-        edge
     }
 }
 
@@ -483,7 +500,7 @@ impl Player {
                 ..
             } => {
                 clip_pose(table, clip, first as f64 + self.u, out);
-                place(out, &placement);
+                align_pose_in_place(out, &placement);
             }
             Segment::Blend {
                 a,
@@ -496,18 +513,11 @@ impl Player {
                 ..
             } => {
                 clip_pose(table, a, a_first as f64 + self.u, out);
-                place(out, &from);
+                align_pose_in_place(out, &from);
                 clip_pose(table, b, b_first as f64 + self.u, scratch);
-                place(scratch, &to);
+                align_pose_in_place(scratch, &to);
                 let w = blend_weight_at(self.config.curve, self.u as f32, frames as usize);
-                out.root_translation = out.root_translation.lerp(scratch.root_translation, w);
-                for (q, qb) in out.rotations.iter_mut().zip(&scratch.rotations) {
-                    // glam's slerp takes the shortest arc.
-                    *q = q.slerp(*qb, w).normalize();
-                }
-                for (o, ob) in out.offsets.iter_mut().zip(&scratch.offsets) {
-                    *o = o.lerp(*ob, w);
-                }
+                blend_into(out, scratch, w);
             }
         }
     }
@@ -516,8 +526,9 @@ impl Player {
     /// the heavier side of a blend).
     pub fn contacts(&self, table: &PoseTable, out: &mut Vec<bool>) {
         out.clear();
+        let at = |clip: u32, first: i64| table.row(clip, first + self.u.round() as i64);
         let row = match self.segment {
-            Segment::Play { clip, first, .. } => table.row(clip, first + self.u.round() as i64),
+            Segment::Play { clip, first, .. } => at(clip, first),
             Segment::Blend {
                 a,
                 a_first,
@@ -527,9 +538,9 @@ impl Player {
                 ..
             } => {
                 if blend_weight_at(self.config.curve, self.u as f32, frames as usize) < 0.5 {
-                    table.row(a, a_first + self.u.round() as i64)
+                    at(a, a_first)
                 } else {
-                    table.row(b, b_first + self.u.round() as i64)
+                    at(b, b_first)
                 }
             }
         };
@@ -566,9 +577,4 @@ fn clip_pose(table: &PoseTable, clip: u32, x: f64, out: &mut Pose) {
                 .map(|i| table.offsets[r0 * bones + i].lerp(table.offsets[r1 * bones + i], t)),
         );
     }
-}
-
-fn place(pose: &mut Pose, a: &Alignment) {
-    pose.root_translation = a.apply(pose.root_translation);
-    pose.rotations[0] = (a.rotation() * pose.rotations[0]).normalize();
 }

@@ -179,20 +179,35 @@ fn detect_contacts(toes: &[Vec3], feet: usize, fps: f32) -> Vec<bool> {
             out[i * feet + f] = at(i).y - ground < CONTACT_HEIGHT && speed < CONTACT_SPEED;
         }
         // Drop runs too short to be a plant.
-        let mut i = 0;
-        while i < frames {
-            if !out[i * feet + f] {
-                i += 1;
-                continue;
-            }
-            let s = i;
-            while i < frames && out[i * feet + f] {
-                i += 1;
-            }
-            if i - s < 4 {
-                (s..i).for_each(|k| out[k * feet + f] = false);
+        for (s, e) in contact_runs(&out, frames, feet, f) {
+            if e - s + 1 < 4 {
+                (s..=e).for_each(|k| out[k * feet + f] = false);
             }
         }
     }
     out
+}
+
+/// The runs `(first, last)` of frames where `foot` is planted in `contacts`
+/// (`contacts[frame * feet + foot]`, `frames` frames).
+pub(crate) fn contact_runs(
+    contacts: &[bool],
+    frames: usize,
+    feet: usize,
+    foot: usize,
+) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut t = 0;
+    while t < frames {
+        if !contacts[t * feet + foot] {
+            t += 1;
+            continue;
+        }
+        let s = t;
+        while t < frames && contacts[t * feet + foot] {
+            t += 1;
+        }
+        runs.push((s, t - 1));
+    }
+    runs
 }

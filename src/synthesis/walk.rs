@@ -1,8 +1,7 @@
 //! Endless random walks over a motion graph, by its edge probabilities.
 
+use super::player::Controller;
 use crate::graph::MotionGraph;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 /// One move of a walk: the node it arrives at, and the edge it took (index into
 /// `MotionGraph::edges`).
@@ -14,38 +13,36 @@ pub struct Step {
     pub edge: usize,
 }
 
-/// A random walk: at each node's end, an outgoing edge is drawn by its probability. It never
-/// returns straight to the node it just came from when the node has another way out (no A→B→A
-/// ping-pong), and it never dead-ends (the graph is one strongly connected component).
+/// A random walk over nodes: at each node's end, an outgoing edge is drawn by its probability
+/// ([`Controller::walk`]: never straight back to the node it just came from when the node has
+/// another way out, recently played nodes weighted down), and it never dead-ends (the graph is
+/// one strongly connected component).
 ///
 /// Without a seed every walk differs (seeded from OS entropy); an explicit seed reproduces a
 /// walk exactly.
 #[derive(Debug, Clone)]
 pub struct RandomWalk<'g> {
     graph: &'g MotionGraph,
-    rng: ChaCha8Rng,
+    controller: Controller,
     node: usize,
-    previous: Option<usize>,
 }
 
 impl<'g> RandomWalk<'g> {
     /// A walk starting at a random node.
     pub fn new(graph: &'g MotionGraph, seed: Option<u64>) -> Self {
-        let seed = seed.unwrap_or_else(|| rand::rng().random());
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let node = rng.random_range(0..graph.nodes.len().max(1));
+        let mut controller = Controller::new(seed);
+        let node = controller.start_node(graph);
         Self {
             graph,
-            rng,
+            controller,
             node,
-            previous: None,
         }
     }
 
     /// Restarts the walk at `node`.
     pub fn start_at(&mut self, node: usize) {
         self.node = node.min(self.graph.nodes.len().saturating_sub(1));
-        self.previous = None;
+        self.controller.forget();
     }
 
     /// The node being played.
@@ -55,26 +52,7 @@ impl<'g> RandomWalk<'g> {
 
     /// Takes the next edge.
     pub fn step(&mut self) -> Step {
-        let start = self.graph.edge_start[self.node] as usize;
-        let out = self.graph.out_edges(self.node);
-        let back = |e: &crate::graph::Edge| Some(e.to as usize) == self.previous;
-        let allowed_total: f64 = out.iter().filter(|e| !back(e)).map(|e| e.probability).sum();
-        let avoid_back = allowed_total > 0.0;
-        let total = if avoid_back { allowed_total } else { 1.0 };
-        let mut r = self.rng.random::<f64>() * total;
-        let mut chosen = out.len() - 1;
-        for (i, e) in out.iter().enumerate() {
-            if avoid_back && back(e) {
-                continue;
-            }
-            chosen = i;
-            if r < e.probability {
-                break;
-            }
-            r -= e.probability;
-        }
-        let edge = start + chosen;
-        self.previous = Some(self.node);
+        let edge = self.controller.walk(self.graph, self.node);
         self.node = self.graph.edges[edge].to as usize;
         Step {
             node: self.node,
