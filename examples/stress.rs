@@ -3,6 +3,9 @@
 //! `AnimationPlayer`; prints one JSON line.
 //!
 //! `cargo run --release --example stress --features animation-compare -- --characters 2000 --frames 300`
+//! (`--no-compare` skips the AnimationPlayer run, for profiling; `--breakdown` prints the time
+//! of each phase to stderr; `--change-ticks` turns on
+//! `MotionGraphPlugin::change_ticks`).
 
 #[path = "common/stress.rs"]
 mod stress;
@@ -25,14 +28,57 @@ fn main() {
     let characters = arg("--characters", 2000).max(1);
     let frames = arg("--frames", 300).max(1);
     let (folder, label) = stress::default_mocap();
-    let mut app = stress::motion_graph_app(&folder, characters);
+    let change_ticks = std::env::args().any(|a| a == "--change-ticks");
+    let mut app = stress::motion_graph_app_with(
+        &folder,
+        characters,
+        bevy_motion_graph::plugin::MotionGraphPlugin {
+            change_ticks,
+            ..Default::default()
+        },
+    );
+    let breakdown = std::env::args().any(|a| a == "--breakdown");
+    if breakdown {
+        stress::add_breakdown(&mut app);
+        app.update();
+        app.insert_resource(stress::Breakdown::default());
+    }
     let joints = app
         .world_mut()
         .query::<&bevy_motion_graph::plugin::Joint>()
         .iter(app.world())
         .count();
     let ours = stress::time_frames(&mut app, characters, frames);
+    if breakdown {
+        let b = *app.world().resource::<stress::Breakdown>();
+        let per = |s: f64| (s * 1e6 / (characters * frames) as f64 * 1000.0).round() / 1000.0;
+        let phases: serde_json::Map<String, serde_json::Value> = stress::PHASES
+            .iter()
+            .zip(b.phases)
+            .map(|(n, s)| (n.to_string(), per(s).into()))
+            .collect();
+        eprintln!(
+            "{}",
+            serde_json::json!({ "us_per_character_frame_by_phase": phases })
+        );
+    }
     drop(app);
+    if std::env::args().any(|a| a == "--no-compare") {
+        println!(
+            "{}",
+            serde_json::json!({
+                "characters": characters,
+                "frames": frames,
+                "data": label,
+                "joints_per_character": joints / characters,
+                "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
+                "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
+                "change_ticks": change_ticks,
+                "threads": 1,
+            })
+        );
+        return;
+    }
     let mut anim = stress::animation_player_app(&folder, characters);
     let theirs = stress::time_frames(&mut anim, characters, frames);
     println!(
@@ -46,6 +92,7 @@ fn main() {
             "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
             "animation_player_us_per_character_frame": (theirs * 1000.0).round() / 1000.0,
             "ratio_to_animation_player": (ours / theirs * 1000.0).round() / 1000.0,
+            "change_ticks": change_ticks,
             "threads": 1,
         })
     );

@@ -12,6 +12,10 @@ use std::path::Path;
 use std::time::Duration;
 
 fn app(assets: &Path) -> App {
+    app_with(assets, MotionGraphPlugin::default())
+}
+
+fn app_with(assets: &Path, plugin: MotionGraphPlugin) -> App {
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
@@ -21,7 +25,7 @@ fn app(assets: &Path) -> App {
             ..Default::default()
         },
         TransformPlugin,
-        MotionGraphPlugin::default(),
+        plugin,
     ));
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
@@ -403,4 +407,131 @@ fn bad_control_input_is_dropped_and_the_character_walks_on() {
     assert_ne!(before, after, "it walks on at random");
     // A character naming no database is left unbound (and warned about), not a panic.
     assert!(app.world().get::<CharacterMotion>(lost).is_none());
+}
+
+#[derive(Component)]
+struct Platform;
+
+fn move_platform(mut q: Query<&mut Transform, With<Platform>>) {
+    for mut t in &mut q {
+        t.translation.x += 0.01;
+        t.rotate_y(0.003);
+    }
+}
+
+/// Characters at the top level, under a moving and under a still parent, with props under a
+/// joint and beside the joints, and (with `rider`) one inside another's hierarchy: every
+/// `GlobalTransform` after `frames` frames, by entity.
+fn scene(
+    change_ticks: bool,
+    rider: bool,
+    frames: usize,
+) -> (App, Vec<(Entity, GlobalTransform)>, Entity) {
+    let mut app = app_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"),
+        MotionGraphPlugin {
+            change_ticks,
+            ..Default::default()
+        },
+    );
+    app.add_systems(Update, move_platform);
+    let db = spawn_sample_database(&mut app);
+    wait_ready(&mut app, db);
+    let w = app.world_mut();
+    let a = w
+        .spawn((
+            MotionCharacter::new("sample").with_seed(5),
+            Transform::from_xyz(1.0, 0.0, 2.0),
+        ))
+        .id();
+    let platform = w.spawn((Platform, Transform::from_xyz(4.0, 0.5, 0.0))).id();
+    w.spawn((
+        MotionCharacter::new("sample").with_seed(6),
+        Transform::from_xyz(0.5, 0.0, 0.0),
+        ChildOf(platform),
+    ));
+    let holder = w
+        .spawn(Transform::from_xyz(0.0, 0.0, -3.0).with_scale(Vec3::splat(1.5)))
+        .id();
+    w.spawn((
+        MotionCharacter::new("sample").with_seed(7),
+        Transform::default(),
+        ChildOf(holder),
+    ));
+    app.update();
+    let joints = joints_of(&app, a);
+    let sk = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("sample")
+        .unwrap()
+        .database
+        .skeleton
+        .clone();
+    let hand = joints[(0..sk.joint_count())
+        .find(|&j| sk.joint_name(j) == "rhand")
+        .unwrap()];
+    let back = joints[(0..sk.joint_count())
+        .find(|&j| sk.joint_name(j) == "lowerback")
+        .unwrap()];
+    let w = app.world_mut();
+    let prop = w
+        .spawn((Transform::from_xyz(0.0, 0.1, 0.0), ChildOf(hand)))
+        .id();
+    w.spawn((Transform::from_xyz(0.05, 0.0, 0.0), ChildOf(prop)));
+    w.spawn((Transform::from_xyz(0.0, 2.0, 0.0), ChildOf(a)));
+    if rider {
+        // A rider on the first character's lower back.
+        w.spawn((
+            MotionCharacter::new("sample").with_seed(8),
+            Transform::from_xyz(0.0, 0.3, 0.0),
+            ChildOf(back),
+        ));
+    }
+    for _ in 0..frames {
+        app.update();
+    }
+    let mut all: Vec<(Entity, GlobalTransform)> = app
+        .world_mut()
+        .query::<(Entity, &GlobalTransform)>()
+        .iter(app.world())
+        .map(|(e, g)| (e, *g))
+        .collect();
+    all.sort_by_key(|(e, _)| *e);
+    (app, all, a)
+}
+
+#[test]
+fn the_runtimes_own_transform_writes_match_bevys_propagation() {
+    for rider in [false, true] {
+        let (_, fast, _) = scene(false, rider, 150);
+        let (_, plain, _) = scene(true, rider, 150);
+        assert_eq!(fast.len(), plain.len());
+        // Three or four characters' worth of joints, the props and the parents.
+        assert!(fast.len() > 3 * 31, "{} entities", fast.len());
+        for ((e, f), (e2, p)) in fast.iter().zip(&plain) {
+            assert_eq!(e, e2);
+            let (f, p) = (f.affine(), p.affine());
+            assert!(
+                f.abs_diff_eq(p, 1e-4),
+                "rider {rider}, {e}: {f:?} written by the runtime, {p:?} by Bevy's propagation"
+            );
+        }
+    }
+    let (app, _, a) = scene(false, false, 150);
+    // And both are the pose's forward kinematics.
+    let m = app.world().get::<CharacterMotion>(a).unwrap();
+    let sk = m.graph().database.skeleton.clone();
+    let mut fk = JointTransforms::default();
+    forward_kinematics(&sk, m.pose(), &mut fk);
+    for (j, &e) in m.joints().iter().enumerate() {
+        let g = app.world().get::<GlobalTransform>(e).unwrap();
+        assert!(
+            g.translation().abs_diff_eq(fk.positions[j], 1e-4),
+            "{}: {} vs {}",
+            sk.joint_name(j),
+            g.translation(),
+            fk.positions[j]
+        );
+    }
 }

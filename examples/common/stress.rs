@@ -14,6 +14,7 @@ use bevy::asset::{AssetPlugin, UnapprovedPathMode};
 use bevy::prelude::*;
 
 use bevy::time::TimeUpdateStrategy;
+use bevy::transform::TransformSystems;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::prelude::*;
 use std::path::{Path, PathBuf};
@@ -56,8 +57,13 @@ fn base_app(assets: &Path) -> App {
 
 /// An app with `characters` motion-graph characters on the database in `folder`, warmed up.
 pub fn motion_graph_app(folder: &Path, characters: usize) -> App {
+    motion_graph_app_with(folder, characters, MotionGraphPlugin::default())
+}
+
+/// [`motion_graph_app`] with a plugin configuration.
+pub fn motion_graph_app_with(folder: &Path, characters: usize, plugin: MotionGraphPlugin) -> App {
     let mut app = base_app(folder.parent().unwrap());
-    app.add_plugins(MotionGraphPlugin::default());
+    app.add_plugins(plugin);
     app.finish();
     app.cleanup();
     let name = folder.file_name().unwrap().to_string_lossy().into_owned();
@@ -82,6 +88,57 @@ pub fn motion_graph_app(folder: &Path, characters: usize) -> App {
         app.update();
     }
     app
+}
+
+/// Where a frame's time goes, measured by timestamp systems between the plugin's sets.
+#[derive(Resource, Default, Debug, Clone, Copy)]
+pub struct Breakdown {
+    stamp: Option<Instant>,
+    /// Seconds, summed over the timed frames: start of the frame to `Bind`, `Bind` + `Advance`,
+    /// `Transition`, `Blend`, `ApplyPose`, transform propagation, the rest of the frame.
+    pub phases: [f64; 7],
+}
+
+/// The phase names of [`Breakdown::phases`].
+pub const PHASES: [&str; 7] = [
+    "frame_start",
+    "bind_advance",
+    "transition",
+    "blend",
+    "apply_pose",
+    "propagate",
+    "frame_end",
+];
+
+fn stamp<const PHASE: usize>(mut b: ResMut<Breakdown>) {
+    let now = Instant::now();
+    if let Some(then) = b.stamp
+        && PHASE > 0
+    {
+        b.phases[PHASE - 1] += (now - then).as_secs_f64();
+    }
+    b.stamp = Some(now);
+}
+
+/// Adds [`Breakdown`] timestamps around the plugin's sets and transform propagation.
+pub fn add_breakdown(app: &mut App) {
+    use bevy_motion_graph::plugin::MotionGraphSystems as S;
+    app.init_resource::<Breakdown>()
+        .add_systems(First, stamp::<0>)
+        .add_systems(
+            PostUpdate,
+            (
+                stamp::<1>.before(S::Bind),
+                stamp::<2>.after(S::Advance).before(S::Transition),
+                stamp::<3>.after(S::Transition).before(S::Blend),
+                stamp::<4>.after(S::Blend).before(S::ApplyPose),
+                stamp::<5>
+                    .after(S::ApplyPose)
+                    .before(TransformSystems::Propagate),
+                stamp::<6>.after(TransformSystems::Propagate),
+            ),
+        )
+        .add_systems(Last, stamp::<7>);
 }
 
 /// The same joint hierarchies (names, parents, offsets) animated by one `AnimationPlayer` each,

@@ -105,6 +105,13 @@ pub struct MotionGraphPlugin {
     pub curve: BlendCurve,
     /// Blend length in frames (the graph's window when `None`).
     pub blend: Option<usize>,
+    /// Whether the pose writes set Bevy's change ticks (`Changed<Transform>` on joint and
+    /// character entities) and leave transform propagation to Bevy. Off by default: every
+    /// joint moves every frame, so the runtime writes the `GlobalTransform`s of a character's
+    /// entities (joints, character entity, what hangs under them) itself, from the pose it has
+    /// just computed, which is the same result for less work (see the README's benchmark).
+    /// Turn it on when your systems filter these entities by `Changed<Transform>`.
+    pub change_ticks: bool,
 }
 
 impl Plugin for MotionGraphPlugin {
@@ -116,6 +123,7 @@ impl Plugin for MotionGraphPlugin {
             .insert_resource(PlaybackConfig {
                 curve: self.curve,
                 blend: self.blend,
+                change_ticks: self.change_ticks,
             })
             .add_message::<GraphReady>()
             .add_message::<GraphFailed>()

@@ -14,7 +14,8 @@ use crate::synthesis::{
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedHandle};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, poll_once};
-use glam::{Quat, Vec3};
+use bevy::transform::components::TransformTreeChanged;
+use glam::{Affine3A, Quat, Vec3};
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -93,13 +94,17 @@ pub struct ReadyGraph {
     pub build_seconds: f64,
 }
 
-/// How characters blend (from [`super::MotionGraphPlugin`]); read when a character is bound.
+/// How characters play (from [`super::MotionGraphPlugin`]); `curve` and `blend` are read when
+/// a character is bound, `change_ticks` every frame.
 #[derive(Resource, Debug, Clone, Copy, Default)]
 pub struct PlaybackConfig {
     /// Blend weight shape.
     pub curve: BlendCurve,
     /// Blend length in frames (the graph's window when `None`).
     pub blend: Option<usize>,
+    /// Whether pose writes set Bevy's change ticks and leave propagation to Bevy, see
+    /// [`super::MotionGraphPlugin::change_ticks`].
+    pub change_ticks: bool,
 }
 
 /// Every ready graph, by database name.
@@ -239,6 +244,21 @@ pub struct CharacterMotion {
     joints: Vec<Entity>,
     /// The last transitions taken, newest last (at most 8).
     recent: VecDeque<TakenEdge>,
+    /// Sampled since the pose was last applied to the entities.
+    posed: bool,
+    /// Every joint's transform relative to the character entity (rotation, translation).
+    rel: Vec<(Quat, Vec3)>,
+    /// The character entity's world transform, as last written by [`apply_pose`].
+    body_global: Affine3A,
+    /// Whether the joint entities form the skeleton's hierarchy directly under the character
+    /// entity (each joint's parent is its parent joint), so their `GlobalTransform`s can be
+    /// written from [`Self::rel`].
+    direct: bool,
+    /// How many joints hang under each joint (index as [`Joint::index`]); the character
+    /// entity's own count is at the end.
+    joint_children: Vec<u16>,
+    /// Whether this frame's pose was left to Bevy's propagation (change ticks set).
+    plain: bool,
 }
 
 impl CharacterMotion {
@@ -633,6 +653,7 @@ pub(crate) fn bind_characters(
     )>,
     children: Query<&Children>,
     names: Query<&Name>,
+    parents: Query<&ChildOf>,
     config: Res<PlaybackConfig>,
     databases: Query<&MotionDatabase>,
     mut warned: Local<std::collections::HashSet<Entity>>,
@@ -691,11 +712,16 @@ pub(crate) fn bind_characters(
                     }
                 }
                 let mut joints: Vec<Entity> = Vec::with_capacity(n);
+                let mut direct = true;
                 for j in 0..n {
                     let name = sk.joint_name(j).to_string();
                     let parent = sk.joint_parent(j).map_or(entity, |p| joints[p]);
                     let e = match found.get(&name) {
-                        Some(&e) => e,
+                        Some(&e) => {
+                            // A rig of the user's may put other nodes between joints.
+                            direct &= parents.get(e).is_ok_and(|c| c.parent() == parent);
+                            e
+                        }
                         None => commands
                             .spawn((Name::new(name), Transform::default(), ChildOf(parent)))
                             .id(),
@@ -726,6 +752,10 @@ pub(crate) fn bind_characters(
                     },
                 );
                 let rest = Pose::rest(sk);
+                let mut joint_children = vec![0u16; n + 1];
+                for j in 0..n {
+                    joint_children[sk.joint_parent(j).unwrap_or(n)] += 1;
+                }
                 let mut m = CharacterMotion {
                     graph: graph.clone(),
                     player,
@@ -737,6 +767,12 @@ pub(crate) fn bind_characters(
                     body: *transform,
                     joints,
                     recent: VecDeque::new(),
+                    posed: false,
+                    rel: vec![(Quat::IDENTITY, Vec3::ZERO); n],
+                    body_global: Affine3A::IDENTITY,
+                    direct,
+                    joint_children,
+                    plain: true,
                 };
                 let ground = transform.translation.y;
                 sample_into(&mut m, ground);
@@ -871,8 +907,11 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
         scratch,
         locals,
         body,
+        posed,
+        rel,
         ..
     } = m;
+    *posed = true;
     player.sample(&graph.table, pose, scratch);
     let sk = &graph.database.skeleton;
     // Root motion: the character entity follows the root on the ground, turned to its facing.
@@ -900,24 +939,186 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
             scale: Vec3::ONE,
         };
     }
+    // The same hierarchy relative to the character entity, for `apply_pose`.
+    rel[0] = (locals[0].rotation, locals[0].translation);
+    for (j, l) in locals.iter().enumerate().skip(1) {
+        let (q, t) = rel[sk.joint_parent(j).unwrap_or(0)];
+        rel[j] = (q * l.rotation, t + q * l.translation);
+    }
 }
 
-/// **Apply pose**: writes the joint entities' `Transform`s and moves the character entity.
+/// **Apply pose**: writes the joint entities' `Transform`s and moves the character entity, for
+/// every character sampled since its last write (not paused ones).
+///
+/// Every joint moves every frame. Unless [`PlaybackConfig::change_ticks`] is set, the writes
+/// skip Bevy's change ticks and this system writes the `GlobalTransform`s of the character
+/// entity, its joints and whatever hangs under them itself, from the pose it has just computed:
+/// Bevy's `mark_dirty_trees` and `propagate_parent_transforms` then have nothing to do for the
+/// character, which they would otherwise do per joint (through an entity lookup each). The
+/// results are the same: a character's parent `GlobalTransform` is the one of the frame (when
+/// the parent moved this frame, Bevy's propagation recomputes the whole tree from the
+/// `Transform`s, which are always written). Characters inside another character's hierarchy
+/// (a rider on a horse's joint), and rigs with other nodes between the joints, are left to
+/// Bevy's propagation.
+#[allow(clippy::type_complexity)]
 pub(crate) fn apply_pose(
-    mut bodies: Query<(&CharacterMotion, &mut Transform), Without<Joint>>,
-    mut joints: Query<(&Joint, &mut Transform), Without<CharacterMotion>>,
-    motions: Query<&CharacterMotion>,
+    config: Res<PlaybackConfig>,
+    mut joints: Query<
+        (
+            &Joint,
+            &mut Transform,
+            &mut GlobalTransform,
+            &mut TransformTreeChanged,
+            Option<&Children>,
+        ),
+        Without<CharacterMotion>,
+    >,
+    mut characters: ParamSet<(
+        Query<
+            (
+                Entity,
+                &mut CharacterMotion,
+                &mut Transform,
+                &mut GlobalTransform,
+                Option<&ChildOf>,
+                Option<&Children>,
+            ),
+            Without<Joint>,
+        >,
+        Query<&CharacterMotion>,
+    )>,
+    mut others: ParamSet<(
+        Query<&GlobalTransform, (Without<CharacterMotion>, Without<Joint>)>,
+        Query<
+            (&Transform, &mut GlobalTransform, Option<&Children>),
+            (Without<CharacterMotion>, Without<Joint>),
+        >,
+    )>,
+    ancestry: Query<(Option<&ChildOf>, Has<Joint>, Has<CharacterMotion>)>,
+    children: Query<&Children>,
+    mut attached: Local<bevy::utils::Parallel<Vec<Entity>>>,
 ) {
-    bodies.par_iter_mut().for_each(|(m, mut t)| {
-        if *t != m.body {
-            *t = m.body;
+    let mut roots: Vec<Entity> = Vec::new();
+    // The character entities: their own transforms, and whether the pose goes the fast way.
+    {
+        let parent_globals = others.p0();
+        let mut bodies = characters.p0();
+        for (entity, mut m, mut t, mut global, child_of, children) in &mut bodies {
+            if !m.posed {
+                continue;
+            }
+            let m = &mut *m;
+            // Inside another character's hierarchy: leave it all to Bevy, in order.
+            let nested = child_of.is_some_and(|c| {
+                let mut next = Some(c.parent());
+                while let Some(e) = next {
+                    match ancestry.get(e) {
+                        Ok((_, true, _) | (_, _, true)) => return true,
+                        Ok((up, false, false)) => next = up.map(ChildOf::parent),
+                        Err(_) => break,
+                    }
+                }
+                false
+            });
+            m.plain = config.change_ticks || nested || !m.direct;
+            if m.plain {
+                *t = m.body;
+                continue;
+            }
+            *t.bypass_change_detection() = m.body;
+            let parent = child_of
+                .and_then(|c| parent_globals.get(c.parent()).ok())
+                .map_or(Affine3A::IDENTITY, |g| g.affine());
+            m.body_global = parent * m.body.compute_affine();
+            *global = GlobalTransform::from(m.body_global);
+            let own = m.joint_children[m.joint_children.len() - 1];
+            if children.is_some_and(|c| c.len() > own as usize) {
+                roots.push(entity);
+            }
         }
-    });
-    joints.par_iter_mut().for_each(|(j, mut t)| {
-        if let Ok(m) = motions.get(j.character)
-            && let Some(l) = m.locals.get(j.index as usize)
-        {
-            *t = *l;
+    }
+    // The joints, in their tables' order; a character's joints mostly sit next to each other,
+    // so the character is looked up once per run of its joints.
+    {
+        let motions = characters.p1();
+        joints.par_iter_mut().for_each_init(
+            || {
+                (
+                    None::<(Entity, Option<&CharacterMotion>)>,
+                    attached.borrow_local_mut(),
+                )
+            },
+            |(last, attached), (j, mut t, mut global, mut tree, children)| {
+                let m = match *last {
+                    Some((e, m)) if e == j.character => m,
+                    _ => {
+                        let m = motions.get(j.character).ok().filter(|m| m.posed);
+                        *last = Some((j.character, m));
+                        m
+                    }
+                };
+                let Some(m) = m else { return };
+                let i = j.index as usize;
+                let Some(l) = m.locals.get(i) else { return };
+                if m.plain {
+                    if config.change_ticks {
+                        *t = *l;
+                    } else {
+                        // Bevy propagates it: mark the joint without walking up from it.
+                        *t.bypass_change_detection() = *l;
+                        tree.set_changed();
+                    }
+                    return;
+                }
+                *t.bypass_change_detection() = *l;
+                let (q, p) = m.rel[i];
+                *global = GlobalTransform::from(
+                    m.body_global * Affine3A::from_rotation_translation(q, p),
+                );
+                if children.is_some_and(|c| c.len() > m.joint_children[i] as usize) {
+                    attached.push(j.character);
+                }
+            },
+        );
+    }
+    // What hangs under the joints (meshes, props) or beside them under the character entity,
+    // propagated like Bevy does.
+    attached.drain_into(&mut roots);
+    roots.sort_unstable();
+    roots.dedup();
+    if !roots.is_empty() {
+        let motions = characters.p1();
+        let mut others = others.p1();
+        let mut stack: Vec<(Entity, Affine3A)> = Vec::new();
+        for &c in &roots {
+            let Ok(m) = motions.get(c) else { continue };
+            let mut seed = |e: Entity, g: Affine3A| {
+                if let Ok(kids) = children.get(e) {
+                    stack.extend(kids.iter().map(|k| (k, g)));
+                }
+            };
+            seed(c, m.body_global);
+            for &je in &m.joints {
+                if let Ok((_, _, g, _, Some(_))) = joints.get(je) {
+                    seed(je, g.affine());
+                }
+            }
+            while let Some((e, parent)) = stack.pop() {
+                // Joints were written above; a character inside this one is Bevy's.
+                let Ok((t, mut global, kids)) = others.get_mut(e) else {
+                    continue;
+                };
+                let g = parent * t.compute_affine();
+                *global = GlobalTransform::from(g);
+                if let Some(kids) = kids {
+                    stack.extend(kids.iter().map(|k| (k, g)));
+                }
+            }
         }
-    });
+    }
+    for (_, mut m, ..) in &mut characters.p0() {
+        if m.posed {
+            m.bypass_change_detection().posed = false;
+        }
+    }
 }
