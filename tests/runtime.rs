@@ -523,7 +523,7 @@ fn the_runtimes_own_transform_writes_match_bevys_propagation() {
     let m = app.world().get::<CharacterMotion>(a).unwrap();
     let sk = m.graph().database.skeleton.clone();
     let mut fk = JointTransforms::default();
-    forward_kinematics(&sk, m.pose(), &mut fk);
+    forward_kinematics(&sk, &m.pose(), &mut fk);
     for (j, &e) in m.joints().iter().enumerate() {
         let g = app.world().get::<GlobalTransform>(e).unwrap();
         assert!(

@@ -233,11 +233,15 @@ pub struct CharacterMotion {
     controller: Controller,
     /// Mocap frames to play at the next transition step.
     pending: f64,
+    /// The current pose in world coordinates, but with each bone's rotation in its parent's
+    /// frame ([`Player::sample_local`]).
     pose: Pose,
     scratch: Pose,
-    /// Local transform of every joint (index as [`Joint::index`]); the root joint's is relative
-    /// to the character entity.
-    locals: Vec<Transform>,
+    /// The root joint's transform relative to the character entity.
+    root_local: Transform,
+    /// Every other joint's translation in its parent's frame (index as [`Joint::index`]; its
+    /// rotation is in [`Self::pose`]).
+    local_translations: Vec<Vec3>,
     /// The character entity's own transform (root motion).
     body: Transform,
     /// The joint entities.
@@ -292,9 +296,16 @@ impl CharacterMotion {
         &self.joints
     }
 
-    /// The current pose, in world coordinates.
-    pub fn pose(&self) -> &Pose {
-        &self.pose
+    /// The current pose, in world coordinates (the Acclaim convention of [`Pose`], as
+    /// `forward_kinematics` takes it).
+    pub fn pose(&self) -> Pose {
+        let sk = &self.graph.database.skeleton;
+        let mut pose = self.pose.clone();
+        for (i, q) in pose.rotations.iter_mut().enumerate().skip(1) {
+            let c = sk.bone_axis_rotation(i - 1);
+            *q = c.conjugate() * *q * c;
+        }
+        pose
     }
 
     /// Mocap frames played since the character was bound.
@@ -476,7 +487,7 @@ pub(crate) fn drive_databases(
                 })
                 .map_err(|e| e.to_string())?,
             };
-            let table = PoseTable::new(&database);
+            let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);
             Ok(Built {
                 database,
                 graph,
@@ -763,7 +774,8 @@ pub(crate) fn bind_characters(
                     pending: 0.0,
                     pose: rest.clone(),
                     scratch: rest,
-                    locals: vec![Transform::IDENTITY; n],
+                    root_local: Transform::IDENTITY,
+                    local_translations: vec![Vec3::ZERO; n],
                     body: *transform,
                     joints,
                     recent: VecDeque::new(),
@@ -905,14 +917,15 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
         player,
         pose,
         scratch,
-        locals,
+        root_local,
+        local_translations,
         body,
         posed,
         rel,
         ..
     } = m;
     *posed = true;
-    player.sample(&graph.table, pose, scratch);
+    player.sample_local(&graph.table, pose, scratch);
     let sk = &graph.database.skeleton;
     // Root motion: the character entity follows the root on the ground, turned to its facing.
     let root = pose.root_translation;
@@ -920,30 +933,25 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
     body.translation = Vec3::new(root.x, ground, root.z);
     body.rotation = yaw;
     let inv = yaw.conjugate();
-    locals[0] = Transform {
+    *root_local = Transform {
         translation: inv * Vec3::new(0.0, root.y, 0.0),
         rotation: (inv * pose.rotations[0]).normalize(),
         scale: Vec3::ONE,
     };
-    for i in 0..sk.bones.len() {
-        let c = sk.bone_axis_rotation(i);
-        let local = c * pose.rotations[i + 1] * c.conjugate();
+    // Each joint in its parent's frame, and (for `apply_pose`) relative to the character
+    // entity, parents first.
+    rel[0] = (root_local.rotation, root_local.translation);
+    for &i in sk.topological_order() {
+        let local = pose.rotations[i + 1];
         let offset = if pose.offsets.is_empty() {
             sk.bone_offset(i)
         } else {
             pose.offsets[i]
         };
-        locals[i + 1] = Transform {
-            translation: local * offset,
-            rotation: local,
-            scale: Vec3::ONE,
-        };
-    }
-    // The same hierarchy relative to the character entity, for `apply_pose`.
-    rel[0] = (locals[0].rotation, locals[0].translation);
-    for (j, l) in locals.iter().enumerate().skip(1) {
-        let (q, t) = rel[sk.joint_parent(j).unwrap_or(0)];
-        rel[j] = (q * l.rotation, t + q * l.translation);
+        let translation = local * offset;
+        local_translations[i + 1] = translation;
+        let (q, t) = rel[sk.bones[i].parent.map_or(0, |p| p + 1)];
+        rel[i + 1] = (q * local, t + q * translation);
     }
 }
 
@@ -1059,7 +1067,18 @@ pub(crate) fn apply_pose(
                 };
                 let Some(m) = m else { return };
                 let i = j.index as usize;
-                let Some(l) = m.locals.get(i) else { return };
+                let Some(&rotation) = m.pose.rotations.get(i) else {
+                    return;
+                };
+                let l = &if i == 0 {
+                    m.root_local
+                } else {
+                    Transform {
+                        translation: m.local_translations[i],
+                        rotation,
+                        scale: Vec3::ONE,
+                    }
+                };
                 if m.plain {
                     if config.change_ticks {
                         *t = *l;

@@ -492,6 +492,28 @@ impl Player {
     /// The pose now, in world coordinates, written into `out` (`scratch` holds the second
     /// pose of a blend).
     pub fn sample(&self, table: &PoseTable, out: &mut Pose, scratch: &mut Pose) {
+        self.sample_from(table, &table.rotations, out, scratch);
+    }
+
+    /// [`Self::sample`] with every bone rotation in its parent's frame, from
+    /// [`PoseTable::local_rotations`] (which must have been built): the rotations a joint
+    /// entity's `Transform` holds. Interpolation and blending give the same result in either
+    /// frame (conjugation keeps dot products), so this is [`Self::sample`] conjugated.
+    pub fn sample_local(&self, table: &PoseTable, out: &mut Pose, scratch: &mut Pose) {
+        assert!(
+            !table.local_rotations.is_empty() || table.rotations.is_empty(),
+            "sample_local needs PoseTable::with_local_rotations"
+        );
+        self.sample_from(table, &table.local_rotations, out, scratch);
+    }
+
+    fn sample_from(
+        &self,
+        table: &PoseTable,
+        rotations: &[Quat],
+        out: &mut Pose,
+        scratch: &mut Pose,
+    ) {
         match self.segment {
             Segment::Play {
                 clip,
@@ -499,7 +521,7 @@ impl Player {
                 placement,
                 ..
             } => {
-                clip_pose(table, clip, first as f64 + self.u, out);
+                clip_pose(table, rotations, clip, first as f64 + self.u, out);
                 align_pose_in_place(out, &placement);
             }
             Segment::Blend {
@@ -512,9 +534,9 @@ impl Player {
                 to,
                 ..
             } => {
-                clip_pose(table, a, a_first as f64 + self.u, out);
+                clip_pose(table, rotations, a, a_first as f64 + self.u, out);
                 align_pose_in_place(out, &from);
-                clip_pose(table, b, b_first as f64 + self.u, scratch);
+                clip_pose(table, rotations, b, b_first as f64 + self.u, scratch);
                 align_pose_in_place(scratch, &to);
                 let w = blend_weight_at(self.config.curve, self.u as f32, frames as usize);
                 blend_into(out, scratch, w);
@@ -553,15 +575,20 @@ fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
     (a * (1.0 - t) + b * t).normalize()
 }
 
-/// The clip's pose at fractional frame `x` (clamped to the clip).
-fn clip_pose(table: &PoseTable, clip: u32, x: f64, out: &mut Pose) {
+/// The clip's pose at fractional frame `x` (clamped to the clip), rotations from `rotations`
+/// (the table's, or its local ones).
+fn clip_pose(table: &PoseTable, rotations: &[Quat], clip: u32, x: f64, out: &mut Pose) {
     let f = x.floor();
     let t = (x - f) as f32;
     let r0 = table.row(clip, f as i64);
     let r1 = table.row(clip, f as i64 + 1);
     out.root_translation = table.roots[r0].lerp(table.roots[r1], t);
     out.rotations.resize(table.joints, Quat::IDENTITY);
-    let (qa, qb) = (table.rotations(r0), table.rotations(r1));
+    let j = table.joints;
+    let (qa, qb) = (
+        &rotations[r0 * j..(r0 + 1) * j],
+        &rotations[r1 * j..(r1 + 1) * j],
+    );
     if t == 0.0 || r0 == r1 {
         out.rotations.copy_from_slice(qa);
     } else {
