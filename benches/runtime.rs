@@ -21,6 +21,19 @@ fn benches(c: &mut Criterion) {
         |b| b.iter(|| app.update()),
     );
     drop(app);
+    let mut app = stress::motion_graph_app_with(
+        &folder,
+        n,
+        bevy_motion_graph::plugin::MotionGraphPlugin {
+            change_ticks: true,
+            ..Default::default()
+        },
+    );
+    g.bench_function(
+        format!("{label}: {n} motion-graph characters, change_ticks (Bevy propagates), one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    drop(app);
     let mut app = stress::animation_player_app(&folder, n);
     g.bench_function(
         format!("{label}: {n} AnimationPlayer characters, one frame"),

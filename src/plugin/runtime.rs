@@ -658,7 +658,7 @@ pub(crate) fn bind_characters(
     graphs: Res<MotionGraphs>,
     mut chars: Query<(
         Entity,
-        &MotionCharacter,
+        Ref<MotionCharacter>,
         &Transform,
         Option<&mut CharacterMotion>,
     )>,
@@ -669,7 +669,12 @@ pub(crate) fn bind_characters(
     databases: Query<&MotionDatabase>,
     mut warned: Local<std::collections::HashSet<Entity>>,
 ) {
+    // Bound characters need a look only when a graph was (re)published or they changed.
+    let republished = graphs.is_changed();
     for (entity, character, transform, motion) in &mut chars {
+        if motion.is_some() && !republished && !character.is_changed() {
+            continue;
+        }
         let Some(graph) = graphs.get(&character.graph) else {
             // Waiting for its graph is normal; naming one no database provides is a mistake.
             if !databases.iter().any(|d| d.name == character.graph) && warned.insert(entity) {
