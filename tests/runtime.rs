@@ -412,6 +412,16 @@ fn bad_control_input_is_dropped_and_the_character_walks_on() {
 #[derive(Component)]
 struct Platform;
 
+/// Marks a joint that a game system turns after the pose is applied (as IK or a look-at would).
+#[derive(Component)]
+struct LookAt;
+
+fn turn_joint(mut q: Query<&mut Transform, With<LookAt>>) {
+    for mut t in &mut q {
+        t.rotation = Quat::from_rotation_x(0.4);
+    }
+}
+
 fn move_platform(mut q: Query<&mut Transform, With<Platform>>) {
     for mut t in &mut q {
         t.translation.x += 0.01;
@@ -419,9 +429,10 @@ fn move_platform(mut q: Query<&mut Transform, With<Platform>>) {
     }
 }
 
-/// Characters at the top level, under a moving and under a still parent, with props under a
-/// joint and beside the joints, and (with `rider`) one inside another's hierarchy: every
-/// `GlobalTransform` after `frames` frames, by entity.
+/// Characters at the top level, under a moving and under a still parent (its head turned by a
+/// game system after the pose is written), with props under a joint and beside the joints, and
+/// (with `rider`) one inside another's hierarchy: every `GlobalTransform` after `frames`
+/// frames, by entity.
 fn scene(
     change_ticks: bool,
     rider: bool,
@@ -434,7 +445,12 @@ fn scene(
             ..Default::default()
         },
     );
-    app.add_systems(Update, move_platform);
+    app.add_systems(Update, move_platform).add_systems(
+        PostUpdate,
+        turn_joint
+            .after(MotionGraphSystems::ApplyPose)
+            .before(bevy::transform::TransformSystems::Propagate),
+    );
     let db = spawn_sample_database(&mut app);
     wait_ready(&mut app, db);
     let w = app.world_mut();
@@ -453,11 +469,13 @@ fn scene(
     let holder = w
         .spawn(Transform::from_xyz(0.0, 0.0, -3.0).with_scale(Vec3::splat(1.5)))
         .id();
-    w.spawn((
-        MotionCharacter::new("sample").with_seed(7),
-        Transform::default(),
-        ChildOf(holder),
-    ));
+    let c = w
+        .spawn((
+            MotionCharacter::new("sample").with_seed(7),
+            Transform::default(),
+            ChildOf(holder),
+        ))
+        .id();
     app.update();
     let joints = joints_of(&app, a);
     let sk = app
@@ -474,7 +492,12 @@ fn scene(
     let back = joints[(0..sk.joint_count())
         .find(|&j| sk.joint_name(j) == "lowerback")
         .unwrap()];
+    // The third character's head is turned by a game system after the pose is written.
+    let head = joints_of(&app, c)[(0..sk.joint_count())
+        .find(|&j| sk.joint_name(j) == "head")
+        .unwrap()];
     let w = app.world_mut();
+    w.entity_mut(head).insert(LookAt);
     let prop = w
         .spawn((Transform::from_xyz(0.0, 0.1, 0.0), ChildOf(hand)))
         .id();
