@@ -237,11 +237,9 @@ pub struct CharacterMotion {
     /// frame ([`Player::sample_local`]).
     pose: Pose,
     scratch: Pose,
-    /// The root joint's transform relative to the character entity.
-    root_local: Transform,
-    /// Every other joint's translation in its parent's frame (index as [`Joint::index`]; its
-    /// rotation is in [`Self::pose`]).
-    local_translations: Vec<Vec3>,
+    /// What [`apply_pose`] writes for each joint (index as [`Joint::index`]), one cache line
+    /// each.
+    out: Vec<JointOut>,
     /// The character entity's own transform (root motion).
     body: Transform,
     /// The joint entities.
@@ -250,13 +248,11 @@ pub struct CharacterMotion {
     recent: VecDeque<TakenEdge>,
     /// Sampled since the pose was last applied to the entities.
     posed: bool,
-    /// Every joint's transform relative to the character entity (rotation, translation).
-    rel: Vec<(Quat, Vec3)>,
     /// The character entity's world transform, as last written by [`apply_pose`].
     body_global: Affine3A,
     /// Whether the joint entities form the skeleton's hierarchy directly under the character
     /// entity (each joint's parent is its parent joint), so their `GlobalTransform`s can be
-    /// written from [`Self::rel`].
+    /// written from [`JointOut`]'s relative transforms.
     direct: bool,
     /// How many joints hang under each joint (index as [`Joint::index`]); the character
     /// entity's own count is at the end.
@@ -312,6 +308,16 @@ impl CharacterMotion {
     pub fn clock(&self) -> f64 {
         self.player.clock()
     }
+}
+
+/// One joint's transforms: in its parent's frame (its `Transform`) and relative to the
+/// character entity (for its `GlobalTransform`).
+#[derive(Debug, Clone, Copy, Default)]
+struct JointOut {
+    rotation: Quat,
+    rel_rotation: Quat,
+    translation: Vec3,
+    rel_translation: Vec3,
 }
 
 /// Loading state of one database entity.
@@ -779,13 +785,11 @@ pub(crate) fn bind_characters(
                     pending: 0.0,
                     pose: rest.clone(),
                     scratch: rest,
-                    root_local: Transform::IDENTITY,
-                    local_translations: vec![Vec3::ZERO; n],
+                    out: vec![JointOut::default(); n],
                     body: *transform,
                     joints,
                     recent: VecDeque::new(),
                     posed: false,
-                    rel: vec![(Quat::IDENTITY, Vec3::ZERO); n],
                     body_global: Affine3A::IDENTITY,
                     direct,
                     joint_children,
@@ -922,11 +926,9 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
         player,
         pose,
         scratch,
-        root_local,
-        local_translations,
+        out,
         body,
         posed,
-        rel,
         ..
     } = m;
     *posed = true;
@@ -938,14 +940,18 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
     body.translation = Vec3::new(root.x, ground, root.z);
     body.rotation = yaw;
     let inv = yaw.conjugate();
-    *root_local = Transform {
-        translation: inv * Vec3::new(0.0, root.y, 0.0),
-        rotation: (inv * pose.rotations[0]).normalize(),
-        scale: Vec3::ONE,
+    let (rotation, translation) = (
+        (inv * pose.rotations[0]).normalize(),
+        inv * Vec3::new(0.0, root.y, 0.0),
+    );
+    out[0] = JointOut {
+        rotation,
+        rel_rotation: rotation,
+        translation,
+        rel_translation: translation,
     };
     // Each joint in its parent's frame, and (for `apply_pose`) relative to the character
     // entity, parents first.
-    rel[0] = (root_local.rotation, root_local.translation);
     for &i in sk.topological_order() {
         let local = pose.rotations[i + 1];
         let offset = if pose.offsets.is_empty() {
@@ -954,9 +960,13 @@ fn sample_into(m: &mut CharacterMotion, ground: f32) {
             pose.offsets[i]
         };
         let translation = local * offset;
-        local_translations[i + 1] = translation;
-        let (q, t) = rel[sk.bones[i].parent.map_or(0, |p| p + 1)];
-        rel[i + 1] = (q * local, t + q * translation);
+        let parent = out[sk.bones[i].parent.map_or(0, |p| p + 1)];
+        out[i + 1] = JointOut {
+            rotation: local,
+            rel_rotation: parent.rel_rotation * local,
+            translation,
+            rel_translation: parent.rel_translation + parent.rel_rotation * translation,
+        };
     }
 }
 
@@ -1072,17 +1082,11 @@ pub(crate) fn apply_pose(
                 };
                 let Some(m) = m else { return };
                 let i = j.index as usize;
-                let Some(&rotation) = m.pose.rotations.get(i) else {
-                    return;
-                };
-                let l = &if i == 0 {
-                    m.root_local
-                } else {
-                    Transform {
-                        translation: m.local_translations[i],
-                        rotation,
-                        scale: Vec3::ONE,
-                    }
+                let Some(o) = m.out.get(i) else { return };
+                let l = &Transform {
+                    translation: o.translation,
+                    rotation: o.rotation,
+                    scale: Vec3::ONE,
                 };
                 if m.plain {
                     if config.change_ticks {
@@ -1095,9 +1099,9 @@ pub(crate) fn apply_pose(
                     return;
                 }
                 *t.bypass_change_detection() = *l;
-                let (q, p) = m.rel[i];
                 *global = GlobalTransform::from(
-                    m.body_global * Affine3A::from_rotation_translation(q, p),
+                    m.body_global
+                        * Affine3A::from_rotation_translation(o.rel_rotation, o.rel_translation),
                 );
                 if children.is_some_and(|c| c.len() > m.joint_children[i] as usize) {
                     attached.push(j.character);
