@@ -233,10 +233,9 @@ pub struct CharacterMotion {
     controller: Controller,
     /// Mocap frames to play at the next transition step.
     pending: f64,
-    /// The current pose in world coordinates, but with each bone's rotation in its parent's
-    /// frame ([`Player::sample_local`]).
-    pose: Pose,
-    scratch: Pose,
+    /// The pose's root position and rotation (world).
+    root_translation: Vec3,
+    root_rotation: Quat,
     /// What [`apply_pose`] writes for each joint (index as [`Joint::index`]), one cache line
     /// each.
     out: Vec<JointOut>,
@@ -296,12 +295,25 @@ impl CharacterMotion {
     /// `forward_kinematics` takes it).
     pub fn pose(&self) -> Pose {
         let sk = &self.graph.database.skeleton;
-        let mut pose = self.pose.clone();
-        for (i, q) in pose.rotations.iter_mut().enumerate().skip(1) {
-            let c = sk.bone_axis_rotation(i - 1);
-            *q = c.conjugate() * *q * c;
+        let mut rotations = vec![self.root_rotation];
+        rotations.extend(self.out.iter().skip(1).enumerate().map(|(i, o)| {
+            let c = sk.bone_axis_rotation(i);
+            c.conjugate() * o.rotation * c
+        }));
+        let offsets = if sk.has_bone_translation() {
+            self.out
+                .iter()
+                .skip(1)
+                .map(|o| o.rotation.conjugate() * o.translation)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Pose {
+            root_translation: self.root_translation,
+            rotations,
+            offsets,
         }
-        pose
     }
 
     /// Mocap frames played since the character was bound.
@@ -696,11 +708,8 @@ pub(crate) fn bind_characters(
             Some(mut m) if m.graph.generation != graph.generation => {
                 // The graph was rebuilt: carry on from where the root is now.
                 let origin = Alignment {
-                    angle: facing_angle(m.pose.rotations[0]),
-                    translation: [
-                        m.pose.root_translation.x as f64,
-                        m.pose.root_translation.z as f64,
-                    ],
+                    angle: facing_angle(m.root_rotation),
+                    translation: [m.root_translation.x as f64, m.root_translation.z as f64],
                 };
                 let mut controller = Controller::new(character.seed.map(|s| s ^ graph.generation));
                 controller.set(m.controller.control.clone());
@@ -783,8 +792,8 @@ pub(crate) fn bind_characters(
                     player,
                     controller,
                     pending: 0.0,
-                    pose: rest.clone(),
-                    scratch: rest,
+                    root_translation: rest.root_translation,
+                    root_rotation: rest.rotations[0],
                     out: vec![JointOut::default(); n],
                     body: *transform,
                     joints,
@@ -796,7 +805,7 @@ pub(crate) fn bind_characters(
                     plain: true,
                 };
                 let ground = transform.translation.y;
-                sample_into(&mut m, ground);
+                sample_into(&mut m, ground, &mut (rest.clone(), rest));
                 commands.entity(entity).insert(m);
             }
         }
@@ -914,25 +923,42 @@ pub(crate) fn transition(
 /// **Blend**: samples each character's pose (blending inside a transition's window) and turns
 /// it into joint-local transforms and root motion.
 pub(crate) fn blend(mut chars: Query<(&Transform, &mut CharacterMotion), Without<Paused>>) {
-    chars.par_iter_mut().for_each(|(t, mut m)| {
-        let ground = t.translation.y;
-        sample_into(&mut m, ground);
-    });
+    // The sampled poses go through one pair of buffers per task, which stays in cache.
+    chars.par_iter_mut().for_each_init(
+        || (empty_pose(), empty_pose()),
+        |buffers, (t, mut m)| {
+            let ground = t.translation.y;
+            sample_into(&mut m, ground, buffers);
+        },
+    );
 }
 
-fn sample_into(m: &mut CharacterMotion, ground: f32) {
+fn empty_pose() -> Pose {
+    Pose {
+        root_translation: Vec3::ZERO,
+        rotations: Vec::new(),
+        offsets: Vec::new(),
+    }
+}
+
+/// Samples the pose (into `buffers`, the pose and a blend's second pose) and writes the
+/// character's root motion and [`JointOut`]s.
+fn sample_into(m: &mut CharacterMotion, ground: f32, buffers: &mut (Pose, Pose)) {
     let CharacterMotion {
         graph,
         player,
-        pose,
-        scratch,
         out,
         body,
         posed,
+        root_translation,
+        root_rotation,
         ..
     } = m;
     *posed = true;
+    let (pose, scratch) = buffers;
     player.sample_local(&graph.table, pose, scratch);
+    *root_translation = pose.root_translation;
+    *root_rotation = pose.rotations[0];
     let sk = &graph.database.skeleton;
     // Root motion: the character entity follows the root on the ground, turned to its facing.
     let root = pose.root_translation;
