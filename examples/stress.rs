@@ -5,7 +5,8 @@
 //! `cargo run --release --example stress --features animation-compare -- --characters 2000 --frames 300`
 //! (`--no-compare` skips the AnimationPlayer run, for profiling; `--breakdown` prints the time
 //! of each phase to stderr; `--change-ticks` turns on
-//! `MotionGraphPlugin::change_ticks`).
+//! `MotionGraphPlugin::change_ticks`; `--single-threaded` runs both apps' schedules with Bevy's
+//! `SingleThreadedExecutor`).
 
 #[path = "common/stress.rs"]
 mod stress;
@@ -38,6 +39,10 @@ fn main() {
         },
     );
     let breakdown = std::env::args().any(|a| a == "--breakdown");
+    let inline = std::env::args().any(|a| a == "--single-threaded");
+    if inline {
+        stress::single_threaded(&mut app);
+    }
     if breakdown {
         stress::add_breakdown(&mut app);
         app.update();
@@ -74,12 +79,16 @@ fn main() {
                 "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
                 "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
                 "change_ticks": change_ticks,
+                "executor": if inline { "single-threaded" } else { "multi-threaded" },
                 "threads": 1,
             })
         );
         return;
     }
     let mut anim = stress::animation_player_app(&folder, characters);
+    if inline {
+        stress::single_threaded(&mut anim);
+    }
     let theirs = stress::time_frames(&mut anim, characters, frames);
     println!(
         "{}",
@@ -93,6 +102,7 @@ fn main() {
             "animation_player_us_per_character_frame": (theirs * 1000.0).round() / 1000.0,
             "ratio_to_animation_player": (ours / theirs * 1000.0).round() / 1000.0,
             "change_ticks": change_ticks,
+            "executor": if inline { "single-threaded" } else { "multi-threaded" },
             "threads": 1,
         })
     );

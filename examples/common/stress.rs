@@ -90,6 +90,16 @@ pub fn motion_graph_app_with(folder: &Path, characters: usize, plugin: MotionGra
     app
 }
 
+/// Runs every schedule of `app` on the calling thread (Bevy's `SingleThreadedExecutor`)
+/// instead of handing each system to the task pool's thread.
+pub fn single_threaded(app: &mut App) {
+    use bevy::ecs::schedule::{Schedules, SingleThreadedExecutor};
+    let mut schedules = app.world_mut().resource_mut::<Schedules>();
+    for (_, s) in schedules.iter_mut() {
+        s.set_executor(SingleThreadedExecutor::new());
+    }
+}
+
 /// Where a frame's time goes, measured by timestamp systems between the plugin's sets.
 #[derive(Resource, Default, Debug, Clone, Copy)]
 pub struct Breakdown {
