@@ -76,7 +76,10 @@ pub enum MotionGraphSystems {
     /// SLERP), into joint-local transforms and root motion.
     Blend,
     /// `PostUpdate`, before `TransformSystems::Propagate`: writes the joint entities'
-    /// `Transform`s and moves each character entity with its root.
+    /// `Transform`s and moves each character entity with its root; unless
+    /// [`MotionGraphPlugin::change_ticks`] is set, it also writes the `GlobalTransform`s of the
+    /// character entity, its joints and what hangs under them (Bevy's propagation then skips
+    /// them; the result is the same).
     ApplyPose,
 }
 
