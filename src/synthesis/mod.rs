@@ -27,6 +27,8 @@ pub use motion::{
     synthesize_random,
 };
 pub use plan::{GroundPath, PathError, Plan, PlanConfig, PlanStart, plan_path};
-pub use player::{Control, Controller, Player, PlayerConfig, TakenEdge};
+pub use player::{
+    Control, Controller, Player, PlayerConfig, RECENT_NODES, RECENT_WEIGHT, TakenEdge,
+};
 pub use table::{CONTACT_HEIGHT, CONTACT_SPEED, Foot, PoseTable};
 pub use walk::{RandomWalk, Step};
