@@ -429,10 +429,10 @@ fn move_platform(mut q: Query<&mut Transform, With<Platform>>) {
     }
 }
 
-/// Characters at the top level, under a moving and under a still parent (its head turned by a
-/// game system after the pose is written), with props under a joint and beside the joints, and
-/// (with `rider`) one inside another's hierarchy: every `GlobalTransform` after `frames`
-/// frames, by entity.
+/// Characters at the top level (one with props under a joint, spawned after it was bound; one
+/// with a prop beside its joints), under a moving and under a still parent (its head turned by
+/// a game system after the pose is written), and (with `rider`) one inside another's
+/// hierarchy: every `GlobalTransform` after `frames` frames, by entity.
 fn scene(
     change_ticks: bool,
     rider: bool,
@@ -502,7 +502,14 @@ fn scene(
         .spawn((Transform::from_xyz(0.0, 0.1, 0.0), ChildOf(hand)))
         .id();
     w.spawn((Transform::from_xyz(0.05, 0.0, 0.0), ChildOf(prop)));
-    w.spawn((Transform::from_xyz(0.0, 2.0, 0.0), ChildOf(a)));
+    // A fourth character with something beside its joints (the first has one under a joint).
+    let d = w
+        .spawn((
+            MotionCharacter::new("sample").with_seed(9),
+            Transform::from_xyz(-2.0, 0.0, 1.0),
+        ))
+        .id();
+    w.spawn((Transform::from_xyz(0.0, 2.0, 0.0), ChildOf(d)));
     if rider {
         // A rider on the first character's lower back.
         w.spawn((
@@ -530,8 +537,8 @@ fn the_runtimes_own_transform_writes_match_bevys_propagation() {
         let (_, fast, _) = scene(false, rider, 150);
         let (_, plain, _) = scene(true, rider, 150);
         assert_eq!(fast.len(), plain.len());
-        // Three or four characters' worth of joints, the props and the parents.
-        assert!(fast.len() > 3 * 31, "{} entities", fast.len());
+        // Four or five characters' worth of joints, the props and the parents.
+        assert!(fast.len() > 4 * 31, "{} entities", fast.len());
         for ((e, f), (e2, p)) in fast.iter().zip(&plain) {
             assert_eq!(e, e2);
             let (f, p) = (f.affine(), p.affine());

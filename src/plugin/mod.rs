@@ -132,6 +132,9 @@ impl Plugin for MotionGraphPlugin {
             .add_message::<GraphFailed>()
             .add_message::<TransitionTaken>()
             .add_message::<CharacterArrived>()
+            .init_resource::<runtime::AttachmentsChanged>()
+            .add_observer(runtime::on_attach)
+            .add_observer(runtime::on_detach)
             .add_systems(
                 Update,
                 (runtime::watch_files, runtime::drive_databases)

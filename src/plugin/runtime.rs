@@ -258,6 +258,46 @@ pub struct CharacterMotion {
     joint_children: Vec<u16>,
     /// Whether this frame's pose was left to Bevy's propagation (change ticks set).
     plain: bool,
+    /// Whether some joint has children that are not joints (meshes, props); `None` when a
+    /// child was attached to or detached from a joint since it was last found out.
+    attachments: Option<bool>,
+}
+
+/// Characters one of whose joints gained or lost a child (kept by observers of `ChildOf`).
+#[derive(Resource, Default)]
+pub(crate) struct AttachmentsChanged(Vec<Entity>);
+
+/// A child was attached to an entity (or is about to be detached from it): if that is a joint,
+/// its character's attachments are looked at again.
+pub(crate) fn note_attachment(
+    child: Entity,
+    child_of: &Query<&ChildOf>,
+    joints: &Query<&Joint>,
+    changed: &mut AttachmentsChanged,
+) {
+    if let Ok(j) = child_of.get(child).and_then(|c| joints.get(c.parent())) {
+        changed.0.push(j.character);
+    }
+}
+
+/// Observer: a `ChildOf` was inserted.
+pub(crate) fn on_attach(
+    ev: On<Insert, ChildOf>,
+    child_of: Query<&ChildOf>,
+    joints: Query<&Joint>,
+    mut changed: ResMut<AttachmentsChanged>,
+) {
+    note_attachment(ev.entity, &child_of, &joints, &mut changed);
+}
+
+/// Observer: a `ChildOf` is about to be replaced or removed.
+pub(crate) fn on_detach(
+    ev: On<Discard, ChildOf>,
+    child_of: Query<&ChildOf>,
+    joints: Query<&Joint>,
+    mut changed: ResMut<AttachmentsChanged>,
+) {
+    note_attachment(ev.entity, &child_of, &joints, &mut changed);
 }
 
 impl CharacterMotion {
@@ -803,6 +843,7 @@ pub(crate) fn bind_characters(
                     direct,
                     joint_children,
                     plain: true,
+                    attachments: None,
                 };
                 let ground = transform.translation.y;
                 sample_into(&mut m, ground, &mut (rest.clone(), rest));
@@ -1018,7 +1059,6 @@ pub(crate) fn apply_pose(
             &mut Transform,
             &mut GlobalTransform,
             &mut TransformTreeChanged,
-            Option<&Children>,
         ),
         Without<CharacterMotion>,
     >,
@@ -1045,14 +1085,19 @@ pub(crate) fn apply_pose(
     )>,
     ancestry: Query<(Option<&ChildOf>, Has<Joint>, Has<CharacterMotion>)>,
     children: Query<&Children>,
-    mut attached: Local<bevy::utils::Parallel<Vec<Entity>>>,
+    mut changed: ResMut<AttachmentsChanged>,
 ) {
     let mut roots: Vec<Entity> = Vec::new();
+    for c in changed.0.drain(..) {
+        if let Ok((_, mut m, ..)) = characters.p0().get_mut(c) {
+            m.bypass_change_detection().attachments = None;
+        }
+    }
     // The character entities: their own transforms, and whether the pose goes the fast way.
     {
         let parent_globals = others.p0();
         let mut bodies = characters.p0();
-        for (entity, mut m, mut t, mut global, child_of, children) in &mut bodies {
+        for (entity, mut m, mut t, mut global, child_of, body_children) in &mut bodies {
             if !m.posed {
                 continue;
             }
@@ -1080,8 +1125,15 @@ pub(crate) fn apply_pose(
                 .map_or(Affine3A::IDENTITY, |g| g.affine());
             m.body_global = parent * m.body.compute_affine();
             *global = GlobalTransform::from(m.body_global);
+            let attachments = *m.attachments.get_or_insert_with(|| {
+                m.joints.iter().enumerate().any(|(j, &e)| {
+                    children
+                        .get(e)
+                        .is_ok_and(|k| k.len() > m.joint_children[j] as usize)
+                })
+            });
             let own = m.joint_children[m.joint_children.len() - 1];
-            if children.is_some_and(|c| c.len() > own as usize) {
+            if attachments || body_children.is_some_and(|c| c.len() > own as usize) {
                 roots.push(entity);
             }
         }
@@ -1091,13 +1143,8 @@ pub(crate) fn apply_pose(
     {
         let motions = characters.p1();
         joints.par_iter_mut().for_each_init(
-            || {
-                (
-                    None::<(Entity, Option<&CharacterMotion>)>,
-                    attached.borrow_local_mut(),
-                )
-            },
-            |(last, attached), (j, mut t, mut global, mut tree, children)| {
+            || None::<(Entity, Option<&CharacterMotion>)>,
+            |last, (j, mut t, mut global, mut tree)| {
                 let m = match *last {
                     Some((e, m)) if e == j.character => m,
                     _ => {
@@ -1129,15 +1176,11 @@ pub(crate) fn apply_pose(
                     m.body_global
                         * Affine3A::from_rotation_translation(o.rel_rotation, o.rel_translation),
                 );
-                if children.is_some_and(|c| c.len() > m.joint_children[i] as usize) {
-                    attached.push(j.character);
-                }
             },
         );
     }
     // What hangs under the joints (meshes, props) or beside them under the character entity,
     // propagated like Bevy does.
-    attached.drain_into(&mut roots);
     roots.sort_unstable();
     roots.dedup();
     if !roots.is_empty() {
@@ -1153,7 +1196,7 @@ pub(crate) fn apply_pose(
             };
             seed(c, m.body_global);
             for &je in &m.joints {
-                if let Ok((_, _, g, _, Some(_))) = joints.get(je) {
+                if let Ok((_, _, g, _)) = joints.get(je) {
                     seed(je, g.affine());
                 }
             }
