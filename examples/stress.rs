@@ -68,42 +68,26 @@ fn main() {
         );
     }
     drop(app);
-    if std::env::args().any(|a| a == "--no-compare") {
-        println!(
-            "{}",
-            serde_json::json!({
-                "characters": characters,
-                "frames": frames,
-                "data": label,
-                "joints_per_character": joints / characters,
-                "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
-                "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
-                "change_ticks": change_ticks,
-                "executor": if inline { "single-threaded" } else { "multi-threaded" },
-                "threads": 1,
-            })
-        );
-        return;
+    let mut out = serde_json::json!({
+        "characters": characters,
+        "frames": frames,
+        "data": label,
+        "joints_per_character": joints / characters,
+        "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
+        "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
+        "change_ticks": change_ticks,
+        "executor": if inline { "single-threaded" } else { "multi-threaded" },
+        "threads": 1,
+    });
+    if !std::env::args().any(|a| a == "--no-compare") {
+        let mut anim = stress::animation_player_app(&folder, characters);
+        if inline {
+            stress::single_threaded(&mut anim);
+        }
+        let theirs = stress::time_frames(&mut anim, characters, frames);
+        out["animation_player_us_per_character_frame"] =
+            ((theirs * 1000.0).round() / 1000.0).into();
+        out["ratio_to_animation_player"] = ((ours / theirs * 1000.0).round() / 1000.0).into();
     }
-    let mut anim = stress::animation_player_app(&folder, characters);
-    if inline {
-        stress::single_threaded(&mut anim);
-    }
-    let theirs = stress::time_frames(&mut anim, characters, frames);
-    println!(
-        "{}",
-        serde_json::json!({
-            "characters": characters,
-            "frames": frames,
-            "data": label,
-            "joints_per_character": joints / characters,
-            "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
-            "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
-            "animation_player_us_per_character_frame": (theirs * 1000.0).round() / 1000.0,
-            "ratio_to_animation_player": (ours / theirs * 1000.0).round() / 1000.0,
-            "change_ticks": change_ticks,
-            "executor": if inline { "single-threaded" } else { "multi-threaded" },
-            "threads": 1,
-        })
-    );
+    println!("{out}");
 }

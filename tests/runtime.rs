@@ -486,16 +486,10 @@ fn scene(
         .database
         .skeleton
         .clone();
-    let hand = joints[(0..sk.joint_count())
-        .find(|&j| sk.joint_name(j) == "rhand")
-        .unwrap()];
-    let back = joints[(0..sk.joint_count())
-        .find(|&j| sk.joint_name(j) == "lowerback")
-        .unwrap()];
+    let hand = joints[sk.bone_index("rhand").unwrap() + 1];
+    let back = joints[sk.bone_index("lowerback").unwrap() + 1];
     // The third character's head is turned by a game system after the pose is written.
-    let head = joints_of(&app, c)[(0..sk.joint_count())
-        .find(|&j| sk.joint_name(j) == "head")
-        .unwrap()];
+    let head = joints_of(&app, c)[sk.bone_index("head").unwrap() + 1];
     let w = app.world_mut();
     w.entity_mut(head).insert(LookAt);
     let prop = w

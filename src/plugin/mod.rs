@@ -25,6 +25,7 @@ pub use loaders::{
 use crate::synthesis::BlendCurve;
 use bevy::app::{App, Plugin, PostUpdate, Update};
 use bevy::asset::AssetApp;
+use bevy::ecs::lifecycle::{Discard, Insert};
 use bevy::ecs::schedule::{IntoScheduleConfigs, SystemSet};
 use bevy::transform::TransformSystems;
 
@@ -133,8 +134,8 @@ impl Plugin for MotionGraphPlugin {
             .add_message::<TransitionTaken>()
             .add_message::<CharacterArrived>()
             .init_resource::<runtime::AttachmentsChanged>()
-            .add_observer(runtime::on_attach)
-            .add_observer(runtime::on_detach)
+            .add_observer(runtime::note_attachment::<Insert>)
+            .add_observer(runtime::note_attachment::<Discard>)
             .add_systems(
                 Update,
                 (runtime::watch_files, runtime::drive_databases)

@@ -267,37 +267,20 @@ pub struct CharacterMotion {
 #[derive(Resource, Default)]
 pub(crate) struct AttachmentsChanged(Vec<Entity>);
 
-/// A child was attached to an entity (or is about to be detached from it): if that is a joint,
-/// its character's attachments are looked at again.
-pub(crate) fn note_attachment(
-    child: Entity,
-    child_of: &Query<&ChildOf>,
-    joints: &Query<&Joint>,
-    changed: &mut AttachmentsChanged,
+/// Observer of `ChildOf` being inserted (`E` = `Insert`) or about to be replaced or removed
+/// (`Discard`): if the parent is a joint, its character's attachments are looked at again.
+pub(crate) fn note_attachment<E: EntityEvent>(
+    ev: On<E, ChildOf>,
+    child_of: Query<&ChildOf>,
+    joints: Query<&Joint>,
+    mut changed: ResMut<AttachmentsChanged>,
 ) {
-    if let Ok(j) = child_of.get(child).and_then(|c| joints.get(c.parent())) {
+    if let Ok(j) = child_of
+        .get(ev.event_target())
+        .and_then(|c| joints.get(c.parent()))
+    {
         changed.0.push(j.character);
     }
-}
-
-/// Observer: a `ChildOf` was inserted.
-pub(crate) fn on_attach(
-    ev: On<Insert, ChildOf>,
-    child_of: Query<&ChildOf>,
-    joints: Query<&Joint>,
-    mut changed: ResMut<AttachmentsChanged>,
-) {
-    note_attachment(ev.entity, &child_of, &joints, &mut changed);
-}
-
-/// Observer: a `ChildOf` is about to be replaced or removed.
-pub(crate) fn on_detach(
-    ev: On<Discard, ChildOf>,
-    child_of: Query<&ChildOf>,
-    joints: Query<&Joint>,
-    mut changed: ResMut<AttachmentsChanged>,
-) {
-    note_attachment(ev.entity, &child_of, &joints, &mut changed);
 }
 
 impl CharacterMotion {
