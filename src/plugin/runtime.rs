@@ -829,7 +829,7 @@ pub(crate) fn bind_characters(
                     attachments: None,
                 };
                 let ground = transform.translation.y;
-                sample_into(&mut m, ground, &mut (rest.clone(), rest));
+                sample_into(&mut m, ground, true, &mut (rest.clone(), rest));
                 commands.entity(entity).insert(m);
             }
         }
@@ -946,13 +946,18 @@ pub(crate) fn transition(
 
 /// **Blend**: samples each character's pose (blending inside a transition's window) and turns
 /// it into joint-local transforms and root motion.
-pub(crate) fn blend(mut chars: Query<(&Transform, &mut CharacterMotion), Without<Paused>>) {
+pub(crate) fn blend(
+    config: Res<PlaybackConfig>,
+    mut chars: Query<(&Transform, &mut CharacterMotion), Without<Paused>>,
+) {
+    // With change ticks Bevy propagates: the body-relative transforms are not needed.
+    let relative = !config.change_ticks;
     // The sampled poses go through one pair of buffers per task, which stays in cache.
     chars.par_iter_mut().for_each_init(
         || (empty_pose(), empty_pose()),
         |buffers, (t, mut m)| {
             let ground = t.translation.y;
-            sample_into(&mut m, ground, buffers);
+            sample_into(&mut m, ground, relative, buffers);
         },
     );
 }
@@ -966,8 +971,8 @@ fn empty_pose() -> Pose {
 }
 
 /// Samples the pose (into `buffers`, the pose and a blend's second pose) and writes the
-/// character's root motion and [`JointOut`]s.
-fn sample_into(m: &mut CharacterMotion, ground: f32, buffers: &mut (Pose, Pose)) {
+/// character's root motion and [`JointOut`]s (their body-relative part only when `relative`).
+fn sample_into(m: &mut CharacterMotion, ground: f32, relative: bool, buffers: &mut (Pose, Pose)) {
     let CharacterMotion {
         graph,
         player,
@@ -1010,13 +1015,13 @@ fn sample_into(m: &mut CharacterMotion, ground: f32, buffers: &mut (Pose, Pose))
             pose.offsets[i]
         };
         let translation = local * offset;
-        let parent = out[sk.bones[i].parent.map_or(0, |p| p + 1)];
-        out[i + 1] = JointOut {
-            rotation: local,
-            rel_rotation: parent.rel_rotation * local,
-            translation,
-            rel_translation: parent.rel_translation + parent.rel_rotation * translation,
-        };
+        let o = &mut out[i + 1];
+        (o.rotation, o.translation) = (local, translation);
+        if relative {
+            let parent = out[sk.bones[i].parent.map_or(0, |p| p + 1)];
+            out[i + 1].rel_rotation = parent.rel_rotation * local;
+            out[i + 1].rel_translation = parent.rel_translation + parent.rel_rotation * translation;
+        }
     }
 }
 
