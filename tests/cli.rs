@@ -503,7 +503,7 @@ fn inspect_summarises_a_bvh_and_reports_a_broken_one_on_one_line() {
 fn synth_refuses_an_output_name_it_would_not_write() {
     let tmp = tempfile::tempdir().unwrap();
     let db = common::sample_dir();
-    for name in ["walk.bvh", "walk.glb", "walk"] {
+    for name in ["walk.glb", "walk", "walk.txt"] {
         let out = tmp.path().join(name);
         let (code, _, err) = mograph(&[
             "synth",
@@ -515,7 +515,8 @@ fn synth_refuses_an_output_name_it_would_not_write() {
             out.to_str().unwrap(),
         ]);
         assert_eq!(code, 1, "{name}: {err}");
-        assert!(err.contains("--out must name an .amc file"), "{err}");
+        assert!(err.contains("cannot write ."), "{err}");
+        assert!(err.contains(".amc or .bvh"), "{err}");
         assert!(!out.exists(), "{name} was written");
     }
 }
@@ -570,13 +571,102 @@ fn convert_writes_an_amc_as_bvh_with_the_same_joint_positions() {
             assert!((x - y).abs() < 1e-5, "{asf_joint}/{bvh_joint}: {x} vs {y}");
         }
     }
+    // And back: the .asf is written beside the .amc, with the same bone names and every
+    // joint where the original put it.
+    let back = tmp.path().join("back.amc");
+    let (code, text, err) = mograph(&[
+        "convert",
+        "--motion",
+        out.to_str().unwrap(),
+        "--out",
+        back.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("back.asf"), "{text}");
+    let (code, again, err) = mograph(&[
+        "fk",
+        "--motion",
+        back.to_str().unwrap(),
+        "--frame",
+        "600",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let c: serde_json::Value = serde_json::from_str(&again).unwrap();
+    let joints = a["joints"].as_object().unwrap();
+    assert_eq!(joints.len(), c["joints"].as_object().unwrap().len());
+    for (name, p) in joints {
+        for k in 0..3 {
+            let (x, y) = (
+                p[k].as_f64().unwrap(),
+                c["joints"][name][k].as_f64().unwrap(),
+            );
+            assert!((x - y).abs() < 1e-5, "{name}: {x} vs {y}");
+        }
+    }
     let (code, _, err) = mograph(&[
         "convert",
         "--motion",
         out.to_str().unwrap(),
         "--out",
-        "x.amc",
+        "x.glb",
     ]);
     assert_eq!(code, 1);
-    assert!(err.contains("not implemented yet"), "{err}");
+    assert!(err.contains("cannot convert .bvh to .glb"), "{err}");
+}
+
+/// The format follows `--out`, not the database: one seed gives one motion as AMC and as BVH.
+#[test]
+fn synth_writes_bvh_with_the_same_motion_as_amc() {
+    let tmp = tempfile::tempdir().unwrap();
+    let db = common::sample_dir();
+    let mut fk = Vec::new();
+    for name in ["walk.amc", "walk.bvh"] {
+        let out = tmp.path().join(name);
+        let (code, text, err) = mograph(&[
+            "synth",
+            "--db",
+            db.to_str().unwrap(),
+            "--seconds",
+            "3",
+            "--seed",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(text.contains("360 frames"), "{text}");
+        let mut args = vec![
+            "fk",
+            "--motion",
+            out.to_str().unwrap(),
+            "--frame",
+            "200",
+            "--json",
+        ];
+        let skeleton = db.join("sample.asf");
+        if name.ends_with("amc") {
+            args.extend(["--skeleton", skeleton.to_str().unwrap()]);
+        } else {
+            args.extend(["--scale", "0.01"]);
+        }
+        let (code, json, err) = mograph(&args);
+        assert_eq!(code, 0, "{err}");
+        fk.push(serde_json::from_str::<serde_json::Value>(&json).unwrap());
+    }
+    // Acclaim's bone end `lfemur` is BVH's joint `ltibia`.
+    for (asf_joint, bvh_joint) in [
+        ("root", "root"),
+        ("lfemur", "ltibia"),
+        ("lowerback", "upperback"),
+    ] {
+        let b = &fk[1]["joints"][bvh_joint];
+        for k in 0..3 {
+            let (x, y) = (
+                fk[0]["joints"][asf_joint][k].as_f64().unwrap(),
+                b[k].as_f64().unwrap(),
+            );
+            assert!((x - y).abs() < 1e-4, "{asf_joint}/{bvh_joint}: {x} vs {y}");
+        }
+    }
 }

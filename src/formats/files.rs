@@ -27,6 +27,15 @@ pub enum ReadError {
         /// Why.
         cause: String,
     },
+    /// BVH files that do not make one database (another hierarchy, a joint that moves where
+    /// only the root may, no unit to guess).
+    #[error("{}:0: {cause}", path.display())]
+    BvhDatabase {
+        /// The first file at fault (the folder when no one file is).
+        path: PathBuf,
+        /// Why.
+        cause: String,
+    },
     /// A folder yields no clip: it has no `.amc` files, or none of them reads.
     #[error("{}:0: {cause}", path.display())]
     NoClips {

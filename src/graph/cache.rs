@@ -122,8 +122,10 @@ impl MotionGraph {
         Self::from_bytes(&bytes)
     }
 
-    /// Whether this graph was built from exactly `db` with exactly `params`.
+    /// Whether this graph was built from exactly `db` with exactly `params` (compared in the
+    /// database's frames, as [`GraphParams::at_rate`] gives them).
     pub fn is_current(&self, db: &Database, params: &GraphParams) -> bool {
+        let params = &params.at_rate(db.fps());
         self.params == *params
             && params_hash(&self.params) == params_hash(params)
             && self.database_hash == db.content_hash()

@@ -21,30 +21,58 @@ pub enum Metric {
     JointAngle,
 }
 
-/// Default weight of a joint, by its CMU-style name: legs and spine count most, arms less;
-/// wrists, hands, fingers, thumbs and toes count nothing (they are noisy and matter little for
-/// transitions), nor do the hip joints, necks and clavicles, which move almost rigidly with the
-/// root, thorax and head already counted. Every joint dropped makes the distance matrix cheaper.
+/// Default weight of a joint, by what its name says it is, for the point-cloud metric.
+///
+/// A joint here is a bone's *end* (Acclaim's convention, which BVH databases keep: the bone
+/// named after a BVH joint carries its rotation and ends at its first child, see
+/// [`crate::formats::bvh::BvhSkeleton`]). So a thigh (`lfemur`, `LeftUpLeg`, `UpperLeg_L`,
+/// `mixamorig:LeftUpLeg`) is the knee, a shin (`ltibia`, `LeftLeg`, `LowerLeg_L`) the ankle.
+/// Knees, ankles, the pelvis and the spine count most, the feet, elbows, wrists and head less;
+/// toe tips, hands, fingers and thumbs count nothing (they are noisy and matter little for
+/// transitions), nor do the hip joints, necks, clavicles and BVH link bones (`P>K`), which end
+/// at points that move almost rigidly with the root, thorax and head already counted. Every
+/// joint dropped makes the distance matrix cheaper. Patterns are tried in order on the
+/// lower-cased name; names that match none weigh 0.3.
 pub fn default_joint_weight(name: &str) -> f64 {
     let n = name.to_ascii_lowercase();
+    if n.contains('>') {
+        return 0.0;
+    }
     let table: &[(&str, f64)] = &[
         ("finger", 0.0),
         ("thumb", 0.0),
+        ("index", 0.0),
         ("toe", 0.0),
         ("hand", 0.0),
         ("wrist", 0.0),
         ("hipjoint", 0.0),
         ("femur", 1.0),
+        ("upleg", 1.0),
+        ("upperleg", 1.0),
+        ("thigh", 1.0),
         ("tibia", 1.0),
         ("foot", 0.7),
+        ("ankle", 0.7),
+        ("lowerleg", 1.0),
+        ("leg", 1.0),
+        ("shin", 1.0),
         ("back", 0.8),
         ("thorax", 0.8),
+        ("spine", 0.8),
+        ("chest", 0.8),
         ("neck", 0.0),
         ("head", 0.4),
         ("clavicle", 0.0),
+        ("shoulder", 0.0),
+        ("collar", 0.0),
         ("humerus", 0.5),
+        ("forearm", 0.3),
+        ("lowerarm", 0.3),
         ("radius", 0.3),
+        ("arm", 0.5),
         ("root", 1.0),
+        ("hips", 1.0),
+        ("pelvis", 1.0),
     ];
     table
         .iter()
@@ -67,4 +95,122 @@ pub fn geodesic(p: Quat, q: Quat) -> f64 {
     let r = p.conjugate() * q;
     let v = (r.x * r.x + r.y * r.y + r.z * r.z).sqrt();
     2.0 * v.atan2(r.w.abs())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::default_joint_weight;
+
+    #[test]
+    fn the_same_body_point_weighs_the_same_under_cmu_bandai_cmu_bvh_and_mixamo_names() {
+        // (what the joint is, CMU ASF bone, Bandai BVH, CMU BVH, Mixamo BVH, weight)
+        let rows: &[(&str, [&str; 4], f64)] = &[
+            (
+                "knee",
+                ["lfemur", "UpperLeg_L", "LeftUpLeg", "mixamorig:LeftUpLeg"],
+                1.0,
+            ),
+            (
+                "ankle",
+                ["rtibia", "LowerLeg_R", "RightLeg", "mixamorig:RightLeg"],
+                1.0,
+            ),
+            (
+                "ball",
+                ["lfoot", "Foot_L", "LeftFoot", "mixamorig:LeftFoot"],
+                0.7,
+            ),
+            (
+                "toe tip",
+                ["ltoes", "Toes_L", "LeftToeBase", "mixamorig:LeftToeBase"],
+                0.0,
+            ),
+            (
+                "spine",
+                ["lowerback", "Spine", "Spine1", "mixamorig:Spine2"],
+                0.8,
+            ),
+            (
+                "chest",
+                ["thorax", "Chest", "Spine", "mixamorig:Spine1"],
+                0.8,
+            ),
+            ("head top", ["head", "Head", "Head", "mixamorig:Head"], 0.4),
+            (
+                "neck",
+                ["upperneck", "Neck", "Neck1", "mixamorig:Neck"],
+                0.0,
+            ),
+            (
+                "shoulder",
+                [
+                    "lclavicle",
+                    "Shoulder_L",
+                    "LeftShoulder",
+                    "mixamorig:LeftShoulder",
+                ],
+                0.0,
+            ),
+            (
+                "elbow",
+                ["lhumerus", "UpperArm_L", "LeftArm", "mixamorig:LeftArm"],
+                0.5,
+            ),
+            (
+                "wrist",
+                [
+                    "lradius",
+                    "LowerArm_L",
+                    "LeftForeArm",
+                    "mixamorig:LeftForeArm",
+                ],
+                0.3,
+            ),
+            (
+                "fingers",
+                ["lhand", "Hand_L", "LeftHand", "mixamorig:LeftHand"],
+                0.0,
+            ),
+            (
+                "hip joint",
+                [
+                    "lhipjoint",
+                    "Hips>UpperLeg_L",
+                    "LHipJoint",
+                    "Hips>LeftUpLeg",
+                ],
+                0.0,
+            ),
+            (
+                "fingers",
+                [
+                    "lfingers",
+                    "LeftHandIndex1",
+                    "LeftFingerBase",
+                    "mixamorig:LeftHandIndex1",
+                ],
+                0.0,
+            ),
+            (
+                "thumb",
+                ["lthumb", "LThumb", "LThumb", "mixamorig:LeftHandThumb1"],
+                0.0,
+            ),
+            ("pelvis", ["root", "root", "Hips", "mixamorig:Hips"], 1.0),
+        ];
+        for (what, names, weight) in rows {
+            for name in names {
+                assert_eq!(default_joint_weight(name), *weight, "{what}: {name}");
+            }
+        }
+        // CMU's other bones, as before the table learnt BVH names.
+        for (name, w) in [
+            ("lwrist", 0.0),
+            ("upperback", 0.8),
+            ("lowerneck", 0.0),
+            ("rradius", 0.3),
+        ] {
+            assert_eq!(default_joint_weight(name), w, "{name}");
+        }
+    }
 }

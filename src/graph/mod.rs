@@ -79,10 +79,17 @@ pub struct GraphParams {
     pub mode: GraphMode,
     /// Pose distance.
     pub metric: Metric,
-    /// Window `k` (`W` in segment mode): frames compared, and the blend length, at a transition.
+    /// Window `k` (`W` in segment mode): frames compared, and the blend length, at a transition
+    /// (counted at [`GraphParams::frame_rate`]).
     pub window: usize,
-    /// Segment length `L` (segment mode).
+    /// Segment length `L` (segment mode), counted at [`GraphParams::frame_rate`].
     pub segment: usize,
+    /// The frame rate `window`, `segment`, `min_gap` and `min_node` are counted at.
+    /// `Some(120.0)` by default: the defaults are durations (a 40-frame window is 1/3 s), so a
+    /// 30 fps database compares 10-frame windows. `None` counts them in the database's own
+    /// frames. A built graph records the values it used, with `None` here.
+    #[serde(default)]
+    pub frame_rate: Option<f64>,
     /// Which distances become transitions.
     pub threshold: Threshold,
     /// One weight per joint (root first); `None` for [`default_joint_weights`].
@@ -116,6 +123,7 @@ impl Default for GraphParams {
             metric: Metric::PointCloud,
             window: 40,
             segment: 60,
+            frame_rate: Some(120.0),
             threshold: Threshold::Quantile(0.02),
             joint_weights: None,
             continuation_share: 0.7,
@@ -124,6 +132,34 @@ impl Default for GraphParams {
             min_node: None,
             max_transitions_per_node: 8,
             exhaustive: false,
+        }
+    }
+}
+
+impl GraphParams {
+    /// These parameters in frames of a database playing at `fps`: the frame counts scaled
+    /// from [`GraphParams::frame_rate`] (rounded, windows at least 2 frames), `frame_rate`
+    /// then `None`. What a built graph records.
+    pub fn at_rate(&self, fps: f64) -> GraphParams {
+        let Some(rate) = self.frame_rate.filter(|r| r.is_finite() && *r > 0.0) else {
+            return GraphParams {
+                frame_rate: None,
+                ..self.clone()
+            };
+        };
+        let ratio = if fps.is_finite() && fps > 0.0 {
+            fps / rate
+        } else {
+            1.0
+        };
+        let frames = |n: usize| (n as f64 * ratio).round() as usize;
+        GraphParams {
+            window: frames(self.window).max(2),
+            segment: frames(self.segment),
+            min_gap: self.min_gap.map(frames),
+            min_node: self.min_node.map(frames),
+            frame_rate: None,
+            ..self.clone()
         }
     }
 }

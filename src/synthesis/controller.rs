@@ -170,7 +170,7 @@ impl Controller {
                 }
             }
             Control::Heading(angle) => {
-                let far = self.plan.horizon as f64 / table.fps * 4.0;
+                let far = self.plan.at_rate(table.fps).horizon as f64 / table.fps * 4.0;
                 let to = [
                     start.position[0] + far * angle.sin(),
                     start.position[1] + far * angle.cos(),

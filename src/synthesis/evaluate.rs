@@ -31,9 +31,9 @@ fn percentile(mut v: Vec<f32>, q: f64) -> f32 {
 /// differences are taken within each piece, never across pieces. Toe sliding is measured over
 /// the frames [`detect_contacts`] finds planted in each piece, the contacts the cleanup locks.
 pub fn motion_stats(skeleton: &Skeleton, pieces: &[Vec<Pose>], fps: f64) -> MotionStats {
-    let toes: Vec<usize> = ["ltoes", "rtoes"]
+    let toes: Vec<usize> = super::table::Foot::find(skeleton)
         .iter()
-        .filter_map(|n| skeleton.bone_index(n).map(|i| i + 1))
+        .map(|f| f.toes + 1)
         .collect();
     let feet = toes.len();
     let mut accel = Vec::new();

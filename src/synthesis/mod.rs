@@ -32,5 +32,5 @@ pub use motion::{
 };
 pub use plan::{GroundPath, PathError, Plan, PlanConfig, PlanStart, plan_path};
 pub use player::{Player, PlayerConfig, TakenEdge};
-pub use table::{Foot, PoseTable};
+pub use table::{Foot, PoseTable, is_thigh};
 pub use walk::{RandomWalk, Step};

@@ -116,6 +116,32 @@ pub struct PlanConfig {
     pub stride: usize,
     /// Most walk prefixes expanded per search; the best walk found within the budget is used.
     pub max_expansions: usize,
+    /// The frame rate `horizon` and `stride` are counted at: `Some(120.0)` by default (5 s
+    /// ahead, every 1/6 s, whatever the database's rate); `None` counts them in the
+    /// database's own frames.
+    #[serde(default)]
+    pub frame_rate: Option<f64>,
+}
+
+impl PlanConfig {
+    /// These settings in frames of a database playing at `fps` (`frame_rate` then `None`).
+    pub fn at_rate(&self, fps: f64) -> PlanConfig {
+        match self.frame_rate.filter(|r| r.is_finite() && *r > 0.0) {
+            Some(rate) if fps.is_finite() && fps > 0.0 => {
+                let frames = |n: usize| ((n as f64 * fps / rate).round() as usize).max(1);
+                PlanConfig {
+                    horizon: frames(self.horizon),
+                    stride: frames(self.stride),
+                    frame_rate: None,
+                    ..*self
+                }
+            }
+            _ => PlanConfig {
+                frame_rate: None,
+                ..*self
+            },
+        }
+    }
 }
 
 impl Default for PlanConfig {
@@ -125,6 +151,7 @@ impl Default for PlanConfig {
             max_transitions: 5,
             stride: 20,
             max_expansions: 20_000,
+            frame_rate: Some(120.0),
         }
     }
 }
@@ -330,7 +357,7 @@ pub fn plan_path(
         graph,
         table,
         path,
-        cfg: *cfg,
+        cfg: cfg.at_rate(table.fps),
         blend,
         best: f64::INFINITY,
         best_edge: None,

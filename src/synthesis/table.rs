@@ -23,26 +23,52 @@ pub struct Foot {
 }
 
 impl Foot {
-    /// The left and right feet of a CMU-style skeleton (`lfemur ltibia lfoot ltoes`, and `r…`),
-    /// each where all four bones exist and form a chain.
+    /// The legs of a skeleton: every thigh bone (by name, as [`is_thigh`] reads it: CMU's
+    /// `lfemur`, BVH's `LeftUpLeg`, `UpperLeg_L`, `Thigh`…) with a chain of three bones below
+    /// it, each the first child of the one before (shin, foot, toes), in bone order (left
+    /// first in CMU, Bandai and Mixamo files). Names below the thigh do not matter.
     pub fn find(skeleton: &Skeleton) -> Vec<Foot> {
-        ["l", "r"]
-            .iter()
-            .filter_map(|side| {
-                let b = |n: &str| skeleton.bone_index(&format!("{side}{n}"));
-                let f = Foot {
-                    femur: b("femur")?,
-                    tibia: b("tibia")?,
-                    foot: b("foot")?,
-                    toes: b("toes")?,
-                };
-                let chain = skeleton.bones[f.tibia].parent == Some(f.femur)
-                    && skeleton.bones[f.foot].parent == Some(f.tibia)
-                    && skeleton.bones[f.toes].parent == Some(f.foot);
-                chain.then_some(f)
+        let first_child = |b: usize| skeleton.bones.iter().position(|c| c.parent == Some(b));
+        (0..skeleton.bones.len())
+            .filter(|&b| is_thigh(&skeleton.bones[b].name))
+            .filter_map(|femur| {
+                let tibia = first_child(femur)?;
+                let foot = first_child(tibia)?;
+                let toes = first_child(foot)?;
+                Some(Foot {
+                    femur,
+                    tibia,
+                    foot,
+                    toes,
+                })
             })
             .collect()
     }
+
+    /// The leg whose four bones are named, for skeletons whose names [`Foot::find`] does not
+    /// know; `None` when a name is missing or the bones do not form a chain.
+    pub fn from_names(skeleton: &Skeleton, [thigh, shin, foot, toes]: [&str; 4]) -> Option<Foot> {
+        let f = Foot {
+            femur: skeleton.bone_index(thigh)?,
+            tibia: skeleton.bone_index(shin)?,
+            foot: skeleton.bone_index(foot)?,
+            toes: skeleton.bone_index(toes)?,
+        };
+        let chain = skeleton.bones[f.tibia].parent == Some(f.femur)
+            && skeleton.bones[f.foot].parent == Some(f.tibia)
+            && skeleton.bones[f.toes].parent == Some(f.foot);
+        chain.then_some(f)
+    }
+}
+
+/// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,
+/// `upperleg` or `thigh` in it, ignoring case, and not a BVH link bone (`P>K`).
+pub fn is_thigh(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    !n.contains('>')
+        && ["femur", "upleg", "upperleg", "thigh"]
+            .iter()
+            .any(|k| n.contains(k))
 }
 
 /// Every frame of a database, decoded once.
@@ -63,7 +89,7 @@ pub struct PoseTable {
     /// Per-bone offsets of each row (`row * bones + i`), only for skeletons with bone
     /// translation dofs.
     pub offsets: Vec<Vec3>,
-    /// The feet found by [`Foot::find`].
+    /// The feet whose contacts are detected ([`Foot::find`] unless named).
     pub feet: Vec<Foot>,
     /// Whether each foot is planted at each row (`row * feet.len() + foot`).
     pub contacts: Vec<bool>,
@@ -75,13 +101,18 @@ pub struct PoseTable {
 
 impl PoseTable {
     /// Decodes every frame of `db` and detects each clip's foot contacts
-    /// ([`detect_contacts`]).
+    /// ([`detect_contacts`]) on the feet [`Foot::find`] finds.
     pub fn new(db: &Database) -> Self {
+        Self::with_feet(db, Foot::find(&db.skeleton))
+    }
+
+    /// [`PoseTable::new`] with the feet named (see [`Foot::from_names`]); no feet turns the
+    /// contacts, and so the foot-skate cleanup, off.
+    pub fn with_feet(db: &Database, feet: Vec<Foot>) -> Self {
         let sk = &db.skeleton;
         let joints = sk.joint_count();
         let bones = sk.bones.len();
         let with_offsets = sk.has_bone_translation();
-        let feet = Foot::find(sk);
         let total = db.frame_count();
         let mut t = PoseTable {
             joints,

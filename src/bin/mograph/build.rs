@@ -27,7 +27,7 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
     let db = args.load()?;
     let parse = t.elapsed().as_secs_f64();
     let bar = progress_bar("building");
-    let graph = build_graph_with_progress(&db, &args.params(), &mut |p| {
+    let graph = build_graph_with_progress(&db, &args.params(db.fps()), &mut |p| {
         bar.set_position((p * 1000.0) as u64)
     })
     .map_err(|e| {
@@ -43,7 +43,7 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
 }
 
 pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<String, Failure> {
-    let (_, mut graph, parse) = build_with_bar(args)?;
+    let (db, mut graph, parse) = build_with_bar(args)?;
     let dir = args.db()?;
     graph.source = Some(std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()));
     if let Some(out) = out {
@@ -53,7 +53,10 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
     }
     let r = &graph.report;
     let s = &r.seconds;
+    let unit = db.bvh.as_ref().map(|b| b.unit.clone());
     let value = serde_json::json!({
+        "fps": db.fps(),
+        "bvh_unit": unit,
         "clips": r.clips,
         "frames": r.frames,
         "nodes": graph.nodes.len(),
@@ -81,32 +84,41 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
     if json {
         return Ok(value.to_string() + "\n");
     }
-    Ok(format!(
-        "{} clips, {} frames -> {} nodes, {} edges ({} transitions); pruned {} nodes outside the largest SCC\nthreshold {:.6}, {} local minima, {} candidates, {} dropped as too close\nseconds: parse {:.3}, fk {:.3}, distance {:.3}, graph {:.3}, prune {:.3}, total {:.3}\n",
-        r.clips,
-        r.frames,
-        graph.nodes.len(),
-        graph.edges.len(),
-        graph.transition_count(),
-        r.nodes_removed,
-        r.threshold,
-        r.local_minima,
-        r.candidates,
-        r.pruned_close,
-        parse,
-        s.fk,
-        s.distance,
-        s.graph,
-        s.prune,
-        parse + s.total
-    ))
+    let source = match &unit {
+        Some(u) => format!(
+            "BVH in {u}, {} fps, window {} frames\n",
+            db.fps(),
+            graph.params.window
+        ),
+        None => String::new(),
+    };
+    Ok(source
+        + &format!(
+            "{} clips, {} frames -> {} nodes, {} edges ({} transitions); pruned {} nodes outside the largest SCC\nthreshold {:.6}, {} local minima, {} candidates, {} dropped as too close\nseconds: parse {:.3}, fk {:.3}, distance {:.3}, graph {:.3}, prune {:.3}, total {:.3}\n",
+            r.clips,
+            r.frames,
+            graph.nodes.len(),
+            graph.edges.len(),
+            graph.transition_count(),
+            r.nodes_removed,
+            r.threshold,
+            r.local_minima,
+            r.candidates,
+            r.pruned_close,
+            parse,
+            s.fk,
+            s.distance,
+            s.graph,
+            s.prune,
+            parse + s.total
+        ))
 }
 
 pub(crate) fn heatmap(args: &GraphArgs, out: &Path, size: usize) -> Result<String, Failure> {
     let (db, graph, _) = build_with_bar(args)?;
     let (w, h) = write_heatmap(
         &db,
-        &args.params(),
+        &args.params(db.fps()),
         Some(&graph),
         out,
         &HeatmapOptions { size },

@@ -4,6 +4,7 @@ mod build;
 mod convert;
 mod inspect;
 mod synth;
+mod write;
 
 use bevy_motion_graph::clip::DEFAULT_FPS;
 use bevy_motion_graph::database::Database;
@@ -59,7 +60,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Convert a clip between formats (so far Acclaim .amc to .bvh, lengths in centimetres).
+    /// Convert a clip between formats with the same world joint positions: Acclaim .amc to .bvh
+    /// (lengths in centimetres), or .bvh to .amc (the .asf is written beside it).
     Convert {
         /// The skeleton (.asf) of an .amc motion; found by the CMU naming rule when left out.
         #[arg(long)]
@@ -67,6 +69,9 @@ enum Command {
         /// The clip to convert.
         #[arg(long)]
         motion: PathBuf,
+        /// Metres per unit of a .bvh motion (default: guessed from the standing height).
+        #[arg(long)]
+        scale: Option<f64>,
         /// The file to write; its extension names the format.
         #[arg(long)]
         out: PathBuf,
@@ -153,18 +158,23 @@ struct GraphArgs {
     /// The skeleton (default: the only .asf in --db).
     #[arg(long)]
     skeleton: Option<PathBuf>,
-    /// Frames per second of the clips.
+    /// Frames per second of the clips (.amc files do not say; .bvh files do, and ignore this).
     #[arg(long, default_value_t = DEFAULT_FPS)]
     fps: f64,
+    /// Metres per unit of a folder of .bvh files (default: guessed from the standing height).
+    #[arg(long)]
+    scale: Option<f64>,
     /// Node shape: transition points at local minima (Kovar), or fixed segments.
     #[arg(long, value_enum, default_value = "transitions")]
     mode: ModeArg,
-    /// Segment length in frames (segments mode).
-    #[arg(long, default_value_t = 60)]
-    segment: usize,
-    /// Window (and blend) length in frames.
-    #[arg(long, default_value_t = 40)]
-    window: usize,
+    /// Segment length in frames of the database's rate (segments mode; default 0.5 s: 60
+    /// frames at 120 fps).
+    #[arg(long)]
+    segment: Option<usize>,
+    /// Window (and blend) length in frames of the database's rate (default 1/3 s: 40 frames
+    /// at 120 fps, 10 at 30 fps).
+    #[arg(long)]
+    window: Option<usize>,
     /// Absolute distance threshold (m² for point-cloud, radians for joint-angle).
     #[arg(long, conflicts_with = "threshold_quantile")]
     threshold: Option<f64>,
@@ -195,7 +205,10 @@ enum MetricArg {
 }
 
 impl GraphArgs {
-    fn params(&self) -> GraphParams {
+    /// The graph parameters for a database playing at `fps`: the defaults are durations
+    /// (scaled from 120 fps), frame counts given on the command line are the database's frames.
+    fn params(&self, fps: f64) -> GraphParams {
+        let defaults = GraphParams::default().at_rate(fps);
         GraphParams {
             mode: match self.mode {
                 ModeArg::Segments => GraphMode::Segments,
@@ -205,14 +218,14 @@ impl GraphArgs {
                 MetricArg::PointCloud => Metric::PointCloud,
                 MetricArg::JointAngle => Metric::JointAngle,
             },
-            window: self.window,
-            segment: self.segment,
+            window: self.window.unwrap_or(defaults.window),
+            segment: self.segment.unwrap_or(defaults.segment),
             threshold: match (self.threshold, self.threshold_quantile) {
                 (Some(t), _) => Threshold::Absolute(t),
                 (None, Some(q)) => Threshold::Quantile(q),
-                (None, None) => GraphParams::default().threshold,
+                (None, None) => defaults.threshold,
             },
-            ..GraphParams::default()
+            ..defaults
         }
     }
 
@@ -229,6 +242,17 @@ impl GraphArgs {
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(Failure(format!("--fps must be positive, got {}", self.fps)));
+        }
+        if let Some(scale) = self.scale {
+            if !(scale.is_finite() && scale > 0.0) {
+                return Err(Failure(format!("--scale must be positive, got {scale}")));
+            }
+            if self.skeleton.is_some() {
+                return Err(Failure(
+                    "--scale is for folders of .bvh files; an .asf states its own units".into(),
+                ));
+            }
+            return Ok(Database::load_bvh_dir(dir, Some(scale))?);
         }
         Ok(Database::load_dir(dir, self.skeleton.as_deref(), self.fps)?)
     }
@@ -266,8 +290,9 @@ fn main() -> ExitCode {
         Command::Convert {
             skeleton,
             motion,
+            scale,
             out,
-        } => convert::convert(skeleton.as_deref(), &motion, &out),
+        } => convert::convert(skeleton.as_deref(), &motion, scale, &out),
         Command::GenerateSample { dir, seed } => inspect::generate(&dir, seed),
         Command::Build { graph, out, json } => build::build(&graph, out.as_deref(), json),
         Command::Heatmap { graph, out, size } => build::heatmap(&graph, &out, size),

@@ -1,4 +1,4 @@
-//! `mograph synth`: motion from a graph (random walks or a path), written as AMC.
+//! `mograph synth`: motion from a graph (random walks or a path), written as AMC or BVH.
 
 use crate::build::build_with_bar;
 use crate::{CurveArg, Failure, GraphArgs, SynthArgs};
@@ -19,18 +19,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     if opts.blend == Some(0) {
         return Err(Failure("--blend must be at least 1 frame".into()));
     }
-    // The format written follows the extension; AMC is the only one written so far, and a
-    // `.bvh` or `.glb` name must not receive AMC text.
-    if !opts
-        .out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("amc"))
-    {
-        return Err(Failure(format!(
-            "{}: --out must name an .amc file (the only motion format written so far)",
-            opts.out.display()
-        )));
-    }
+    crate::write::check_out(&opts.out)?;
     let path = match &opts.path {
         Some(file) => Some(read_path(file)?),
         None => None,
@@ -92,11 +81,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
         " synthesized by bevy_motion_graph from {}",
         dir.display()
     ));
-    let out = &opts.out;
-    let text = bevy_motion_graph::formats::write_amc_with(&clip, &db.skeleton, Some(6))
-        .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
-    std::fs::write(out, text)
-        .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
+    let written = crate::write::write_motion(&db, &clip, &opts.out, Some(6))?;
     if let Some(log) = &opts.log {
         let json = serde_json::to_string_pretty(&motion.transitions).unwrap_or_default();
         std::fs::write(log, json)
@@ -104,7 +89,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     }
     Ok(format!(
         "wrote {} ({} frames, {:.1} s, {} transitions) in {:.3} s (graph ready in {:.3} s)\n",
-        out.display(),
+        written,
         motion.poses.len(),
         motion.poses.len() as f64 / fps,
         motion.transitions.len(),

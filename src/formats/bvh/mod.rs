@@ -16,10 +16,14 @@
 pub mod fk;
 mod from_acclaim;
 mod hierarchy;
+mod resample;
+mod to_acclaim;
 mod units;
 mod write;
 
 pub use from_acclaim::{ToBvhError, acclaim_to_bvh};
+pub use resample::resample;
+pub use to_acclaim::{BvhSkeleton, ToAcclaimError, hierarchy_difference};
 pub use units::{BVH_UNITS, BvhUnit};
 pub use write::write_bvh;
 

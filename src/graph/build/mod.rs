@@ -30,6 +30,7 @@ pub fn build_graph_with_progress(
     params: &GraphParams,
     progress: &mut dyn FnMut(f32),
 ) -> Result<MotionGraph, GraphError> {
+    let params = &params.at_rate(db.fps());
     validate(db, params)?;
     let t0 = Instant::now();
     let mut seconds = Timings::default();

@@ -1,6 +1,12 @@
-//! A motion database: one skeleton and the clips captured with it.
+//! A motion database: one skeleton and the clips captured with it, from Acclaim files or
+//! from BVH files ([`bvh`]).
+
+mod bvh;
+
+pub use bvh::BvhDatabaseError;
 
 use crate::clip::Clip;
+use crate::formats::bvh::BvhSkeleton;
 use crate::formats::{ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::Vec3;
@@ -13,6 +19,9 @@ pub struct Database {
     pub skeleton: Skeleton,
     /// The clips.
     pub clips: Vec<Clip>,
+    /// For a database of BVH files, their hierarchy and how it maps onto [`Database::skeleton`]
+    /// (to write motion back as BVH); `None` for Acclaim files.
+    pub bvh: Option<BvhSkeleton>,
 }
 
 /// A clip that could not be read while loading a folder leniently.
@@ -52,12 +61,23 @@ impl Database {
                 return Err(DatabaseError::EmptyClip(c.name.clone()));
             }
         }
-        Ok(Self { skeleton, clips })
+        Ok(Self {
+            skeleton,
+            clips,
+            bvh: None,
+        })
     }
 
     /// Loads every `.amc` in `dir` (sorted by name) against `skeleton`, or against the only `.asf`
     /// in `dir` when `skeleton` is `None`. Any unreadable clip is an error.
+    ///
+    /// A folder of `.bvh` files without `.amc` ones (and no `skeleton` named) loads as
+    /// [`Database::load_bvh_dir`] with the unit guessed; BVH files state their own rate, so
+    /// `fps` is not used for them.
     pub fn load_dir(dir: &Path, skeleton: Option<&Path>, fps: f64) -> Result<Self, ReadError> {
+        if skeleton.is_none() && is_bvh_folder(dir) {
+            return Self::load_bvh_dir(dir, None);
+        }
         let (db, skipped) = Self::load_dir_lenient(dir, skeleton, fps)?;
         match skipped.into_iter().next() {
             Some(s) => Err(s.error),
@@ -72,6 +92,9 @@ impl Database {
         skeleton: Option<&Path>,
         fps: f64,
     ) -> Result<(Self, Vec<Skipped>), ReadError> {
+        if skeleton.is_none() && is_bvh_folder(dir) {
+            return Self::load_bvh_dir_lenient(dir, None);
+        }
         let skeleton_path = match skeleton {
             Some(p) => p.to_path_buf(),
             None => only_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
@@ -101,7 +124,22 @@ impl Database {
                 },
             });
         }
-        Ok((Self { skeleton, clips }, skipped))
+        Ok((
+            Self {
+                skeleton,
+                clips,
+                bvh: None,
+            },
+            skipped,
+        ))
+    }
+
+    /// The frame rate every clip plays at (the first clip's; BVH databases resample to one
+    /// rate, and Acclaim clips are all read at the rate given).
+    pub fn fps(&self) -> f64 {
+        self.clips
+            .first()
+            .map_or(crate::clip::DEFAULT_FPS, |c| c.fps)
     }
 
     /// Total number of frames.
@@ -167,8 +205,22 @@ impl Database {
                 h.write(&v.to_le_bytes());
             }
         }
+        if let Some(b) = &self.bvh {
+            let hierarchy = crate::formats::Bvh {
+                joints: b.joints.clone(),
+                frame_time: 1.0,
+                data: Vec::new(),
+            };
+            h.write(crate::formats::write_bvh(&hierarchy).as_bytes());
+        }
         h.finish()
     }
+}
+
+/// Whether `dir` holds `.bvh` files and no `.amc` ones.
+fn is_bvh_folder(dir: &Path) -> bool {
+    let has = |ext| files_with_extension(dir, ext).is_ok_and(|f| !f.is_empty());
+    has("bvh") && !has("amc")
 }
 
 /// FNV-1a, 64 bit: stable across platforms and compiler versions (unlike `DefaultHasher`).

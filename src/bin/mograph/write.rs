@@ -1,0 +1,75 @@
+//! Writing motion in the format its file name asks for, whatever format the database was read
+//! from: `.amc` (with the `.asf` beside it when the skeleton came from BVH) or `.bvh` (in a BVH
+//! database's own hierarchy and units; an Acclaim skeleton's in centimetres).
+
+use crate::Failure;
+use bevy_motion_graph::clip::Clip;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
+use bevy_motion_graph::formats::{write_amc_with, write_asf, write_bvh};
+use std::path::Path;
+
+/// The formats `--out` may name.
+pub(crate) const FORMATS: &str = ".amc or .bvh";
+
+/// The lower-cased extension of `path`.
+pub(crate) fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Refuses an `--out` whose extension names no format written, before any work is done.
+pub(crate) fn check_out(out: &Path) -> Result<(), Failure> {
+    match extension(out).as_str() {
+        "amc" | "bvh" => Ok(()),
+        other => Err(Failure(format!(
+            "{}: cannot write .{other} motion (the extension names the format: {FORMATS})",
+            out.display()
+        ))),
+    }
+}
+
+/// Writes `clip` (of `db`'s skeleton) to `out`; `decimals` rounds AMC values (`None`: exact).
+/// Returns a description of what was written.
+pub(crate) fn write_motion(
+    db: &Database,
+    clip: &Clip,
+    out: &Path,
+    decimals: Option<usize>,
+) -> Result<String, Failure> {
+    check_out(out)?;
+    let save = |path: &Path, text: String| {
+        std::fs::write(path, text)
+            .map_err(|e| Failure(format!("{}: cannot write: {e}", path.display())))
+    };
+    if extension(out) == "bvh" {
+        let (bvh, unit) = match &db.bvh {
+            Some(b) => (
+                b.to_bvh(clip)
+                    .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
+                b.unit.clone(),
+            ),
+            None => (
+                acclaim_to_bvh(&db.skeleton, clip)
+                    .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
+                "centimetres".to_string(),
+            ),
+        };
+        save(out, write_bvh(&bvh))?;
+        return Ok(format!(
+            "{} (BVH, {} joints, {unit})",
+            out.display(),
+            bvh.joints.len()
+        ));
+    }
+    let text = write_amc_with(clip, &db.skeleton, decimals)
+        .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    save(out, text)?;
+    if db.bvh.is_some() {
+        let asf = out.with_extension("asf");
+        save(&asf, write_asf(&db.skeleton))?;
+        return Ok(format!("{} and {}", out.display(), asf.display()));
+    }
+    Ok(out.display().to_string())
+}
