@@ -1,7 +1,9 @@
 //! Motion graph construction over CMU subject 16 (17,691 frames) and over subjects 16, 09 and
 //! 02 together (33,966 frames), default parameters (point cloud, window 40, transition points):
-//! parse, FK, distances, minima, graph and SCC. Falls back to the bundled sample when the CMU
-//! folder (`$MOCAP_DIR`, default `../shared/mocap/cmu`) is absent.
+//! parse, FK, distances, minima, graph and SCC; and over Bandai's BVH locomotion (21,791 frames
+//! at 30 fps, `$MOCAP_ROOT/bandai/locomotion-normal`, default `../shared/mocap`), whose window is
+//! the same 1/3 s (10 frames). Falls back to the bundled sample when the CMU folder
+//! (`$MOCAP_DIR`, default `../shared/mocap/cmu`) is absent.
 
 use bevy_motion_graph::clip::Clip;
 use bevy_motion_graph::database::Database;
@@ -42,6 +44,18 @@ fn benches(c: &mut Criterion) {
         g.bench_function(format!("CMU 16+09+02 ({frames} frames): build"), |b| {
             b.iter(|| build_graph(&all, &params).unwrap().nodes.len())
         });
+        let bandai = std::env::var_os("MOCAP_ROOT")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join(".."))
+            .join("bandai/locomotion-normal");
+        if bandai.is_dir() {
+            g.bench_function("Bandai locomotion BVH: parse + full build", |b| {
+                b.iter(|| {
+                    let db = Database::load_dir(&bandai, None, 120.0).unwrap();
+                    build_graph(&db, &params).unwrap().nodes.len()
+                })
+            });
+        }
     } else {
         eprintln!(
             "benches: {} not found; using the bundled sample",

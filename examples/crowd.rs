@@ -3,7 +3,8 @@
 //! `cargo run --release --example crowd --features viewer [-- --mocap DIR --characters N]`
 //!
 //! Data: `assets/mocap/cmu/16` when present (see `scripts/fetch-cmu.sh`), else the bundled
-//! `assets/mocap/sample`; `--mocap DIR` chooses any folder with one `.asf` and its `.amc` clips.
+//! `assets/mocap/sample`; `--mocap DIR` chooses any folder with one `.asf` and its `.amc` clips,
+//! or of `.bvh` files with one hierarchy (e.g. `../shared/mocap/bandai/locomotion-normal`).
 //! `--screenshot FILE --frames N` saves a screenshot after N frames and exits.
 //!
 //! Controls: left-drag orbits, right- or middle-drag pans (`F` follows the crowd again), the

@@ -257,3 +257,55 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
     assert_eq!(frames, 17_691);
     assert!(worst <= 1e-5, "{worst} m");
 }
+
+/// A BVH folder with files at two rates plays at the higher one (the slower file resampled,
+/// keeping its duration and its path); a scale given replaces the guessed unit.
+#[test]
+fn a_bvh_folder_at_two_rates_plays_at_one_and_takes_a_given_scale() {
+    use bevy_motion_graph::database::Database;
+    use bevy_motion_graph::formats::bvh::{acclaim_to_bvh, resample};
+    use bevy_motion_graph::formats::{read_amc, read_asf, write_bvh};
+    let sample = common::sample_dir();
+    let skeleton = read_asf(sample.join("sample.asf")).unwrap();
+    let clip = read_amc(sample.join("sample_walk_01.amc"), &skeleton, 120.0).unwrap();
+    let fast = acclaim_to_bvh(&skeleton, &clip).unwrap();
+    let slow = resample(&fast, 40.0);
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("a_fast.bvh"), write_bvh(&fast)).unwrap();
+    std::fs::write(tmp.path().join("b_slow.bvh"), write_bvh(&slow)).unwrap();
+    let db = Database::load_dir(tmp.path(), None, 30.0).unwrap();
+    assert!((db.fps() - 120.0).abs() < 1e-9, "{}", db.fps());
+    assert!(db.bvh.as_ref().unwrap().unit.starts_with("centimetres"));
+    let (a, b) = (&db.clips[0], &db.clips[1]);
+    assert_eq!(a.fps, b.fps);
+    // 1200 frames at 120 fps are 9.99 s; at 40 fps 400 frames, back at 120 fps 1198.
+    assert_eq!(a.frame_count(), 1_200);
+    assert_eq!(b.frame_count(), 1_198);
+    for f in (0..1_198).step_by(3) {
+        let (p, q) = (a.pose(&db.skeleton, f), b.pose(&db.skeleton, f));
+        assert!(
+            (p.root_translation - q.root_translation).length() < 1e-4,
+            "frame {f}"
+        );
+    }
+    let doubled = Database::load_bvh_dir(tmp.path(), Some(0.02)).unwrap();
+    let (p, q) = (
+        a.pose(&db.skeleton, 500).root_translation,
+        doubled.clips[0]
+            .pose(&doubled.skeleton, 500)
+            .root_translation,
+    );
+    assert!((q - 2.0 * p).length() < 1e-5, "{p} {q}");
+    assert!(Database::load_bvh_dir(tmp.path(), Some(-1.0)).is_err());
+    // A folder with a broken hierarchy names that file.
+    std::fs::write(
+        tmp.path().join("c_other.bvh"),
+        write_bvh(&fast).replace("lhumerus", "LeftArm"),
+    )
+    .unwrap();
+    let e = Database::load_dir(tmp.path(), None, 120.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("c_other.bvh:0:"), "{e}");
+    assert!(e.contains("another hierarchy"), "{e}");
+}

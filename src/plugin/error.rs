@@ -1,7 +1,7 @@
 //! Why a [`super::MotionDatabase`] produced no graph: carried by [`super::GraphFailed`] and
 //! [`super::GraphStatus::Failed`], so game code can match on the cause.
 
-use crate::database::DatabaseError;
+use crate::database::{BvhDatabaseError, DatabaseError};
 use crate::graph::GraphError;
 use bevy::reflect::Reflect;
 
@@ -19,8 +19,8 @@ pub enum BuildError {
         /// What the asset source said.
         reason: String,
     },
-    /// The folder holds no `.amc` clips.
-    #[error("{folder}: no .amc clips in the folder")]
+    /// The folder holds no `.amc` or `.bvh` clips.
+    #[error("{folder}: no .amc or .bvh clips in the folder")]
     NoClips {
         /// The database's folder.
         folder: String,
@@ -38,6 +38,15 @@ pub enum BuildError {
     SkeletonNotLoaded {
         /// The database's folder.
         folder: String,
+    },
+    /// The folder's BVH files do not make one database (another hierarchy, a moving joint,
+    /// no unit known).
+    #[error("{folder}: {source}")]
+    Bvh {
+        /// The database's folder.
+        folder: String,
+        /// Why.
+        source: BvhDatabaseError,
     },
     /// The loaded clips do not make a database.
     #[error("{folder}: {source}")]

@@ -4,7 +4,7 @@
 
 use super::components::{GraphFailed, GraphReady, GraphStatus, MotionDatabase};
 use super::error::BuildError;
-use super::loaders::{ClipAsset, MotionGraphAsset, SkeletonAsset};
+use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::Database;
@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 pub(crate) struct MocapAssets<'w> {
     server: Res<'w, AssetServer>,
     clips: Res<'w, Assets<ClipAsset>>,
+    bvhs: Res<'w, Assets<BvhAsset>>,
     skeletons: Res<'w, Assets<SkeletonAsset>>,
     prebuilt: Res<'w, Assets<MotionGraphAsset>>,
 }
@@ -188,7 +189,10 @@ pub(crate) fn drive_databases(
             .as_ref()
             .and_then(|h| assets.prebuilt.get(h))
             .map(|g| g.0.clone())
-            .filter(|g| g.database_hash == database.content_hash() && g.params == params);
+            .filter(|g| {
+                g.database_hash == database.content_hash()
+                    && g.params == params.at_rate(database.fps())
+            });
         let progress = load.progress.clone();
         progress.store(0f32.to_bits(), Ordering::Relaxed);
         *status = GraphStatus::Building { progress: 0.0 };
@@ -230,10 +234,21 @@ fn database_from_folder(
     let mut skipped = Vec::new();
     let mut ids = Vec::new();
     let mut loaded: Vec<(&ClipAsset, AssetId<SkeletonAsset>)> = Vec::new();
+    let mut bvh: Vec<(String, &BvhAsset)> = Vec::new();
     for h in files {
         ids.push(h.id());
         if let LoadState::Failed(e) = server.load_state(h.id()) {
             skipped.push(first_line(&e.to_string()));
+            continue;
+        }
+        if let Ok(typed) = h.clone().try_typed::<BvhAsset>() {
+            if let (Some(b), Some(path)) = (assets.bvhs.get(&typed), h.path()) {
+                let name = path
+                    .path()
+                    .file_stem()
+                    .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+                bvh.push((name, b));
+            }
             continue;
         }
         if let Ok(typed) = h.clone().try_typed::<ClipAsset>() {
@@ -251,6 +266,9 @@ fn database_from_folder(
                 }
             }
         }
+    }
+    if loaded.is_empty() && !bvh.is_empty() {
+        return bvh_database(folder, bvh, skipped, ids);
     }
     let mut counts: HashMap<AssetId<SkeletonAsset>, usize> = HashMap::new();
     for (_, s) in &loaded {
@@ -295,13 +313,35 @@ fn database_from_folder(
     })
 }
 
+/// A database from a folder's loaded BVH files (sorted by name), read at the first file's
+/// unit (its `.bvh.meta` scale, else the guess the loader logged).
+fn bvh_database(
+    folder: &str,
+    mut files: Vec<(String, &BvhAsset)>,
+    skipped: Vec<String>,
+    ids: Vec<UntypedAssetId>,
+) -> Result<LoadedFolder, BuildError> {
+    files.sort_by(|a, b| a.0.cmp(&b.0));
+    let scale = files[0].1.metres_per_unit;
+    let motions = files.into_iter().map(|(n, b)| (n, b.bvh.clone())).collect();
+    let database = Database::from_bvh(motions, scale).map_err(|source| BuildError::Bvh {
+        folder: folder.to_string(),
+        source,
+    })?;
+    Ok(LoadedFolder {
+        database,
+        skipped,
+        ids,
+    })
+}
+
 /// Bevy's load errors carry a backtrace after the message.
 fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or_default().to_string()
 }
 
-/// Lists an asset folder through its asset source and starts loading every `.asf` and `.amc`
-/// file in it.
+/// Lists an asset folder through its asset source and starts loading every `.asf`, `.amc` and
+/// `.bvh` file in it.
 fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>, BuildError> {
     use bevy::asset::AssetPath;
     use bevy::tasks::futures_lite::StreamExt;
@@ -336,6 +376,7 @@ fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>,
         match ext.as_str() {
             "amc" => handles.push(server.load::<ClipAsset>(asset).untyped()),
             "asf" => handles.push(server.load::<SkeletonAsset>(asset).untyped()),
+            "bvh" => handles.push(server.load::<BvhAsset>(asset).untyped()),
             _ => {}
         }
     }
@@ -360,6 +401,7 @@ impl ReadyGraph {
 pub(crate) fn watch_files(
     mut clip_events: MessageReader<AssetEvent<ClipAsset>>,
     mut skeleton_events: MessageReader<AssetEvent<SkeletonAsset>>,
+    mut bvh_events: MessageReader<AssetEvent<BvhAsset>>,
     mut loads: Query<&mut DatabaseLoad>,
 ) {
     let mut changed: Vec<UntypedAssetId> = Vec::new();
@@ -369,6 +411,11 @@ pub(crate) fn watch_files(
         }
     }
     for e in skeleton_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            changed.push(id.untyped());
+        }
+    }
+    for e in bvh_events.read() {
         if let AssetEvent::Modified { id } = e {
             changed.push(id.untyped());
         }
