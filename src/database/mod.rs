@@ -1,5 +1,5 @@
 //! A motion database: one skeleton and the clips captured with it, from Acclaim files or
-//! from BVH files ([`bvh`]).
+//! from BVH files ([`Database::from_bvh`]).
 
 mod bvh;
 
