@@ -293,7 +293,10 @@ fn a_folder_without_clips_fails_with_a_message() {
             folder: "empty".into()
         }
     );
-    assert!(error.to_string().contains("no .amc clips"), "{error}");
+    assert!(
+        error.to_string().contains("no .amc or .bvh clips"),
+        "{error}"
+    );
 }
 
 #[test]
