@@ -609,7 +609,7 @@ fn convert_writes_an_amc_as_bvh_with_the_same_joint_positions() {
         "--motion",
         out.to_str().unwrap(),
         "--out",
-        "x.glb",
+        tmp.path().join("x.glb").to_str().unwrap(),
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("cannot convert .bvh to .glb"), "{err}");
