@@ -18,7 +18,7 @@ use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::PrimaryWindow;
-use bevy_motion_graph::graph::{GraphMode, Threshold};
+use bevy_motion_graph::graph::{GraphMode, GraphParams, Threshold};
 use bevy_motion_graph::plugin::{
     CharacterMotion, GraphStatus, Joint, MotionCharacter, MotionDatabase, MotionGraphDebugPlugin,
     MotionGraphPlugin, MotionGraphs, SteerTarget, TransitionTaken,
@@ -598,14 +598,22 @@ fn panel(
         };
         let p = &db.params;
         s += &format!(
-            "built with: {:?}, window {}, segment {}, threshold {:?}\n",
-            p.mode, p.window, p.segment, p.threshold
+            "built with: {:?}, window {}, segment {}{}, threshold {:?}\n",
+            p.mode,
+            p.window,
+            p.segment,
+            counted_at(p),
+            p.threshold
         );
     }
     let p = &scene.pending;
     s += &format!(
-        "next build: {:?}, window {} [W/S], segment {} [L/K], threshold {:?} [T/G], mode [M], rebuild [R]\n",
-        p.mode, p.window, p.segment, p.threshold
+        "next build: {:?}, window {} [W/S], segment {} [L/K]{}, threshold {:?} [T/G], mode [M], rebuild [R]\n",
+        p.mode,
+        p.window,
+        p.segment,
+        counted_at(p),
+        p.threshold
     );
     let list = sorted(chars.iter().map(|(e, _)| e));
     s += &format!(
@@ -657,4 +665,12 @@ fn screenshot(
         eprintln!("screenshot was not written");
         exit.write(AppExit::error());
     }
+}
+
+/// The rate window and segment are counted at, when it is not the database's own: the
+/// defaults are durations, scaled to the database's rate at build time.
+fn counted_at(p: &GraphParams) -> String {
+    p.frame_rate
+        .map(|r| format!(" frames at {r} fps"))
+        .unwrap_or_default()
 }

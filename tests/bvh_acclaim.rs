@@ -1,4 +1,4 @@
-//! BVH as Acclaim ([`BvhSkeleton`]): every Acclaim joint sits where BVH forward kinematics puts
+//! BVH as Acclaim ([`BvhMapping`]): every Acclaim joint sits where BVH forward kinematics puts
 //! the BVH joint it stands for, in every frame, and writing the clip back gives the BVH file's
 //! own channel values. On a hand-made hierarchy (a still, turned joint above the moving root,
 //! joints with several, one and no children, channel orders and counts that differ) and on
@@ -7,17 +7,17 @@
 mod common;
 
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
-use bevy_motion_graph::formats::bvh::{BvhSkeleton, ToAcclaimError};
+use bevy_motion_graph::formats::bvh::{BvhMapping, ToAcclaimError};
 use bevy_motion_graph::formats::{Bvh, files_with_extension, parse_bvh, read_bvh};
-use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
+use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
 use glam::DVec3;
 
 /// Where BVH puts the point each Acclaim joint stands for (file units): the root is the motion
 /// root; bone `P` ends at `P`'s first child, else its End Site, else at `P`; bone `P>K` at `K`.
-fn expected(s: &BvhSkeleton, pose: &BvhPose) -> Vec<DVec3> {
+fn expected(skeleton: &Skeleton, s: &BvhMapping, pose: &BvhPose) -> Vec<DVec3> {
     let index = |n: &str| s.joints.iter().position(|j| j.name == n).unwrap();
     let mut out = vec![pose.positions[s.motion_root]];
-    for bone in &s.skeleton.bones {
+    for bone in &skeleton.bones {
         let p = match bone.name.split_once('>') {
             Some((_, k)) => pose.positions[index(k)],
             None => {
@@ -42,18 +42,18 @@ fn expected(s: &BvhSkeleton, pose: &BvhPose) -> Vec<DVec3> {
 /// (metres) and the largest channel difference after writing each clip back as BVH.
 fn check(files: &[(String, Bvh)], scale: f64) -> (usize, f64, f64) {
     let named: Vec<(&str, &Bvh)> = files.iter().map(|(n, b)| (n.as_str(), b)).collect();
-    let s = BvhSkeleton::new(&named, scale).unwrap();
+    let (skeleton, s) = BvhMapping::new(&named, scale).unwrap();
     // Every BVH joint below the still ones is some Acclaim joint's position.
     let mut fk = JointTransforms::default();
     let mut pose = BvhPose::default();
     let (mut frames, mut worst, mut channels) = (0, 0.0f64, 0.0f64);
     for (name, bvh) in files {
-        let clip = s.clip(bvh, name);
+        let clip = s.clip(bvh, name).unwrap();
         assert_eq!(clip.frame_count(), bvh.frame_count());
         for f in 0..bvh.frame_count() {
-            forward_kinematics(&s.skeleton, &clip.pose(&s.skeleton, f), &mut fk);
+            forward_kinematics(&skeleton, &clip.pose(&skeleton, f), &mut fk);
             bvh_forward_kinematics(bvh, f, &mut pose);
-            for (got, want) in fk.positions.iter().zip(expected(&s, &pose)) {
+            for (got, want) in fk.positions.iter().zip(expected(&skeleton, &s, &pose)) {
                 worst = worst.max((got.as_dvec3() - want * scale).length());
             }
         }
@@ -134,9 +134,9 @@ fn a_hand_made_hierarchy_keeps_every_joint_position_and_channel() {
     assert_eq!(frames, 3);
     assert!(worst < 1e-6, "{worst} m");
     assert!(channels < 1e-9, "{channels}");
-    let s = BvhSkeleton::new(&[("a", &b)], 0.01).unwrap();
+    let (skeleton, s) = BvhMapping::new(&[("a", &b)], 0.01).unwrap();
     assert_eq!(s.joints[s.motion_root].name, "Hips");
-    let names: Vec<&str> = s.skeleton.bones.iter().map(|b| b.name.as_str()).collect();
+    let names: Vec<&str> = skeleton.bones.iter().map(|b| b.name.as_str()).collect();
     assert_eq!(
         names,
         [
@@ -176,10 +176,10 @@ fn moving_joints_and_other_hierarchies_are_refused_by_name() {
     ))
     .unwrap();
     assert_eq!(
-        BvhSkeleton::new(&[("m", &moving)], 0.01).unwrap_err(),
+        BvhMapping::new(&[("m", &moving)], 0.01).unwrap_err(),
         ToAcclaimError::MovingJoint("Arm".into())
     );
-    let e = BvhSkeleton::new(&[("a", &b), ("m", &moving)], 0.01).unwrap_err();
+    let e = BvhMapping::new(&[("a", &b), ("m", &moving)], 0.01).unwrap_err();
     assert!(
         matches!(&e, ToAcclaimError::Hierarchy { clip, .. } if clip == "m"),
         "{e}"
@@ -230,23 +230,23 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
     for path in files_with_extension(&dir, "amc").unwrap() {
         let clip = read_amc(&path, &original, 120.0).unwrap();
         let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&original, &clip).unwrap())).unwrap();
-        let s = BvhSkeleton::new(&[("clip", &bvh)], 0.01).unwrap();
-        let names = |k: &bevy_motion_graph::skeleton::Skeleton| {
+        let (skeleton, s) = BvhMapping::new(&[("clip", &bvh)], 0.01).unwrap();
+        let names = |k: &Skeleton| {
             let mut v: Vec<String> = k.bones.iter().map(|b| b.name.clone()).collect();
             v.sort();
             v
         };
-        assert_eq!(names(&s.skeleton), names(&original));
-        let back = s.clip(&bvh, "clip");
+        assert_eq!(names(&skeleton), names(&original));
+        let back = s.clip(&bvh, "clip").unwrap();
         let at: Vec<usize> = (0..original.joint_count())
             .map(|j| match j {
                 0 => 0,
-                _ => 1 + s.skeleton.bone_index(original.joint_name(j)).unwrap(),
+                _ => 1 + skeleton.bone_index(original.joint_name(j)).unwrap(),
             })
             .collect();
         for f in 0..clip.frame_count() {
             forward_kinematics(&original, &clip.pose(&original, f), &mut a);
-            forward_kinematics(&s.skeleton, &back.pose(&s.skeleton, f), &mut b);
+            forward_kinematics(&skeleton, &back.pose(&skeleton, f), &mut b);
             for (j, &k) in at.iter().enumerate() {
                 worst = worst.max((a.positions[j] - b.positions[k]).length() as f64);
             }
@@ -269,7 +269,7 @@ fn a_bvh_folder_at_two_rates_plays_at_one_and_takes_a_given_scale() {
     let skeleton = read_asf(sample.join("sample.asf")).unwrap();
     let clip = read_amc(sample.join("sample_walk_01.amc"), &skeleton, 120.0).unwrap();
     let fast = acclaim_to_bvh(&skeleton, &clip).unwrap();
-    let slow = resample(&fast, 40.0);
+    let slow = resample(fast.clone(), 40.0);
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("a_fast.bvh"), write_bvh(&fast)).unwrap();
     std::fs::write(tmp.path().join("b_slow.bvh"), write_bvh(&slow)).unwrap();

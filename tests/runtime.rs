@@ -3,53 +3,22 @@
 
 mod common;
 
-use bevy::asset::{AssetPlugin, UnapprovedPathMode};
 use bevy::ecs::schedule::{LogLevel, ScheduleBuildSettings};
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use bevy_motion_graph::prelude::*;
+use common::app::wait_ready;
 use std::path::Path;
-use std::time::Duration;
 
 fn app(assets: &Path) -> App {
     app_with(assets, MotionGraphPlugin::default())
 }
 
 fn app_with(assets: &Path, plugin: MotionGraphPlugin) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: assets.to_string_lossy().into_owned(),
-            unapproved_path_mode: UnapprovedPathMode::Allow,
-            ..Default::default()
-        },
-        TransformPlugin,
-        plugin,
-    ));
-    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )));
-    app.finish();
-    app.cleanup();
-    app
+    common::app::headless_app(assets, plugin)
 }
 
 fn sample_app() -> App {
     app(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
-}
-
-/// Updates until the database is ready (or failed); panics after a generous wait.
-fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
-    for _ in 0..20_000 {
-        app.update();
-        let s = app.world().get::<GraphStatus>(db).unwrap().clone();
-        if matches!(s, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
-            return s;
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    panic!("the graph was never built");
 }
 
 fn joints_of(app: &App, c: Entity) -> Vec<Entity> {

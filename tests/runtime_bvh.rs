@@ -5,45 +5,15 @@
 
 mod common;
 
-use bevy::asset::{AssetPlugin, UnapprovedPathMode};
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
 use bevy_motion_graph::formats::{files_with_extension, read_amc, read_asf, write_bvh};
 use bevy_motion_graph::prelude::*;
+use common::app::wait_ready;
 use std::path::Path;
-use std::time::Duration;
 
 fn app(assets: &Path) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: assets.to_string_lossy().into_owned(),
-            unapproved_path_mode: UnapprovedPathMode::Allow,
-            ..Default::default()
-        },
-        TransformPlugin,
-        MotionGraphPlugin::default(),
-    ));
-    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )));
-    app.finish();
-    app.cleanup();
-    app
-}
-
-fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
-    for _ in 0..60_000 {
-        app.update();
-        let s = app.world().get::<GraphStatus>(db).unwrap().clone();
-        if matches!(s, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
-            return s;
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    panic!("the graph was never built");
+    common::app::headless_app(assets, MotionGraphPlugin::default())
 }
 
 /// The sample's clips written as BVH (centimetres) into `dir`.

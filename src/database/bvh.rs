@@ -1,8 +1,8 @@
 //! Databases of BVH files: one hierarchy, one frame rate, and the Acclaim skeleton that graphs
-//! and synthesis run on ([`BvhSkeleton`]), kept so motion can be written back as BVH.
+//! and synthesis run on ([`BvhMapping`]), kept so motion can be written back as BVH.
 
 use super::{Database, Skipped};
-use crate::formats::bvh::{BvhSkeleton, ToAcclaimError, resample};
+use crate::formats::bvh::{BvhMapping, ToAcclaimError, resample};
 use crate::formats::{Bvh, ReadError, files_with_extension, read_bvh};
 use std::path::Path;
 
@@ -25,7 +25,7 @@ impl Database {
     /// (joint names, parents, channels and offsets). Motions at other rates are resampled to
     /// the highest rate among them ([`resample`]). `scale` is metres per file unit; `None`
     /// guesses it from the first motion's standing height ([`Bvh::guess_unit`]), and
-    /// [`BvhSkeleton::unit`] says which was used.
+    /// [`BvhMapping::unit`] says which was used.
     pub fn from_bvh(
         files: Vec<(String, Bvh)>,
         scale: Option<f64>,
@@ -48,19 +48,19 @@ impl Database {
         let fps = files.iter().map(|(_, b)| b.fps()).fold(0.0, f64::max);
         let files: Vec<(String, Bvh)> = files
             .into_iter()
-            .map(|(n, b)| {
-                let b = resample(&b, fps);
-                (n, b)
-            })
+            .map(|(n, b)| (n, resample(b, fps)))
             .collect();
         let named: Vec<(&str, &Bvh)> = files.iter().map(|(n, b)| (n.as_str(), b)).collect();
-        let mut skeleton = BvhSkeleton::new(&named, scale)?;
-        skeleton.unit = unit;
-        let clips = files.iter().map(|(n, b)| skeleton.clip(b, n)).collect();
+        let (skeleton, mut mapping) = BvhMapping::new(&named, scale)?;
+        mapping.unit = unit;
+        let clips = files
+            .iter()
+            .map(|(n, b)| mapping.clip(b, n))
+            .collect::<Result<_, _>>()?;
         Ok(Self {
-            skeleton: skeleton.skeleton.clone(),
+            skeleton,
             clips,
-            bvh: Some(skeleton),
+            bvh: Some(mapping),
         })
     }
 
@@ -115,6 +115,8 @@ impl Database {
                 BvhDatabaseError::Skeleton(ToAcclaimError::Hierarchy { clip, .. })
                 | BvhDatabaseError::Skeleton(ToAcclaimError::Empty(clip))
                 | BvhDatabaseError::NoUnit(clip) => names.iter().position(|n| n == clip),
+                BvhDatabaseError::BadScale(_) => None,
+                // A moving joint or an unusable name: the first file's hierarchy says so.
                 _ => Some(0),
             };
             ReadError::BvhDatabase {

@@ -6,7 +6,7 @@ mod bvh;
 pub use bvh::BvhDatabaseError;
 
 use crate::clip::Clip;
-use crate::formats::bvh::BvhSkeleton;
+use crate::formats::bvh::BvhMapping;
 use crate::formats::{ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::Vec3;
@@ -21,7 +21,7 @@ pub struct Database {
     pub clips: Vec<Clip>,
     /// For a database of BVH files, their hierarchy and how it maps onto [`Database::skeleton`]
     /// (to write motion back as BVH); `None` for Acclaim files.
-    pub bvh: Option<BvhSkeleton>,
+    pub bvh: Option<BvhMapping>,
 }
 
 /// A clip that could not be read while loading a folder leniently.

@@ -25,7 +25,7 @@ pub enum Metric {
 ///
 /// A joint here is a bone's *end* (Acclaim's convention, which BVH databases keep: the bone
 /// named after a BVH joint carries its rotation and ends at its first child, see
-/// [`crate::formats::bvh::BvhSkeleton`]). So a thigh (`lfemur`, `LeftUpLeg`, `UpperLeg_L`,
+/// [`crate::formats::bvh::BvhMapping`]). So a thigh (`lfemur`, `LeftUpLeg`, `UpperLeg_L`,
 /// `mixamorig:LeftUpLeg`) is the knee, a shin (`ltibia`, `LeftLeg`, `LowerLeg_L`) the ankle.
 /// Knees, ankles, the pelvis and the spine count most, the feet, elbows, wrists and head less;
 /// toe tips, hands, fingers and thumbs count nothing (they are noisy and matter little for

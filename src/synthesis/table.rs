@@ -116,7 +116,7 @@ impl PoseTable {
         let total = db.frame_count();
         let mut t = PoseTable {
             joints,
-            fps: db.clips.first().map_or(120.0, |c| c.fps),
+            fps: db.fps(),
             clip_start: Vec::with_capacity(db.clips.len()),
             clip_len: Vec::with_capacity(db.clips.len()),
             rotations: Vec::with_capacity(total * joints),

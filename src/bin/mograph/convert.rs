@@ -2,9 +2,8 @@
 
 use crate::Failure;
 use crate::write::{extension, write_motion};
-use bevy_motion_graph::clip::DEFAULT_FPS;
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::formats::{find_skeleton_for, read_amc, read_asf, read_bvh};
+use bevy_motion_graph::formats::read_bvh;
 use std::path::Path;
 
 pub(crate) fn convert(
@@ -15,22 +14,16 @@ pub(crate) fn convert(
 ) -> Result<String, Failure> {
     let from = extension(motion);
     let to = extension(out);
-    if from == to
-        || !matches!(
-            (from.as_str(), to.as_str()),
-            ("amc", "bvh") | ("bvh", "amc")
-        )
-    {
+    if !matches!(
+        (from.as_str(), to.as_str()),
+        ("amc", "bvh") | ("bvh", "amc")
+    ) {
         return Err(Failure(format!(
             "{}: cannot convert .{from} to .{to} (.amc to .bvh, or .bvh to .amc)",
             out.display()
         )));
     }
-    if let Some(s) = scale
-        && !(s.is_finite() && s > 0.0)
-    {
-        return Err(Failure(format!("--scale must be positive, got {s}")));
-    }
+    let scale = crate::checked_scale(scale)?;
     let name = out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -45,17 +38,7 @@ pub(crate) fn convert(
         Database::from_bvh(vec![(name, bvh)], scale)
             .map_err(|e| Failure(format!("{}: {e}", motion.display())))?
     } else {
-        if scale.is_some() {
-            return Err(Failure(
-                "--scale is for .bvh motions; an .asf states its own units".into(),
-            ));
-        }
-        let skeleton = match skeleton {
-            Some(p) => p.to_path_buf(),
-            None => find_skeleton_for(motion)?,
-        };
-        let s = read_asf(&skeleton)?;
-        let clip = read_amc(motion, &s, DEFAULT_FPS)?;
+        let (s, clip) = crate::read_acclaim_motion(skeleton, motion, scale)?;
         Database::new(s, vec![clip]).map_err(|e| Failure(format!("{}: {e}", motion.display())))?
     };
     let clip = &db.clips[0];

@@ -1,7 +1,6 @@
 //! `mograph inspect`, `fk` and `generate-sample`: looking at files, and making the sample.
 
 use crate::Failure;
-use bevy_motion_graph::clip::DEFAULT_FPS;
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
 use bevy_motion_graph::formats::{Bvh, find_skeleton_for, read_amc, read_asf, read_bvh};
 use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
@@ -122,17 +121,7 @@ pub(crate) fn fk(
     {
         return bvh_fk(motion, scale, frame, json);
     }
-    if scale.is_some() {
-        return Err(Failure(
-            "--scale is for .bvh motions; an .asf states its own units".into(),
-        ));
-    }
-    let skeleton = match skeleton {
-        Some(p) => p.to_path_buf(),
-        None => find_skeleton_for(motion)?,
-    };
-    let s = read_asf(&skeleton)?;
-    let clip = read_amc(motion, &s, DEFAULT_FPS)?;
+    let (s, clip) = crate::read_acclaim_motion(skeleton, motion, scale)?;
     if frame >= clip.frame_count() {
         return Err(Failure(format!(
             "{}: frame {frame} is out of range: the clip has {} frames (0 to {})",
@@ -232,9 +221,8 @@ fn bvh_summary(path: &Path, b: &Bvh, json: bool) -> String {
 /// names (the root included), at `--scale` or the guessed unit.
 fn bvh_fk(motion: &Path, scale: Option<f64>, frame: usize, json: bool) -> Result<String, Failure> {
     let b = read_bvh(motion)?;
-    let metres = match scale {
-        Some(s) if s.is_finite() && s > 0.0 => s,
-        Some(s) => return Err(Failure(format!("--scale must be positive, got {s}"))),
+    let metres = match crate::checked_scale(scale)? {
+        Some(s) => s,
         None => b.guess_unit().map(|u| u.metres).ok_or_else(|| {
             Failure(format!(
                 "{}: the first frame has no height to guess a unit from; give --scale",

@@ -243,10 +243,7 @@ impl GraphArgs {
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(Failure(format!("--fps must be positive, got {}", self.fps)));
         }
-        if let Some(scale) = self.scale {
-            if !(scale.is_finite() && scale > 0.0) {
-                return Err(Failure(format!("--scale must be positive, got {scale}")));
-            }
+        if let Some(scale) = checked_scale(self.scale)? {
             if self.skeleton.is_some() {
                 return Err(Failure(
                     "--scale is for folders of .bvh files; an .asf states its own units".into(),
@@ -256,6 +253,43 @@ impl GraphArgs {
         }
         Ok(Database::load_dir(dir, self.skeleton.as_deref(), self.fps)?)
     }
+}
+
+/// `--scale` as given: a positive number of metres per BVH unit, or left out.
+fn checked_scale(scale: Option<f64>) -> Result<Option<f64>, Failure> {
+    match scale {
+        Some(s) if !(s.is_finite() && s > 0.0) => {
+            Err(Failure(format!("--scale must be positive, got {s}")))
+        }
+        _ => Ok(scale),
+    }
+}
+
+/// An `.amc` motion and its skeleton (`--skeleton`, else found by the CMU naming rule), at the
+/// default rate; `--scale` is refused, an `.asf` stating its own units.
+fn read_acclaim_motion(
+    skeleton: Option<&Path>,
+    motion: &Path,
+    scale: Option<f64>,
+) -> Result<
+    (
+        bevy_motion_graph::skeleton::Skeleton,
+        bevy_motion_graph::clip::Clip,
+    ),
+    Failure,
+> {
+    if scale.is_some() {
+        return Err(Failure(
+            "--scale is for .bvh motions; an .asf states its own units".into(),
+        ));
+    }
+    let skeleton = match skeleton {
+        Some(p) => p.to_path_buf(),
+        None => bevy_motion_graph::formats::find_skeleton_for(motion)?,
+    };
+    let s = bevy_motion_graph::formats::read_asf(&skeleton)?;
+    let clip = bevy_motion_graph::formats::read_amc(motion, &s, DEFAULT_FPS)?;
+    Ok((s, clip))
 }
 
 /// A failure to report as one `FILE:LINE: cause` (or `FILE: cause`) line.

@@ -57,7 +57,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     let table = PoseTable::new(&db);
     let prepared = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let fps = db.clips[0].fps;
+    let fps = db.fps();
     let options = SynthesisOptions {
         frames: (seconds * fps).round().max(1.0) as usize,
         seed: opts.seed,

@@ -9,13 +9,13 @@
 use super::Bvh;
 
 /// `bvh` at `fps` frames per second, covering the same time span (from the first frame to
-/// the last one the new rate reaches).
-pub fn resample(bvh: &Bvh, fps: f64) -> Bvh {
+/// the last one the new rate reaches); returned as it is when already at that rate.
+pub fn resample(bvh: Bvh, fps: f64) -> Bvh {
     let n = bvh.frame_count();
     let width = bvh.channel_count();
     let source_fps = bvh.fps();
     if n == 0 || (fps - source_fps).abs() <= 1e-9 * fps {
-        return bvh.clone();
+        return bvh;
     }
     let duration = (n - 1) as f64 / source_fps;
     let frames = (duration * fps + 1e-9).floor() as usize + 1;
@@ -56,13 +56,13 @@ mod tests {
     #[test]
     fn doubling_the_rate_interpolates_positions_and_angles_the_short_way() {
         let b = parse_bvh(TWO).unwrap();
-        let r = resample(&b, 4.0);
+        let r = resample(b.clone(), 4.0);
         assert_eq!(r.frame_count(), 5);
         assert_eq!(r.frame(1)[0], 0.5);
         assert_eq!(r.frame(1)[3], 180.0);
         assert_eq!(r.frame(3)[0], 2.0);
         assert!((r.frame(3)[3] + 160.0).abs() < 1e-12);
         assert_eq!(r.frame(4), b.frame(2));
-        assert_eq!(resample(&b, 2.0), b);
+        assert_eq!(resample(b.clone(), 2.0), b);
     }
 }

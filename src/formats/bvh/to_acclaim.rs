@@ -15,7 +15,7 @@
 //! skipping still joints with one child (Bandai's `joint_Root` above `Hips`). The still joints'
 //! transform becomes the root's rest orientation and is folded into its translation, so the
 //! root trajectory is the one the moving joint carries. Channels constant in every frame of
-//! every file are remembered and written back unchanged by [`BvhSkeleton::to_bvh`]. Position
+//! every file are remembered and written back unchanged by [`BvhMapping::to_bvh`]. Position
 //! channels that move on any other joint cannot be held by fixed bone vectors and are refused.
 
 use super::fk::local_transform;
@@ -72,19 +72,19 @@ enum Source {
     RootPosition(usize),
 }
 
-/// A BVH hierarchy as an Acclaim skeleton: the skeleton, and what it takes to turn clips
-/// between the two (see the module documentation).
+/// How a BVH hierarchy maps onto the Acclaim skeleton [`BvhMapping::new`] makes of it: what
+/// it takes to turn clips between the two (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
-pub struct BvhSkeleton {
-    /// The Acclaim skeleton (lengths in the BVH file's units, `scale` metres per unit).
-    pub skeleton: Skeleton,
-    /// The BVH hierarchy (the first file's), written back by [`BvhSkeleton::to_bvh`].
+pub struct BvhMapping {
+    /// The BVH hierarchy (the first file's), written back by [`BvhMapping::to_bvh`].
     pub joints: Vec<BvhJoint>,
     /// The BVH joint the Acclaim root stands for.
     pub motion_root: usize,
     /// How the length unit was chosen, for logs and `inspect` (set by the database loader).
     pub unit: String,
     sources: Vec<Source>,
+    /// Channels per frame of the Acclaim skeleton.
+    width: usize,
     /// For each Acclaim channel after the root's three translations, the BVH channel it copies.
     copies: Vec<(usize, usize)>,
     /// The still joints' transform above the motion root (file units).
@@ -123,10 +123,11 @@ pub fn hierarchy_difference(a: &[BvhJoint], b: &[BvhJoint]) -> Option<String> {
     None
 }
 
-impl BvhSkeleton {
+impl BvhMapping {
     /// The Acclaim skeleton of `files` (clip name and motion, at least one, all with the first
-    /// one's hierarchy), at `scale` metres per file unit.
-    pub fn new(files: &[(&str, &Bvh)], scale: f64) -> Result<Self, ToAcclaimError> {
+    /// one's hierarchy), at `scale` metres per file unit (lengths stay in the file's units), and
+    /// the mapping between the two.
+    pub fn new(files: &[(&str, &Bvh)], scale: f64) -> Result<(Skeleton, Self), ToAcclaimError> {
         let Some(&(first_name, first)) = files.first() else {
             return Err(ToAcclaimError::Empty("no BVH clips".into()));
         };
@@ -259,20 +260,29 @@ impl BvhSkeleton {
                 sources[r.first_channel + k] = Source::RootPosition(axis);
             }
         }
-        Ok(Self {
-            skeleton,
+        let mapping = Self {
             joints,
             motion_root,
             unit: format!("{scale} m per unit"),
             sources,
+            width: skeleton.channel_count(),
             copies,
             above,
-        })
+        };
+        Ok((skeleton, mapping))
     }
 
-    /// `bvh` (with this skeleton's hierarchy) as an Acclaim clip called `name`, at its own rate.
-    pub fn clip(&self, bvh: &Bvh, name: &str) -> Clip {
-        let width = self.skeleton.channel_count();
+    /// `bvh` as an Acclaim clip called `name`, at its own rate; an error when its hierarchy is
+    /// not this one's.
+    pub fn clip(&self, bvh: &Bvh, name: &str) -> Result<Clip, ToAcclaimError> {
+        if let Some(difference) = hierarchy_difference(&self.joints, &bvh.joints) {
+            return Err(ToAcclaimError::Hierarchy {
+                first: self.joints[self.motion_root].name.clone(),
+                clip: name.into(),
+                difference,
+            });
+        }
+        let width = self.width;
         let mut data = Vec::with_capacity(width * bvh.frame_count());
         let mut row = vec![0.0; width];
         for f in 0..bvh.frame_count() {
@@ -286,16 +296,19 @@ impl BvhSkeleton {
             data.extend_from_slice(&row);
         }
         let mut clip = Clip::from_channels(name, width, data, bvh.fps(), AngleUnit::Degrees)
-            .unwrap_or_else(|_| Clip::new(name, &self.skeleton, bvh.fps(), AngleUnit::Degrees));
+            .map_err(|_| ToAcclaimError::Mismatch {
+                clip: bvh.channel_count(),
+                skeleton: width,
+            })?;
         clip.first_frame = 0;
-        clip
+        Ok(clip)
     }
 
-    /// An Acclaim clip of this skeleton (in degrees, as [`BvhSkeleton::clip`] and
+    /// An Acclaim clip of this skeleton (in degrees, as [`BvhMapping::clip`] and
     /// [`crate::synthesis::poses_to_clip`] make them) as BVH in the source hierarchy and units:
     /// the root trajectory on the joint that carried it, constant channels as they were.
     pub fn to_bvh(&self, clip: &Clip) -> Result<Bvh, ToAcclaimError> {
-        let width = self.skeleton.channel_count();
+        let width = self.width;
         if clip.channels_per_frame() != width {
             return Err(ToAcclaimError::Mismatch {
                 clip: clip.channels_per_frame(),
