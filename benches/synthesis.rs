@@ -1,13 +1,14 @@
 //! Synthesis: ten minutes (72,000 frames) of random walk over a prebuilt graph, with blending
 //! and foot-skate cleanup, written as AMC text (the "≤ 1 s" case); and a 14 m path
-//! followed by branch and bound. On CMU subject 16 (`$MOCAP_DIR`, default
+//! followed by branch and bound; 30 s at a requested ground speed (3 m/s: the cost-to-go
+//! computed once, then the pace policy) and the cost-to-go alone. On CMU subject 16 (`$MOCAP_DIR`, default
 //! `../shared/mocap/cmu`) and on the bundled sample.
 
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::write_amc_with;
 use bevy_motion_graph::graph::{GraphParams, build_graph};
 use bevy_motion_graph::synthesis::{
-    GroundPath, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
+    GroundPath, PaceValues, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::path::PathBuf;
@@ -56,6 +57,20 @@ fn benches(c: &mut Criterion) {
                 };
                 synthesize(&db, &graph, &table, &o).poses.len()
             })
+        });
+        g.bench_function(format!("{name}: 30 s at --speed 3"), |b| {
+            b.iter(|| {
+                let o = SynthesisOptions {
+                    frames: 120 * 30,
+                    seed: Some(1),
+                    speed: Some(3.0),
+                    ..Default::default()
+                };
+                synthesize(&db, &graph, &table, &o).poses.len()
+            })
+        });
+        g.bench_function(format!("{name}: cost-to-go for one speed"), |b| {
+            b.iter(|| PaceValues::new(&graph, 3.0, table.fps).cost_to_go.len())
         });
     }
     g.finish();

@@ -44,6 +44,7 @@ pub mod database;
 pub mod formats;
 pub mod graph;
 pub mod ground;
+pub mod motion;
 pub mod plugin;
 pub mod sample;
 pub mod skeleton;
@@ -76,11 +77,11 @@ pub mod prelude {
     };
     pub use crate::graph::{GraphMode, GraphParams, Metric, MotionGraph, Threshold};
     pub use crate::plugin::{
-        BuildError, CharacterArrived, CharacterMotion, CharacterPose, ClipAsset, FollowPath,
-        GraphFailed, GraphReady, GraphStatus, Joint, MocapAssetPlugin, MotionCharacter,
-        MotionDatabase, MotionGraphAsset, MotionGraphPlugin, MotionGraphSystems, MotionGraphs,
-        Paused, PlaybackConfig, SkeletonAsset, SteerHeading, SteerTarget, TransformWrites,
-        TransitionTaken,
+        ActionStarted, BuildError, CharacterArrived, CharacterMotion, CharacterPose, ClipAsset,
+        DesiredSpeed, FollowPath, GraphFailed, GraphReady, GraphStatus, Joint, MocapAssetPlugin,
+        MotionCharacter, MotionDatabase, MotionGraphAsset, MotionGraphPlugin, MotionGraphSystems,
+        MotionGraphs, Paused, PlaybackConfig, RequestAction, SkeletonAsset, SteerHeading,
+        SteerTarget, TransformWrites, TransitionTaken,
     };
     #[cfg(feature = "debug-gizmos")]
     pub use crate::plugin::{MotionGraphDebugPlugin, MotionGraphGizmos};

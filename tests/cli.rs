@@ -670,3 +670,58 @@ fn synth_writes_bvh_with_the_same_motion_as_amc() {
         }
     }
 }
+
+/// `build --json` lists the frames each clip keeps and the speed histograms; `synth --speed`
+/// keeps a pace, and path files may give a speed per point.
+#[test]
+fn build_reports_clips_kept_and_synth_takes_speeds() {
+    let dir = common::sample_dir();
+    let (code, out, err) = mograph(&["build", "--db", dir.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let clips = v["clips_kept"].as_array().unwrap();
+    assert_eq!(clips.len(), v["clips"].as_u64().unwrap() as usize);
+    let kept: u64 = clips.iter().map(|c| c["kept"].as_u64().unwrap()).sum();
+    assert_eq!(kept, v["frames_kept"].as_u64().unwrap());
+    for c in clips {
+        assert!(c["kept"].as_u64() <= c["frames"].as_u64());
+        assert!(c["name"].as_str().unwrap().starts_with("sample_"));
+    }
+    let share: f64 = v["motion"]["source"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .sum();
+    assert!((share - 1.0).abs() < 1e-9);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("paced.amc");
+    let path = tmp.path().join("path.json");
+    std::fs::write(&path, "[[0, 0, 1.0], [0, 4, 1.5], [3, 4, 1.0]]").unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "synth",
+            "--db",
+            dir.to_str().unwrap(),
+            "--seconds",
+            "5",
+            "--seed",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        mograph(&args)
+    };
+    let (code, _, err) = run(&["--speed", "1.2"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(&["--path", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(&["--speed=-1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--speed"), "{err}");
+    std::fs::write(&path, "[[0, 0, 1.0], [0, 4]]").unwrap();
+    let (code, _, err) = run(&["--path", path.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("point 1 has no speed"), "{err}");
+}

@@ -56,12 +56,21 @@ fn check_invariants(db: &Database, g: &MotionGraph) {
                             assert_eq!(to.start as usize + k - 1, e.target.frame as usize);
                         }
                     }
-                    assert!(e.cost <= g.report.threshold, "{} > threshold", e.cost);
+                    // Under the threshold, scaled by the pair's pace (at most 16×) when the
+                    // threshold is pace-relative; bridges up to their cap of that.
+                    let pace = if g.params.pace_threshold { 16.0 } else { 1.0 };
+                    let limit = match (e.bridge, g.params.bridge_cap) {
+                        (true, Some(cap)) => g.report.threshold * pace * cap,
+                        (true, None) => panic!("a bridge in a graph built without bridges"),
+                        (false, _) => g.report.threshold * pace,
+                    };
+                    assert!(e.cost <= limit * (1.0 + 1e-9), "{} > {limit}", e.cost);
                     let a = field.global(e.source);
                     let b = field.global(e.target) + 1 - k;
                     let (d, _) = field.distance(a, b);
                     assert!((d - e.cost).abs() <= 1e-9 * (1.0 + d), "{d} vs {}", e.cost);
-                    if g.params.mode == GraphMode::Transitions && e.shift == 0 {
+                    // Bridges sit at minima of the streamed f32 matrix, taken as they are.
+                    if g.params.mode == GraphMode::Transitions && e.shift == 0 && !e.bridge {
                         for (da, db_) in [
                             (-1, -1),
                             (-1, 0),
@@ -352,7 +361,11 @@ fn the_cache_round_trips_and_detects_stale_graphs() {
     assert_eq!(rebuilt.clips.len(), db.clips.len() - 1);
     // Another version, and garbage, are errors.
     let text = String::from_utf8(g.to_bytes()).unwrap();
-    let future = text.replacen("\"version\":1", "\"version\":99", 1);
+    let future = text.replacen(
+        &format!("\"version\":{}", bevy_motion_graph::graph::FORMAT_VERSION),
+        "\"version\":99",
+        1,
+    );
     assert!(matches!(
         MotionGraph::from_bytes(future.as_bytes()),
         Err(CacheError::Version { found: 99, .. })

@@ -175,7 +175,9 @@ fn steering_reaches_a_target_and_paths_are_followed() {
     }
     assert!(
         app.world().get::<FollowPath>(c).is_none(),
-        "path never finished"
+        "path never finished: at {} for {}",
+        app.world().get::<Transform>(c).unwrap().translation,
+        p
     );
     let q = app.world().get::<Transform>(c).unwrap().translation;
     assert!(

@@ -8,7 +8,7 @@ use std::path::Path;
 
 /// The cache format version; files of another version are rejected (and rebuilt by
 /// [`MotionGraph::load_or_build`]).
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const MAGIC: &str = "bevy_motion_graph/mgraph";
 
 #[derive(Serialize, Deserialize)]

@@ -1,4 +1,5 @@
-//! The picture of the frame distance matrix (Kovar 2002, Figure 2), with transitions marked.
+//! The picture of the frame distance matrix (Kovar 2002, Figure 2), with transitions marked
+//! (red) and bridges between otherwise separate parts of the graph (green).
 
 use super::features::Features;
 use super::stream::stream;
@@ -96,7 +97,13 @@ pub fn write_heatmap(
                     let (y, x) = (pa as i64 + dy, pb as i64 + dx);
                     if y >= 0 && x >= 0 && (y as usize) < side && (x as usize) < side {
                         let idx = y as usize * side + x as usize;
-                        rgb[idx * 3..idx * 3 + 3].copy_from_slice(&[230, 20, 20]);
+                        // Transitions red, bridges (above the threshold) green.
+                        let colour = if e.bridge {
+                            [60, 255, 40]
+                        } else {
+                            [230, 20, 20]
+                        };
+                        rgb[idx * 3..idx * 3 + 3].copy_from_slice(&colour);
                     }
                 }
             }

@@ -47,6 +47,8 @@ pub use distance::DistanceField;
 pub use heatmap::{HeatmapOptions, write_heatmap};
 pub use metric::{Metric, default_joint_weight, default_joint_weights};
 
+use crate::motion::{FrameMotion, NodeMotion};
+
 use serde::{Deserialize, Serialize};
 
 /// How the nodes of the graph are chosen.
@@ -85,7 +87,7 @@ pub struct GraphParams {
     /// Segment length `L` (segment mode), counted at [`GraphParams::frame_rate`].
     pub segment: usize,
     /// The frame rate `window`, `segment`, `min_gap` and `min_node` are counted at.
-    /// `Some(120.0)` by default: the defaults are durations (a 40-frame window is 1/3 s), so a
+    /// `Some(120.0)` by default: the defaults are durations (a 28-frame window is 0.23 s), so a
     /// 30 fps database compares 10-frame windows. `None` counts them in the database's own
     /// frames. A built graph records the values it used, with `None` here.
     #[serde(default)]
@@ -114,14 +116,35 @@ pub struct GraphParams {
     /// them). Off by default: the extra minima are few, and the cut spacing drops most of them
     /// (cost and counts in `docs/measurements.md`).
     pub exhaustive: bool,
+    /// Transition mode: the most a bridge may cost, as a multiple of the threshold. Bridges
+    /// are local minima above the threshold added, cheapest first, only where they let one
+    /// part of the graph reach another it could not (the jogs, runs and jumps that a single
+    /// threshold leaves as islands); `None` for none (Kovar's plain threshold graph).
+    #[serde(default)]
+    pub bridge_cap: Option<f64>,
+    /// Transition mode: scale the threshold of each window pair by how fast its poses change
+    /// (`v_a·v_b / v_median²`, 1 to 16), so fast motion (runs) keeps transitions among itself
+    /// as slow motion does under the plain threshold. On by default; off is Kovar's single
+    /// threshold.
+    #[serde(default)]
+    pub pace_threshold: bool,
 }
+
+/// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
+/// below that a blend is a handful of poses and the window compares too little motion to tell
+/// gait phases apart (on Bandai's 30 fps capture, 8-frame windows give 92,000 transitions on
+/// 8,000 nodes of 2–3 frames, 10-frame windows 75,000 on 7,800).
+pub const MIN_SCALED_WINDOW: usize = 10;
+
+/// The default [`GraphParams::bridge_cap`].
+pub const BRIDGE_CAP: f64 = 16.0;
 
 impl Default for GraphParams {
     fn default() -> Self {
         Self {
             mode: GraphMode::Transitions,
             metric: Metric::PointCloud,
-            window: 40,
+            window: 28,
             segment: 60,
             frame_rate: Some(120.0),
             threshold: Threshold::Quantile(0.02),
@@ -132,14 +155,17 @@ impl Default for GraphParams {
             min_node: None,
             max_transitions_per_node: 8,
             exhaustive: false,
+            bridge_cap: Some(BRIDGE_CAP),
+            pace_threshold: true,
         }
     }
 }
 
 impl GraphParams {
     /// These parameters in frames of a database playing at `fps`: the frame counts scaled
-    /// from [`GraphParams::frame_rate`] (rounded, windows at least 2 frames), `frame_rate`
-    /// then `None`. What a built graph records.
+    /// from [`GraphParams::frame_rate`] (rounded; windows at least [`MIN_SCALED_WINDOW`]
+    /// frames, or the unscaled window if shorter), `frame_rate` then `None`. What a built
+    /// graph records.
     pub fn at_rate(&self, fps: f64) -> GraphParams {
         let Some(rate) = self.frame_rate.filter(|r| r.is_finite() && *r > 0.0) else {
             return GraphParams {
@@ -154,7 +180,10 @@ impl GraphParams {
         };
         let frames = |n: usize| (n as f64 * ratio).round() as usize;
         GraphParams {
-            window: frames(self.window).max(2),
+            // A scaled window keeps at least MIN_SCALED_WINDOW frames (unless it was shorter).
+            window: frames(self.window)
+                .max(MIN_SCALED_WINDOW.min(self.window))
+                .max(2),
             segment: frames(self.segment),
             min_gap: self.min_gap.map(frames),
             min_node: self.min_node.map(frames),
@@ -232,6 +261,11 @@ pub struct Edge {
     /// matrix to share a cut with a better transition (0: it sits at a local minimum; always 0
     /// for continuations and segment graphs).
     pub shift: i32,
+    /// A bridge: a transition above the threshold, kept because it is the cheapest way
+    /// between two parts of the graph that would otherwise be pruned apart (see
+    /// [`GraphParams::bridge_cap`]).
+    #[serde(default)]
+    pub bridge: bool,
     /// Probability of taking this edge from its source node.
     pub probability: f64,
 }
@@ -280,6 +314,9 @@ pub struct BuildReport {
     pub pruned_close: usize,
     /// Transitions kept by sliding them a few frames along their diagonal onto an existing cut.
     pub snapped: usize,
+    /// Bridges added above the threshold (see [`GraphParams::bridge_cap`]).
+    #[serde(default)]
+    pub bridges: usize,
     /// Nodes before SCC pruning.
     pub nodes_before_scc: usize,
     /// Nodes in the largest strongly connected component (the graph's nodes).
@@ -315,6 +352,14 @@ pub struct MotionGraph {
     pub edge_start: Vec<u32>,
     /// What the build found and removed.
     pub report: BuildReport,
+    /// What each node does (its speed, turning, height, flight, standing), from
+    /// [`Self::frame_motion`]: what the controller asks for a kind of motion by.
+    #[serde(default)]
+    pub motion: Vec<NodeMotion>,
+    /// What every frame of the database does, clip after clip (pruned frames included, so the
+    /// source's descriptors can be compared with what the graph keeps).
+    #[serde(default)]
+    pub frame_motion: Vec<FrameMotion>,
     /// The database folder it was built from, when known (`mograph build --out` records it,
     /// so `mograph synth --graph G.mgraph` finds the clips without `--db`).
     #[serde(default)]
@@ -333,6 +378,51 @@ impl MotionGraph {
             .iter()
             .filter(|e| e.kind == EdgeKind::Transition)
             .count()
+    }
+
+    /// Frames of each clip inside the graph's nodes (clip order).
+    pub fn frames_kept_per_clip(&self) -> Vec<usize> {
+        let mut kept = vec![0; self.clips.len()];
+        for n in &self.nodes {
+            kept[n.clip as usize] += n.len();
+        }
+        kept
+    }
+
+    /// The global frame each clip starts at (clip order), and the total after the last.
+    pub fn clip_starts(&self) -> Vec<usize> {
+        let mut starts = Vec::with_capacity(self.clips.len() + 1);
+        let mut at = 0usize;
+        starts.push(0);
+        for c in &self.clips {
+            at += c.frames as usize;
+            starts.push(at);
+        }
+        starts
+    }
+
+    /// The descriptors of a clip frame.
+    pub fn frame_motion_at(&self, frame: FrameRef) -> Option<&FrameMotion> {
+        let start: usize = self.clips[..frame.clip as usize]
+            .iter()
+            .map(|c| c.frames as usize)
+            .sum();
+        self.frame_motion.get(start + frame.frame as usize)
+    }
+
+    /// The descriptors of the frames of each node, given [`Self::clip_starts`] (empty for a
+    /// graph saved without descriptors).
+    pub fn node_frame_motion<'a>(&'a self, starts: &[usize], n: usize) -> &'a [FrameMotion] {
+        let node = &self.nodes[n];
+        let s = starts[node.clip as usize];
+        self.frame_motion
+            .get(s + node.start as usize..=s + node.end as usize)
+            .unwrap_or(&[])
+    }
+
+    /// Number of bridge edges ([`Edge::bridge`]).
+    pub fn bridge_count(&self) -> usize {
+        self.edges.iter().filter(|e| e.bridge).count()
     }
 
     /// The node holding `frame` (None when that frame was pruned away).

@@ -153,6 +153,34 @@ pub struct SteerHeading(pub f32);
 #[reflect(Component)]
 pub struct FollowPath(pub Vec<Vec3>);
 
+/// Keep this ground speed (m/s) through the graph, with any steering (0 stands still where the
+/// data has standing): the character changes pace by taking other motion (walk, jog, run),
+/// never by playing faster. Remove it to leave the pace to chance again.
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
+#[reflect(Component)]
+pub struct DesiredSpeed(pub f32);
+
+/// A one-off request: play this kind of motion as soon as the graph allows. The plugin removes
+/// it once the motion starts (or when the graph holds none) and writes [`ActionStarted`].
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
+#[reflect(Component)]
+pub enum RequestAction {
+    /// The nearest airborne motion (a jump).
+    Jump,
+}
+
+/// Written when a [`RequestAction`] is done: its motion started (`available`), or the graph
+/// holds none it can reach.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct ActionStarted {
+    /// The character entity.
+    pub character: Entity,
+    /// The action asked for.
+    pub action: RequestAction,
+    /// Whether the motion started (false: the graph holds none).
+    pub available: bool,
+}
+
 /// Holds a character still in its current pose while present.
 #[derive(Component, Reflect, Debug, Clone, Copy, Default)]
 #[reflect(Component)]

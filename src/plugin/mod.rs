@@ -17,8 +17,9 @@ mod resources;
 mod write;
 
 pub use components::{
-    CharacterArrived, FollowPath, GraphFailed, GraphReady, GraphStatus, Joint, MotionCharacter,
-    MotionDatabase, Paused, SteerHeading, SteerTarget, TransitionTaken,
+    ActionStarted, CharacterArrived, DesiredSpeed, FollowPath, GraphFailed, GraphReady,
+    GraphStatus, Joint, MotionCharacter, MotionDatabase, Paused, RequestAction, SteerHeading,
+    SteerTarget, TransitionTaken,
 };
 #[cfg(feature = "debug-gizmos")]
 pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos, RootTrail};
@@ -83,9 +84,10 @@ pub enum MotionGraphSystems {
     /// mocap frames each character has yet to play (any game frame rate: poses are
     /// interpolated between mocap frames).
     Clock,
-    /// `PostUpdate`: applies [`SteerTarget`], [`SteerHeading`], [`FollowPath`]; plays the
-    /// pending frames, choosing the next edge at each node's end (random walk, path following
-    /// or steering); writes [`TransitionTaken`] and [`CharacterArrived`].
+    /// `PostUpdate`: applies [`SteerTarget`], [`SteerHeading`], [`FollowPath`],
+    /// [`DesiredSpeed`] and [`RequestAction`]; plays the pending frames, choosing the next edge
+    /// at each node's end (random walk, path following, steering, pace, actions); writes
+    /// [`TransitionTaken`], [`CharacterArrived`] and [`ActionStarted`].
     Play,
     /// `PostUpdate`: samples each pose ([`CharacterPose`]), blending inside a transition's
     /// window (ease-in/out SLERP), into joint-local transforms and root motion.
@@ -141,6 +143,8 @@ impl Plugin for MotionGraphPlugin {
             .register_type::<SteerTarget>()
             .register_type::<SteerHeading>()
             .register_type::<FollowPath>()
+            .register_type::<DesiredSpeed>()
+            .register_type::<RequestAction>()
             .register_type::<Paused>()
             .register_type::<Joint>()
             .register_type::<MotionGraphs>()
@@ -155,6 +159,7 @@ impl Plugin for MotionGraphPlugin {
             .add_message::<GraphFailed>()
             .add_message::<TransitionTaken>()
             .add_message::<CharacterArrived>()
+            .add_message::<ActionStarted>()
             .init_resource::<write::AttachmentsChanged>()
             .add_observer(write::note_attachment::<Insert>)
             .add_observer(write::note_attachment::<Discard>)

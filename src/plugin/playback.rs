@@ -2,14 +2,14 @@
 //! transitions), and the sampled pose (Kovar et al. 2002 §3.1 blending inside transitions).
 
 use super::components::{
-    CharacterArrived, FollowPath, MotionCharacter, Paused, SteerHeading, SteerTarget,
-    TransitionTaken,
+    ActionStarted, CharacterArrived, DesiredSpeed, FollowPath, MotionCharacter, Paused,
+    RequestAction, SteerHeading, SteerTarget, TransitionTaken,
 };
 use super::motion::{CharacterMotion, CharacterPose, JointOut, RECENT_TRANSITIONS};
 use super::resources::{PlaybackConfig, TransformWrites};
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
-use crate::synthesis::{Control, GroundPath};
+use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
 use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use glam::{Quat, Vec3};
@@ -33,6 +33,8 @@ pub(crate) struct ControlGoals {
     target: Option<Ref<'static, SteerTarget>>,
     heading: Option<Ref<'static, SteerHeading>>,
     path: Option<Ref<'static, FollowPath>>,
+    speed: Option<&'static DesiredSpeed>,
+    action: Option<&'static RequestAction>,
 }
 
 /// **Play**: applies control components, plays the pending frames (choosing the next edge at
@@ -43,13 +45,24 @@ pub(crate) fn play(
     mut chars: Query<(Entity, &mut CharacterMotion, ControlGoals)>,
     mut taken: MessageWriter<TransitionTaken>,
     mut arrived: MessageWriter<CharacterArrived>,
+    mut actions: MessageWriter<ActionStarted>,
 ) {
     for (entity, mut m, goals) in &mut chars {
         let ControlGoalsItem {
             target,
             heading,
             path,
+            speed,
+            action,
         } = goals;
+        let speed = speed.map(|s| s.0).filter(|v| v.is_finite() && *v >= 0.0);
+        m.controller.speed = speed.map(f64::from);
+        let wanted_action = action.map(|a| match a {
+            RequestAction::Jump => Action::Jump,
+        });
+        if wanted_action.is_some() && m.controller.action.is_none() {
+            m.controller.action = wanted_action;
+        }
         // The control components are read again only when one changed or another one (or
         // none) now decides: a path is not rebuilt every frame.
         let present = match (&path, &target, &heading) {
@@ -120,6 +133,18 @@ pub(crate) fn play(
                 });
             },
         );
+        if let Some(outcome) = m.controller.take_action() {
+            let (action, available) = match outcome {
+                ActionOutcome::Started(Action::Jump) => (RequestAction::Jump, true),
+                ActionOutcome::Unavailable(Action::Jump) => (RequestAction::Jump, false),
+            };
+            actions.write(ActionStarted {
+                character: entity,
+                action,
+                available,
+            });
+            commands.entity(entity).remove::<RequestAction>();
+        }
         if m.controller.take_arrived() {
             arrived.write(CharacterArrived { character: entity });
             commands

@@ -4,10 +4,12 @@
 
 mod euler;
 mod fk;
+mod foot;
 mod pose;
 
 pub use euler::{closest_euler, quat_to_euler};
 pub use fk::{JointTransforms, forward_kinematics};
+pub use foot::{Foot, is_thigh};
 pub use pose::{Pose, pose_from_channels};
 
 use glam::{Quat, Vec3};

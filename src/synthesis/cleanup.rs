@@ -11,9 +11,9 @@
 //! straight). The root is not moved. The foot's compensating rotation is exact in memory; an
 //! AMC export keeps what the foot's dofs can express (CMU feet have `rx rz`).
 
-use super::contact::contact_runs;
-use super::table::Foot;
 use crate::ground::wrap_angle_f32;
+use crate::motion::contact_runs;
+use crate::skeleton::Foot;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::{Quat, Vec3};
 

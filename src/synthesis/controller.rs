@@ -1,10 +1,16 @@
 //! Which edge a character takes next (Kovar et al. 2002 §4–5): a random walk by the edge
 //! probabilities, or a search toward a path, a point or a heading, re-planned at every node.
 
-use super::plan::{GroundPath, PlanConfig, PlanStart, plan_path};
+use super::pace::PaceValues;
+use super::plan::{Goal, GroundPath, PlanConfig, PlanStart, plan};
+use super::route::route_to;
 use super::table::PoseTable;
+use super::variety::Variety;
+#[cfg(doc)]
+use super::variety::{BALANCE, NOVELTY};
 use crate::graph::MotionGraph;
 use crate::ground::ground_distance;
+use crate::motion::STILL_SPEED;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
@@ -20,7 +26,7 @@ pub enum Control {
     /// A random walk by the edge probabilities, never straight back to the previous node.
     #[default]
     Random,
-    /// Follow a ground path (branch and bound, [`plan_path`]); back to [`Control::Random`] at
+    /// Follow a ground path (branch and bound, [`super::plan_path`]); back to [`Control::Random`] at
     /// its end (within [`Controller::arrive_radius`] of its last point, or after walking twice
     /// its length). Each search starts from the walker's progress along the path (its closest
     /// point ahead of the last progress), so a walker pushed off the path is led back to it.
@@ -32,11 +38,25 @@ pub enum Control {
     Heading(f64),
 }
 
+/// A one-off request: play this kind of motion as soon as the graph allows, then go on as
+/// before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// The nearest airborne motion ([`crate::motion::NodeMotion::is_jump`]).
+    Jump,
+}
+
 /// Picks edges: the control mode, its random source and planning state.
 #[derive(Debug, Clone)]
 pub struct Controller {
     /// The current mode.
     pub control: Control,
+    /// The ground speed (m/s) to keep, with any mode (0 stands still): the search picks walks
+    /// whose root moves at this speed (the character changes pace through the graph, never by
+    /// playing faster). `None` leaves the pace to the mode.
+    pub speed: Option<f64>,
+    /// A one-off action to play next ([`Controller::request`]).
+    pub action: Option<Action>,
     /// Search settings for paths and steering.
     pub plan: PlanConfig,
     /// Distance (m) at which [`Control::Toward`] and [`Control::Path`] count as arrived.
@@ -51,6 +71,23 @@ pub struct Controller {
     path_started: bool,
     /// Set when a path or a target was reached; cleared by [`Controller::take_arrived`].
     arrived: bool,
+    /// What became of the last action request, until [`Controller::take_action`].
+    action_state: Option<ActionOutcome>,
+    /// The cost-to-go for the current target speed.
+    pace: Option<PaceValues>,
+    /// What the walk has played, for the variety weights.
+    variety: Variety,
+    /// The frame rate of the graph's database (the last seen), for the variety prior.
+    fps: f64,
+}
+
+/// What became of an action request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActionOutcome {
+    /// The requested motion started playing.
+    Started(Action),
+    /// The graph holds no such motion (or none reachable); the request was dropped.
+    Unavailable(Action),
 }
 
 impl Controller {
@@ -59,6 +96,12 @@ impl Controller {
         let seed = seed.unwrap_or_else(|| rand::rng().random());
         Self {
             control: Control::Random,
+            speed: None,
+            action: None,
+            action_state: None,
+            pace: None,
+            variety: Variety::default(),
+            fps: 120.0,
             plan: PlanConfig::default(),
             arrive_radius: 0.6,
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -80,6 +123,16 @@ impl Controller {
         }
     }
 
+    /// Asks for a one-off action (a jump) as soon as the graph allows.
+    pub fn request(&mut self, action: Action) {
+        self.action = Some(action);
+    }
+
+    /// What became of the last action request since the previous call.
+    pub fn take_action(&mut self) -> Option<ActionOutcome> {
+        self.action_state.take()
+    }
+
     /// Whether the last path or target was reached since the previous call.
     pub fn take_arrived(&mut self) -> bool {
         std::mem::take(&mut self.arrived)
@@ -91,27 +144,32 @@ impl Controller {
     }
 
     /// A random edge out of `node` by probability, never straight back to the previous node
-    /// when there is another way out, and with edges into recently played nodes weighted down
-    /// by [`RECENT_WEIGHT`] (fewer loops, more of the graph visited).
+    /// when there is another way out, with edges into recently played nodes weighted down by
+    /// [`RECENT_WEIGHT`] (fewer loops), and each edge weighted by how seldom its target node
+    /// and its kind of motion have been played (`variety.rs`: [`NOVELTY`], [`BALANCE`]), so a
+    /// walk reaches the runs and jumps a graph holds behind a few bridges.
     pub fn random_edge(&mut self, graph: &MotionGraph, node: usize) -> usize {
         let start = graph.edge_start[node] as usize;
         let out = graph.out_edges(node);
         let back = |e: &crate::graph::Edge| Some(e.to as usize) == self.previous;
         let avoid = out.iter().any(|e| !back(e) && e.probability > 0.0);
-        let weight = |e: &crate::graph::Edge| {
+        self.variety.fit(graph);
+        let weight = |i: usize| {
+            let e = &out[i];
+            let variety = self.variety.factor(graph, self.fps, e.to as usize);
             if avoid && back(e) {
                 0.0
             } else if self.recent.contains(&e.to) {
-                e.probability * RECENT_WEIGHT
+                e.probability * RECENT_WEIGHT * variety
             } else {
-                e.probability
+                e.probability * variety
             }
         };
-        let total: f64 = out.iter().map(weight).sum();
+        let total: f64 = (0..out.len()).map(weight).sum();
         let mut r = self.rng.random::<f64>() * total;
         let mut chosen = out.len() - 1;
-        for (i, e) in out.iter().enumerate() {
-            let w = weight(e);
+        for i in 0..out.len() {
+            let w = weight(i);
             if w <= 0.0 {
                 continue;
             }
@@ -135,8 +193,22 @@ impl Controller {
         blend: Option<usize>,
     ) -> usize {
         let node = start.node;
+        self.fps = table.fps;
+        if let Some(edge) = self.act(graph, node) {
+            self.record(graph, node, edge);
+            return edge;
+        }
+        let speed = self.speed.filter(|v| v.is_finite() && *v >= 0.0);
+        // Standing or shuffling: slower than twice the standing speed.
+        let standing = graph
+            .motion
+            .get(node)
+            .is_some_and(|m| m.speed < 2.0 * STILL_SPEED);
+        fn goal(path: Option<&GroundPath>, speed: Option<f64>) -> Goal<'_> {
+            Goal { path, speed }
+        }
         let planned = match &self.control {
-            Control::Random => None,
+            Control::Random => speed.map(|v| self.pace_edge(graph, node, v, table.fps)),
             Control::Path(path) => {
                 // Progress along the path: the closest point ahead of the last progress.
                 if !self.path_started {
@@ -147,26 +219,41 @@ impl Controller {
                 self.path_walked += moved;
                 self.path_arc = path.project(start.position, self.path_arc);
                 let end = *path.points().last().unwrap();
-                // Arrived within the arrival radius of the end, or given up after walking twice
-                // as far as the path is long.
-                if ground_distance(start.position, end) < self.arrive_radius
-                    || self.path_walked >= 2.0 * path.length()
+                // Arrived within the arrival radius of the end (or stopped within 1.5 times that:
+                // a graph that holds standing may stop short rather than overshoot), or given
+                // up after walking twice as far as the path is long.
+                if arrived(
+                    ground_distance(start.position, end),
+                    standing,
+                    self.arrive_radius,
+                ) || self.path_walked >= 2.0 * path.length()
                 {
                     None
                 } else {
                     start.arc = self.path_arc;
-                    Some(plan_path(graph, table, path, start, &self.plan, blend).edge)
+                    Some(
+                        plan(
+                            graph,
+                            table,
+                            &goal(Some(path), speed),
+                            start,
+                            &self.plan,
+                            blend,
+                        )
+                        .edge,
+                    )
                 }
             }
             Control::Toward(target) => {
-                if ground_distance(start.position, *target) < self.arrive_radius {
+                if arrived(
+                    ground_distance(start.position, *target),
+                    standing,
+                    self.arrive_radius,
+                ) {
                     None
                 } else {
-                    let path = GroundPath::new(&[start.position, *target]).ok();
-                    path.map(|p| {
-                        start.arc = 0.0;
-                        plan_path(graph, table, &p, start, &self.plan, blend).edge
-                    })
+                    let to = *target;
+                    self.plan_to(graph, table, start, to, speed, blend)
                 }
             }
             Control::Heading(angle) => {
@@ -175,13 +262,31 @@ impl Controller {
                     start.position[0] + far * angle.sin(),
                     start.position[1] + far * angle.cos(),
                 ];
-                let p = GroundPath::new(&[start.position, to]).ok();
-                p.map(|p| {
-                    start.arc = 0.0;
-                    plan_path(graph, table, &p, start, &self.plan, blend).edge
-                })
+                self.plan_to(graph, table, start, to, speed, blend)
             }
         };
+        // A goal that needs moving, from a standing node: the search may see no way out of a
+        // standing loop within its horizon (standing costs nothing against a path's arc
+        // length), so take the shortest way to moving motion first.
+        let needs_motion = !matches!(self.control, Control::Random) && speed != Some(0.0);
+        let planned = match planned {
+            Some(_) if needs_motion && standing => route_to(graph, node, |n| {
+                graph
+                    .motion
+                    .get(n)
+                    .is_some_and(|m| m.speed >= 2.0 * STILL_SPEED)
+            })
+            .map(|(e, _)| e)
+            .or(planned),
+            p => p,
+        };
+        let planned = planned.or_else(|| {
+            if matches!(self.control, Control::Random) {
+                self.toward_starved(graph, node)
+            } else {
+                None
+            }
+        });
         let edge = match planned {
             Some(e) => e,
             None => {
@@ -194,6 +299,78 @@ impl Controller {
         };
         self.record(graph, node, edge);
         edge
+    }
+
+    /// The edge toward the requested action, if one is pending: none once the node being
+    /// played holds it (the request is then done) or when the graph has none (dropped).
+    fn act(&mut self, graph: &MotionGraph, node: usize) -> Option<usize> {
+        let action = self.action?;
+        let wanted = |n: usize| match action {
+            Action::Jump => graph.motion.get(n).is_some_and(|m| m.is_jump()),
+        };
+        if wanted(node) {
+            self.action = None;
+            self.action_state = Some(ActionOutcome::Started(action));
+            return None;
+        }
+        match route_to(graph, node, wanted) {
+            Some((edge, _)) => Some(edge),
+            None => {
+                self.action = None;
+                self.action_state = Some(ActionOutcome::Unavailable(action));
+                None
+            }
+        }
+    }
+
+    /// The first edge of the best walk along the straight path from where the walker is to
+    /// `to` (none when it stands there already).
+    fn plan_to(
+        &self,
+        graph: &MotionGraph,
+        table: &PoseTable,
+        mut start: PlanStart,
+        to: [f64; 2],
+        speed: Option<f64>,
+        blend: Option<usize>,
+    ) -> Option<usize> {
+        let path = GroundPath::new(&[start.position, to]).ok()?;
+        start.arc = 0.0;
+        let goal = Goal {
+            path: Some(&path),
+            speed,
+        };
+        Some(plan(graph, table, &goal, start, &self.plan, blend).edge)
+    }
+
+    /// An edge toward the motion that keeps speed `v` longest ([`PaceValues`], computed once
+    /// per target speed and graph), drawn among the near-best.
+    fn pace_edge(&mut self, graph: &MotionGraph, node: usize, v: f64, fps: f64) -> usize {
+        let stale = self
+            .pace
+            .as_ref()
+            .is_none_or(|p| p.speed != v || p.cost_to_go.len() != graph.nodes.len());
+        if stale {
+            self.pace = Some(PaceValues::new(graph, v, fps));
+        }
+        let best = match &self.pace {
+            Some(p) => p.best_edges(graph, node),
+            None => Vec::new(),
+        };
+        if best.is_empty() {
+            return self.random_edge(graph, node);
+        }
+        best[self.rng.random_range(0..best.len())]
+    }
+
+    /// In a random walk, the first edge toward the kind of motion the walk has starved of
+    /// (`variety.rs`), if any.
+    fn toward_starved(&mut self, graph: &MotionGraph, node: usize) -> Option<usize> {
+        let k = self.variety.starved(graph, self.fps)?;
+        if self.variety.kind(graph, node) == k {
+            return None;
+        }
+        self.variety.route(graph, node, k)
     }
 
     /// A random-walk step: [`Controller::random_edge`], remembered as taken.
@@ -211,9 +388,16 @@ impl Controller {
 
     fn record(&mut self, graph: &MotionGraph, node: usize, edge: usize) {
         self.previous = Some(node);
+        self.variety.record(graph, graph.edges[edge].to as usize);
         if self.recent.len() >= RECENT_NODES {
             self.recent.pop_front();
         }
         self.recent.push_back(graph.edges[edge].to);
     }
+}
+
+/// Whether a walker `distance` metres from its goal has arrived: within `radius`, or within
+/// 1.5 times that and `standing` (playing a node slower than twice [`STILL_SPEED`]).
+fn arrived(distance: f64, standing: bool, radius: f64) -> bool {
+    distance < radius || (distance < 1.5 * radius && standing)
 }

@@ -1,7 +1,7 @@
 //! Measures of synthesized motion against its source: joint accelerations, root steps and toe
 //! sliding, from world joint positions (forward kinematics).
 
-use super::contact::detect_contacts;
+use crate::motion::detect_contacts;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use crate::stats::quantile;
 use glam::Vec3;
@@ -31,7 +31,7 @@ fn percentile(mut v: Vec<f32>, q: f64) -> f32 {
 /// differences are taken within each piece, never across pieces. Toe sliding is measured over
 /// the frames [`detect_contacts`] finds planted in each piece, the contacts the cleanup locks.
 pub fn motion_stats(skeleton: &Skeleton, pieces: &[Vec<Pose>], fps: f64) -> MotionStats {
-    let toes: Vec<usize> = super::table::Foot::find(skeleton)
+    let toes: Vec<usize> = crate::skeleton::Foot::find(skeleton)
         .iter()
         .map(|f| f.toes + 1)
         .collect();
@@ -88,4 +88,19 @@ pub fn motion_stats(skeleton: &Skeleton, pieces: &[Vec<Pose>], fps: f64) -> Moti
         },
         frames,
     }
+}
+
+/// The root's ground speed (m/s) over consecutive windows of `seconds` of `poses` played at
+/// `fps` (the half-second speeds): what a speed request or a speed histogram of
+/// synthesized motion is judged by.
+pub fn ground_speeds(poses: &[Pose], fps: f64, seconds: f64) -> Vec<f32> {
+    let w = ((fps * seconds).round() as usize).max(1);
+    poses
+        .chunks_exact(w)
+        .zip(poses.chunks_exact(w).skip(1))
+        .map(|(a, b)| {
+            let d = b[0].root_translation - a[0].root_translation;
+            ((d.x * d.x + d.z * d.z).sqrt() as f64 / (w as f64 / fps)) as f32
+        })
+        .collect()
 }

@@ -7,30 +7,38 @@
 
 mod blend;
 mod cleanup;
-mod contact;
 mod controller;
 mod evaluate;
 mod export;
 mod motion;
+mod pace;
 mod plan;
 mod player;
+mod route;
 mod table;
+mod variety;
 mod walk;
 
+pub use crate::motion::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
 pub use crate::skeleton::quat_to_euler;
+pub use crate::skeleton::{Foot, is_thigh};
 pub use blend::{
     BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
     blend_weight_at,
 };
 pub use cleanup::{CLEANUP_RAMP, clean_foot_skate};
-pub use contact::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
-pub use controller::{Control, Controller, RECENT_NODES, RECENT_WEIGHT};
-pub use evaluate::{MotionStats, motion_stats};
+pub use controller::{Action, ActionOutcome, Control, Controller, RECENT_NODES, RECENT_WEIGHT};
+pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use export::poses_to_clip;
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };
-pub use plan::{GroundPath, PathError, Plan, PlanConfig, PlanStart, plan_path};
+pub use pace::{PACE_HORIZON_S, PACE_TOLERANCE, PaceValues};
+pub use plan::{
+    Goal, GroundPath, PathError, Plan, PlanConfig, PlanStart, SPEED_WEIGHT, plan, plan_path,
+};
 pub use player::{Player, PlayerConfig, TakenEdge};
-pub use table::{Foot, PoseTable, is_thigh};
+pub use route::route_to;
+pub use table::PoseTable;
+pub use variety::{BALANCE, NOVELTY, kind_of};
 pub use walk::{RandomWalk, Step};

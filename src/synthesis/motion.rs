@@ -23,6 +23,8 @@ pub struct TransitionLog {
     pub to: LoggedFrame,
     /// The transition's distance.
     pub cost: f64,
+    /// A bridge ([`crate::graph::Edge::bridge`]).
+    pub bridge: bool,
 }
 
 /// A clip frame, by clip name.
@@ -62,6 +64,8 @@ pub struct SynthesisOptions {
     pub plan: PlanConfig,
     /// Foot-skate cleanup ([`clean_foot_skate`]).
     pub cleanup: bool,
+    /// A ground speed (m/s) to keep all along ([`Controller::speed`]; 0 stands still).
+    pub speed: Option<f64>,
 }
 
 impl Default for SynthesisOptions {
@@ -74,6 +78,7 @@ impl Default for SynthesisOptions {
             path: None,
             plan: PlanConfig::default(),
             cleanup: true,
+            speed: None,
         }
     }
 }
@@ -92,6 +97,7 @@ pub fn synthesize(
 ) -> Synthesized {
     let mut controller = Controller::new(options.seed);
     controller.plan = options.plan;
+    controller.speed = options.speed;
     let following = options.path.is_some();
     let mut origin = Alignment::IDENTITY;
     if let Some(path) = &options.path {
@@ -156,6 +162,7 @@ pub fn synthesize(
                     frame: t.target.frame,
                 },
                 cost: t.cost,
+                bridge: graph.edges[t.edge].bridge,
             })
         });
         if player.node() as u32 != *nodes.last().unwrap() {

@@ -1,9 +1,10 @@
-//! Path following by branch and bound over graph walks (Kovar et al. 2002 §5), and steering
-//! toward a point or a heading built on it.
+//! Path following by branch and bound over graph walks (Kovar et al. 2002 §5), steering toward
+//! a point or a heading built on it, and keeping a ground speed (alone or with either).
 //!
 //! A walk's cost is the sum, over root positions sampled every few frames, of the squared
 //! ground distance between the walk's root and the target path's point at the same arc length
-//! (past the path's end, its end point). The search looks `horizon` frames ahead, and returns the
+//! (past the path's end, its end point), plus, with a speed goal, the squared error of the
+//! ground speed between samples. The search looks `horizon` frames ahead, and returns the
 //! first edge of the cheapest walk; the caller commits that node and searches again
 //! (incremental search).
 
@@ -11,6 +12,7 @@ use super::blend::blend_frames;
 use super::table::PoseTable;
 use crate::graph::{Alignment, EdgeKind, MotionGraph};
 use crate::ground::ground_distance;
+use crate::motion::STILL_SPEED;
 use serde::{Deserialize, Serialize};
 
 /// A polyline on the ground (x, z in metres), parametrised by arc length.
@@ -18,6 +20,9 @@ use serde::{Deserialize, Serialize};
 pub struct GroundPath {
     points: Vec<[f64; 2]>,
     cumulative: Vec<f64>,
+    /// A ground speed (m/s) per point, or none.
+    #[serde(default)]
+    speeds: Vec<f64>,
 }
 
 /// Why a path was refused.
@@ -29,18 +34,40 @@ pub enum PathError {
     /// A coordinate is NaN or infinite.
     #[error("path point {0} is not finite")]
     NotFinite(usize),
+    /// A speed is negative, NaN or infinite, or there is not one per point.
+    #[error("path point {0} has no valid speed (m/s, finite and ≥ 0)")]
+    BadSpeed(usize),
 }
 
 impl GroundPath {
     /// A path through `points` (x, z); repeated consecutive points are dropped.
     pub fn new(points: &[[f64; 2]]) -> Result<Self, PathError> {
+        Self::build(points, None)
+    }
+
+    /// A path through `points` with a ground speed (m/s) to keep at each, interpolated along
+    /// the path ([`GroundPath::speed_at`]): "run along this street, walk across the square".
+    pub fn with_speeds(points: &[[f64; 2]], speeds: &[f64]) -> Result<Self, PathError> {
+        if let Some(i) =
+            (0..points.len()).find(|&i| speeds.get(i).is_none_or(|v| !(v.is_finite() && *v >= 0.0)))
+        {
+            return Err(PathError::BadSpeed(i));
+        }
+        Self::build(points, Some(speeds))
+    }
+
+    fn build(points: &[[f64; 2]], speeds: Option<&[f64]>) -> Result<Self, PathError> {
         let mut kept: Vec<[f64; 2]> = Vec::with_capacity(points.len());
+        let mut kept_speeds = Vec::new();
         for (i, p) in points.iter().enumerate() {
             if !(p[0].is_finite() && p[1].is_finite()) {
                 return Err(PathError::NotFinite(i));
             }
             if kept.last().is_none_or(|q| ground_distance(*q, *p) > 1e-9) {
                 kept.push(*p);
+                if let Some(v) = speeds {
+                    kept_speeds.push(v[i]);
+                }
             }
         }
         if kept.len() < 2 {
@@ -53,7 +80,24 @@ impl GroundPath {
         Ok(Self {
             points: kept,
             cumulative,
+            speeds: kept_speeds,
         })
+    }
+
+    /// The speed to keep at arc length `s` (linear between points), when the path has speeds.
+    pub fn speed_at(&self, s: f64) -> Option<f64> {
+        if self.speeds.is_empty() {
+            return None;
+        }
+        let i = self.cumulative.partition_point(|&c| c <= s);
+        if i == 0 {
+            return Some(self.speeds[0]);
+        }
+        if i >= self.points.len() {
+            return self.speeds.last().copied();
+        }
+        let t = (s - self.cumulative[i - 1]) / (self.cumulative[i] - self.cumulative[i - 1]);
+        Some(self.speeds[i - 1] + t * (self.speeds[i] - self.speeds[i - 1]))
     }
 
     /// The points.
@@ -150,7 +194,9 @@ impl Default for PlanConfig {
             horizon: 600,
             max_transitions: 5,
             stride: 20,
-            max_expansions: 20_000,
+            // Graphs that keep every kind of motion have more, shorter nodes: 20,000 let a
+            // walker on the bundled sample circle before turning onto a path.
+            max_expansions: 40_000,
             frame_rate: Some(120.0),
         }
     }
@@ -183,13 +229,29 @@ pub struct Plan {
     pub expansions: usize,
 }
 
-/// How far a walk prefix has come: its cost so far (m²), the path arc length it has reached,
-/// its last sampled ground position and the frames it has played.
+/// What a search steers toward: a path to follow, a ground speed to keep, or both (Kovar et
+/// al. 2002 §5: the search takes any goal that sums over the walk).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Goal<'a> {
+    /// Follow this path (its point at the walk's arc length, squared ground distance, m²).
+    pub path: Option<&'a GroundPath>,
+    /// Keep this ground speed (m/s): each sample adds [`SPEED_WEIGHT`] × the squared speed
+    /// error, so a 1 m/s error weighs as a 1 m position error. A path's own speeds
+    /// ([`GroundPath::with_speeds`]) take precedence.
+    pub speed: Option<f64>,
+}
+
+/// The weight (s²) of a squared speed error against a squared position error (m²).
+pub const SPEED_WEIGHT: f64 = 1.0;
+
+/// How far a walk prefix has come: its cost so far, the path arc length it has reached, its
+/// last sampled ground position, the error of its last sample and the frames it has played.
 #[derive(Debug, Clone, Copy)]
 struct Progress {
     cost: f64,
     arc: f64,
     pos: [f64; 2],
+    err: f64,
     frames: usize,
 }
 
@@ -212,7 +274,12 @@ struct Child {
 struct Search<'a> {
     graph: &'a MotionGraph,
     table: &'a PoseTable,
-    path: &'a GroundPath,
+    goal: Goal<'a>,
+    /// The pace (m/s) a path follower is expected to keep: the goal's speed, or the graph's
+    /// typical moving speed.
+    pace: f64,
+    /// The path arc length the search starts from.
+    start_arc: f64,
     cfg: PlanConfig,
     blend: Option<usize>,
     best: f64,
@@ -229,6 +296,7 @@ impl Search<'_> {
             mut cost,
             mut arc,
             mut pos,
+            mut err,
             mut frames,
         } = p;
         let stride = self.cfg.stride.max(1) as i64;
@@ -238,10 +306,20 @@ impl Search<'_> {
             let r = self.table.roots[self.table.row(clip, f2)];
             let p = placement.apply(r);
             let q = [p.x as f64, p.z as f64];
-            arc += ground_distance(pos, q);
+            let step = ground_distance(pos, q);
+            arc += step;
             pos = q;
-            let target = self.path.at(arc);
-            cost += (q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2);
+            err = 0.0;
+            if let Some(path) = self.goal.path {
+                let target = path.at(arc);
+                err += (q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2);
+            }
+            let speed = self.goal.path.and_then(|p| p.speed_at(arc));
+            if let Some(v) = speed.or(self.goal.speed) {
+                let dt = (f2 - f + 1) as f64 / self.table.fps;
+                err += SPEED_WEIGHT * (step / dt - v).powi(2);
+            }
+            cost += err;
             frames += (f2 - f + 1) as usize;
             f = f2 + 1;
         }
@@ -249,6 +327,7 @@ impl Search<'_> {
             cost,
             arc,
             pos,
+            err,
             frames,
         }
     }
@@ -314,7 +393,11 @@ impl Search<'_> {
                 continue;
             }
             let first = first.or(Some(c.edge));
-            if c.progress.frames >= self.cfg.horizon || c.progress.arc >= self.path.length() + 1.0 {
+            let past_end = self
+                .goal
+                .path
+                .is_some_and(|path| c.progress.arc >= path.length() + 1.0);
+            if c.progress.frames >= self.cfg.horizon || past_end {
                 self.leaf(c.progress, first);
                 continue;
             }
@@ -331,16 +414,37 @@ impl Search<'_> {
 
     /// Scores a walk that ends here: frames it falls short of the horizon are charged at its
     /// last error.
+    ///
+    /// Following a path, a walk is also charged the square of how far it falls behind a
+    /// walker at half the `pace` (up to a metre before the path's end), for half the horizon's
+    /// samples: the arc-length error
+    /// alone is zero for a character standing still at the start, and a graph that holds
+    /// standing would stand there.
     fn leaf(&mut self, p: Progress, first: Option<usize>) {
-        let t = self.path.at(p.arc);
-        let err = (p.pos[0] - t[0]).powi(2) + (p.pos[1] - t[1]).powi(2);
         let missing = self.cfg.horizon.saturating_sub(p.frames) as f64 / self.cfg.stride as f64;
-        let total = p.cost + missing * err;
+        let mut total = p.cost + missing * p.err;
+        if let Some(path) = self.goal.path {
+            let time = self.cfg.horizon as f64 / self.table.fps;
+            let expected = (self.start_arc + 0.5 * self.pace * time).min(path.length() - 1.0);
+            // As if half the samples were that far behind.
+            let samples = self.cfg.horizon as f64 / self.cfg.stride.max(1) as f64;
+            total += (expected - p.arc).max(0.0).powi(2) * samples / 2.0;
+        }
         if total < self.best {
             self.best = total;
             self.best_edge = first;
         }
     }
+}
+
+/// The mean speed of the graph's moving nodes (faster than [`STILL_SPEED`]), 1 m/s when none.
+fn typical_speed(graph: &MotionGraph) -> f64 {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for m in graph.motion.iter().filter(|m| m.speed >= STILL_SPEED) {
+        sum += m.speed as f64;
+        n += 1;
+    }
+    if n == 0 { 1.0 } else { sum / n as f64 }
 }
 
 /// Searches walks from `start` for the one that best follows `path`, and returns its first
@@ -353,10 +457,29 @@ pub fn plan_path(
     cfg: &PlanConfig,
     blend: Option<usize>,
 ) -> Plan {
+    let goal = Goal {
+        path: Some(path),
+        speed: None,
+    };
+    plan(graph, table, &goal, start, cfg, blend)
+}
+
+/// Searches walks from `start` for the one that best meets `goal` (a path, a speed, or both;
+/// an empty goal returns the first edge), and returns its first edge.
+pub fn plan(
+    graph: &MotionGraph,
+    table: &PoseTable,
+    goal: &Goal,
+    start: PlanStart,
+    cfg: &PlanConfig,
+    blend: Option<usize>,
+) -> Plan {
     let mut s = Search {
         graph,
         table,
-        path,
+        goal: *goal,
+        pace: goal.speed.unwrap_or_else(|| typical_speed(graph)),
+        start_arc: start.arc,
         cfg: cfg.at_rate(table.fps),
         blend,
         best: f64::INFINITY,
@@ -379,6 +502,7 @@ pub fn plan_path(
             cost: 0.0,
             arc: start.arc,
             pos: start.position,
+            err: 0.0,
             frames: 0,
         };
         s.dfs(0, limit, at, progress, None);
@@ -409,6 +533,16 @@ mod tests {
         assert_eq!(
             GroundPath::new(&[[1.0, 1.0], [1.0, 1.0]]),
             Err(PathError::TooShort)
+        );
+        // Speeds per point, interpolated along the arc; a repeated point drops its speed too.
+        let v = GroundPath::with_speeds(&[[0.0, 0.0], [0.0, 0.0], [4.0, 0.0]], &[1.0, 9.0, 3.0])
+            .unwrap();
+        assert_eq!(v.speed_at(2.0), Some(2.0));
+        assert_eq!(v.speed_at(10.0), Some(3.0));
+        assert_eq!(p.speed_at(1.0), None);
+        assert_eq!(
+            GroundPath::with_speeds(&[[0.0, 0.0], [1.0, 0.0]], &[1.0, -1.0]),
+            Err(PathError::BadSpeed(1))
         );
         assert_eq!(
             GroundPath::new(&[[0.0, 0.0], [f64::NAN, 1.0]]),

@@ -5,6 +5,7 @@ use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
     HeatmapOptions, MotionGraph, build_graph_with_progress, write_heatmap,
 };
+use bevy_motion_graph::motion::speed_histogram;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
@@ -54,6 +55,26 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
     let r = &graph.report;
     let s = &r.seconds;
     let unit = db.bvh.as_ref().map(|b| b.unit.clone());
+    let clips_kept: Vec<_> = graph
+        .clips
+        .iter()
+        .zip(graph.frames_kept_per_clip())
+        .map(|(c, kept)| serde_json::json!({"name": c.name, "frames": c.frames, "kept": kept}))
+        .collect();
+    // Speed histograms of every frame and of the frames the graph keeps (descriptors).
+    let edges = [0.3f32, 0.9, 1.5, 2.2, 3.0, 4.0];
+    let source: Vec<f32> = graph.frame_motion.iter().map(|m| m.speed).collect();
+    let starts = graph.clip_starts();
+    let kept: Vec<f32> = (0..graph.nodes.len())
+        .flat_map(|n| graph.node_frame_motion(&starts, n).iter().map(|m| m.speed))
+        .collect();
+    let motion = serde_json::json!({
+        "speed_bins_m_s": edges,
+        "source": speed_histogram(&source, &edges),
+        "kept": speed_histogram(&kept, &edges),
+        "jump_nodes": graph.motion.iter().filter(|m| m.is_jump()).count(),
+        "still_nodes": graph.motion.iter().filter(|m| m.still > 0.5).count(),
+    });
     let value = serde_json::json!({
         "fps": db.fps(),
         "bvh_unit": unit,
@@ -72,6 +93,9 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
         "candidates": r.candidates,
         "pruned_close": r.pruned_close,
         "threshold": r.threshold,
+        "bridges": graph.bridge_count(),
+        "clips_kept": clips_kept,
+        "motion": motion,
         "seconds": {
             "parse": parse,
             "fk": s.fk,

@@ -129,7 +129,12 @@ struct SynthArgs {
     /// Random seed (default: a different walk every run).
     #[arg(long)]
     seed: Option<u64>,
-    /// Follow this ground path: a JSON array of [x, z] points in metres; stops at its end.
+    /// Keep this ground speed (m/s) all along, through the graph (0 stands still); with
+    /// --path, the pace along it
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Follow this ground path: a JSON array of [x, z] points in metres, or [x, z, speed]
+    /// with a speed (m/s) per point; stops at its end.
     #[arg(long)]
     path: Option<PathBuf>,
     /// Blend length in frames (default: the graph's window).
@@ -171,8 +176,8 @@ struct GraphArgs {
     /// frames at 120 fps).
     #[arg(long)]
     segment: Option<usize>,
-    /// Window (and blend) length in frames of the database's rate (default 1/3 s: 40 frames
-    /// at 120 fps, 10 at 30 fps).
+    /// Window (and blend) length in frames of the database's rate (default 0.23 s: 28 frames
+    /// at 120 fps; at least 10 when scaled, so 10 at 30 fps).
     #[arg(long)]
     window: Option<usize>,
     /// Absolute distance threshold (m² for point-cloud, radians for joint-angle).
@@ -181,6 +186,14 @@ struct GraphArgs {
     /// Threshold as a quantile of all compared distances (default 0.02).
     #[arg(long)]
     threshold_quantile: Option<f64>,
+    /// The most a bridge between otherwise separate parts of the graph may cost, as a multiple
+    /// of the threshold (default 16; 0 for no bridges, Kovar's plain threshold graph).
+    #[arg(long)]
+    bridge_cap: Option<f64>,
+    /// One threshold for every pair of windows (Kovar's), instead of one relative to how
+    /// fast each pair's poses change.
+    #[arg(long)]
+    plain_threshold: bool,
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
@@ -225,6 +238,12 @@ impl GraphArgs {
                 (None, Some(q)) => Threshold::Quantile(q),
                 (None, None) => defaults.threshold,
             },
+            bridge_cap: match self.bridge_cap {
+                Some(c) if c <= 1.0 => None,
+                Some(c) => Some(c),
+                None => defaults.bridge_cap,
+            },
+            pace_threshold: !self.plain_threshold,
             ..defaults
         }
     }

@@ -16,6 +16,13 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
             "--seconds must be positive, got {seconds}"
         )));
     }
+    if let Some(v) = opts.speed
+        && !(v.is_finite() && v >= 0.0)
+    {
+        return Err(Failure(format!(
+            "--speed must be a ground speed in m/s (≥ 0), got {v}"
+        )));
+    }
     if opts.blend == Some(0) {
         return Err(Failure("--blend must be at least 1 frame".into()));
     }
@@ -68,6 +75,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
         blend: opts.blend,
         path,
         cleanup: !opts.no_cleanup,
+        speed: opts.speed,
         ..Default::default()
     };
     let motion = synthesize(&db, &graph, &table, &options);
@@ -98,13 +106,16 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     ))
 }
 
-/// Reads a ground path: a JSON array of `[x, z]` points in metres (or of `{"x":…, "z":…}`).
+/// Reads a ground path: a JSON array of `[x, z]` points in metres (or of `{"x":…, "z":…}`),
+/// or of `[x, z, speed]` (`{"x":…, "z":…, "speed":…}`, m/s) to keep a speed along it.
 pub(crate) fn read_path(file: &Path) -> Result<bevy_motion_graph::synthesis::GroundPath, Failure> {
+    use bevy_motion_graph::synthesis::GroundPath;
     #[derive(serde::Deserialize)]
     #[serde(untagged)]
     enum Point {
         Pair([f64; 2]),
-        Named { x: f64, z: f64 },
+        Paced([f64; 3]),
+        Named { x: f64, z: f64, speed: Option<f64> },
     }
     let text = std::fs::read_to_string(file)
         .map_err(|e| Failure(format!("{}: cannot read: {e}", file.display())))?;
@@ -115,13 +126,27 @@ pub(crate) fn read_path(file: &Path) -> Result<bevy_motion_graph::synthesis::Gro
             e.line()
         ))
     })?;
-    let points: Vec<[f64; 2]> = points
+    let (points, speeds): (Vec<[f64; 2]>, Vec<Option<f64>>) = points
         .into_iter()
         .map(|p| match p {
-            Point::Pair(p) => p,
-            Point::Named { x, z } => [x, z],
+            Point::Pair(p) => (p, None),
+            Point::Paced([x, z, v]) => ([x, z], Some(v)),
+            Point::Named { x, z, speed } => ([x, z], speed),
         })
-        .collect();
-    bevy_motion_graph::synthesis::GroundPath::new(&points)
-        .map_err(|e| Failure(format!("{}: {e}", file.display())))
+        .unzip();
+    let path = match speeds.iter().filter(|v| v.is_some()).count() {
+        0 => GroundPath::new(&points),
+        n if n == speeds.len() => {
+            let speeds: Vec<f64> = speeds.into_iter().flatten().collect();
+            GroundPath::with_speeds(&points, &speeds)
+        }
+        _ => {
+            let i = speeds.iter().position(|v| v.is_none()).unwrap_or(0);
+            return Err(Failure(format!(
+                "{}: point {i} has no speed: give every point a speed or none",
+                file.display()
+            )));
+        }
+    };
+    path.map_err(|e| Failure(format!("{}: {e}", file.display())))
 }

@@ -11,4 +11,34 @@ pub(super) struct TransitionCandidate {
     pub(super) cost: f64,
     pub(super) alignment: Alignment,
     pub(super) shift: i32,
+    /// Added above the threshold to join parts of the graph (see `bridges.rs`).
+    pub(super) bridge: bool,
+}
+
+/// The two transitions of a window pair `(a, b)`: `a → b+k−1` and `b → a+k−1`.
+pub(super) fn pair(
+    a: usize,
+    b: usize,
+    k: usize,
+    cost: f64,
+    alignment: Alignment,
+) -> [TransitionCandidate; 2] {
+    [
+        TransitionCandidate {
+            source: a,
+            target: b + k - 1,
+            cost,
+            alignment,
+            shift: 0,
+            bridge: false,
+        },
+        TransitionCandidate {
+            source: b,
+            target: a + k - 1,
+            cost,
+            alignment: alignment.inverse(),
+            shift: 0,
+            bridge: false,
+        },
+    ]
 }

@@ -30,6 +30,11 @@ impl<'a> Cuts<'a> {
         }
     }
 
+    /// The fewest frames between two cuts of a clip.
+    pub(super) fn spacing(&self) -> usize {
+        self.spacing
+    }
+
     pub(super) fn clip_of(&self, f: usize) -> usize {
         super::clip_of(self.starts, f)
     }
@@ -74,6 +79,11 @@ impl<'a> Cuts<'a> {
     }
 
     pub(super) fn into_sets(self) -> Vec<BTreeSet<usize>> {
+        self.sets()
+    }
+
+    /// The cuts so far, as [`Cuts::into_sets`] gives them.
+    pub(super) fn sets(&self) -> Vec<BTreeSet<usize>> {
         (0..self.starts.len() - 1)
             .map(|c| {
                 (self.starts[c]..=self.starts[c + 1])

@@ -53,6 +53,7 @@ pub(super) fn nodes_and_edges(
                     cost: 0.0,
                     alignment: Alignment::IDENTITY,
                     shift: 0,
+                    bridge: false,
                     probability: 0.0,
                 });
             }
@@ -90,6 +91,7 @@ pub(super) fn nodes_and_edges(
             cost: t.cost,
             alignment: t.alignment,
             shift: t.shift,
+            bridge: t.bridge,
             probability: 0.0,
         });
     }
@@ -99,18 +101,7 @@ pub(super) fn nodes_and_edges(
 /// Keeps the largest strongly connected component; returns its nodes (renumbered), edges, and
 /// how many edges were removed.
 pub(super) fn largest_scc(nodes: Vec<Node>, edges: Vec<Edge>) -> (Vec<Node>, Vec<Edge>, usize) {
-    let mut g = DiGraph::<(), ()>::with_capacity(nodes.len(), edges.len());
-    for _ in &nodes {
-        g.add_node(());
-    }
-    for e in &edges {
-        g.add_edge(
-            NodeIndex::new(e.from as usize),
-            NodeIndex::new(e.to as usize),
-            (),
-        );
-    }
-    let components = petgraph::algo::tarjan_scc(&g);
+    let components = components(nodes.len(), &edges);
     let Some(largest) = components.iter().max_by_key(|c| c.len()) else {
         return (Vec::new(), Vec::new(), edges.len());
     };
@@ -135,12 +126,40 @@ pub(super) fn largest_scc(nodes: Vec<Node>, edges: Vec<Edge>) -> (Vec<Node>, Vec
     (kept_nodes, kept_edges, removed)
 }
 
+/// The strongly connected components of `nodes` nodes joined by `edges` (petgraph's
+/// `tarjan_scc`: in reverse topological order).
+pub(super) fn components(nodes: usize, edges: &[Edge]) -> Vec<Vec<NodeIndex>> {
+    let mut g = DiGraph::<(), ()>::with_capacity(nodes, edges.len());
+    for _ in 0..nodes {
+        g.add_node(());
+    }
+    for e in edges {
+        g.add_edge(
+            NodeIndex::new(e.from as usize),
+            NodeIndex::new(e.to as usize),
+            (),
+        );
+    }
+    petgraph::algo::tarjan_scc(&g)
+}
+
 /// Continuation share, transitions by `exp(−cost/σ)`; each node's edges sum to 1.
-pub(super) fn assign_probabilities(edges: &mut [Edge], edge_start: &[u32], params: &GraphParams) {
+///
+/// A cost above the threshold (a bridge, or a transition between fast motions under its
+/// pace-relative threshold) weighs as σ, a typical transition: the graph kept it as the way
+/// into motion it has no cheaper way into, and a random walk that almost never took it would
+/// never play that motion. σ is the median of the costs under the threshold.
+pub(super) fn assign_probabilities(
+    edges: &mut [Edge],
+    edge_start: &[u32],
+    params: &GraphParams,
+    threshold: f64,
+) {
+    let above = |c: f64| threshold > 0.0 && c > threshold;
     let sigma = params.sigma.unwrap_or_else(|| {
         let mut costs: Vec<f64> = edges
             .iter()
-            .filter(|e| e.kind == EdgeKind::Transition)
+            .filter(|e| e.kind == EdgeKind::Transition && !above(e.cost))
             .map(|e| e.cost)
             .collect();
         match quantile(&mut costs, 0.5) {
@@ -148,6 +167,7 @@ pub(super) fn assign_probabilities(edges: &mut [Edge], edge_start: &[u32], param
             _ => 1.0,
         }
     });
+    let weight_cost = |c: f64| if above(c) { sigma } else { c };
     for n in 0..edge_start.len() - 1 {
         let out = &mut edges[edge_start[n] as usize..edge_start[n + 1] as usize];
         let has_cont = out.iter().any(|e| e.kind == EdgeKind::Continuation);
@@ -161,12 +181,12 @@ pub(super) fn assign_probabilities(edges: &mut [Edge], edge_start: &[u32], param
         let z: f64 = out
             .iter()
             .filter(|e| e.kind == EdgeKind::Transition)
-            .map(|e| (-e.cost / sigma).exp())
+            .map(|e| (-weight_cost(e.cost) / sigma).exp())
             .sum();
         for e in out.iter_mut() {
             e.probability = match e.kind {
                 EdgeKind::Continuation => cont_share,
-                EdgeKind::Transition => trans_share * (-e.cost / sigma).exp() / z,
+                EdgeKind::Transition => trans_share * (-weight_cost(e.cost) / sigma).exp() / z,
             };
         }
         // Exact normalisation against rounding.

@@ -4,9 +4,11 @@
 //! [`cuts`]) or between fixed segments ([`segments`]); then nodes, edges, the largest strongly
 //! connected component and transition probabilities ([`edges`]).
 
+mod bridges;
 mod candidate;
 mod cuts;
 mod edges;
+mod pace;
 mod refine;
 mod segments;
 mod transitions;
@@ -17,6 +19,7 @@ use super::{
     Threshold, Timings,
 };
 use crate::database::Database;
+use crate::motion::NodeMotion;
 use std::time::Instant;
 
 /// Builds the graph of `db` (see the module docs for how edges are drawn and weighted).
@@ -101,7 +104,18 @@ pub fn build_graph_with_progress(
     for i in 0..nodes.len() {
         edge_start[i + 1] += edge_start[i];
     }
-    edges::assign_probabilities(&mut edges, &edge_start, params);
+    edges::assign_probabilities(&mut edges, &edge_start, params, report.threshold);
+    let frame_motion = crate::motion::frame_motion(db);
+    let motion = nodes
+        .iter()
+        .map(|n| {
+            let s = starts[n.clip as usize];
+            NodeMotion::of(
+                &frame_motion[s + n.start as usize..=s + n.end as usize],
+                db.fps(),
+            )
+        })
+        .collect();
     seconds.prune = t4.elapsed().as_secs_f64();
     seconds.total = t0.elapsed().as_secs_f64();
     report.seconds = seconds;
@@ -121,6 +135,8 @@ pub fn build_graph_with_progress(
         edges,
         edge_start,
         report,
+        motion,
+        frame_motion,
         source: None,
     })
 }

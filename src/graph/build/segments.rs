@@ -88,6 +88,7 @@ pub(super) fn segment_candidates(
                 cost,
                 alignment,
                 shift: 0,
+                bridge: false,
             });
         } else {
             pruned += 1;

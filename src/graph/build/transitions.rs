@@ -7,9 +7,12 @@ use super::super::layout::WindowLayout;
 use super::super::metric::Metric;
 use super::super::stream::stream;
 use super::super::{BuildReport, GraphError, GraphParams, Threshold};
-use super::candidate::TransitionCandidate;
+use super::bridges;
+use super::candidate::{TransitionCandidate, pair};
 use super::cuts::Cuts;
+use super::pace::Pace;
 use super::refine::Refiner;
+use crate::graph::stream::LocalMinimum;
 use crate::ground::Alignment;
 use crate::stats::quantile;
 use std::collections::BTreeSet;
@@ -41,15 +44,28 @@ pub(super) fn transition_points(
     // Best first by the f32 value; a minimum is refined in f64 only when one of its
     // two transitions could still be placed (most are near-duplicates of better ones).
     let slack = threshold * 0.01;
+    let pace = if params.pace_threshold {
+        Pace::new(features)
+    } else {
+        Pace::none(features.n)
+    };
+    // The threshold of a pair, relative to how fast its motion changes (`pace.rs`).
+    let limit = |a: usize, b: usize| threshold * pace.scale(a, b);
+    let relative = |m: &LocalMinimum| m.d as f64 / pace.scale(m.a as usize, m.b as usize);
     let mut minima: Vec<_> = found
         .minima
         .iter()
-        .filter(|m| m.d as f64 <= threshold + slack)
+        .filter(|m| relative(m) <= threshold + slack)
         .copied()
         .collect();
-    // Strict f32 minima first, best first; then the cells that only rounding keeps from
-    // being minima, which matter only where the strict ones left room.
-    minima.sort_by(|x, y| y.strict.cmp(&x.strict).then(x.d.total_cmp(&y.d)));
+    // Strict f32 minima first, best first (relative to their own threshold); then the cells
+    // that only rounding keeps from being minima, which matter only where the strict ones
+    // left room.
+    minima.sort_by(|x, y| {
+        y.strict
+            .cmp(&x.strict)
+            .then(relative(x).total_cmp(&relative(y)))
+    });
     let best = found
         .minima
         .iter()
@@ -68,7 +84,7 @@ pub(super) fn transition_points(
         {
             continue;
         }
-        let Some((a, b, d, al)) = refiner.refine(m, threshold, true) else {
+        let Some((a, b, d, al)) = refiner.refine(m, limit(a, b), true) else {
             continue;
         };
         for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
@@ -88,7 +104,7 @@ pub(super) fn transition_points(
                 let (sd, sal) = refiner.exact(sa, sb);
                 let mut shifted = pair(sa, sb, k, sd, sal)[side];
                 shifted.shift = delta as i32;
-                if sd <= threshold && cuts.fits(&shifted) {
+                if sd <= limit(sa, sb) && cuts.fits(&shifted) {
                     cuts.insert(&shifted);
                     kept.push(shifted);
                     report.snapped += 1;
@@ -101,6 +117,26 @@ pub(super) fn transition_points(
         return Err(GraphError::NoTransitions { threshold, best });
     }
     report.pruned_close = report.candidates - kept.len();
+    if let Some(factor) = params.bridge_cap.filter(|f| f.is_finite() && *f > 1.0) {
+        let cap = threshold * factor;
+        let mut above: Vec<_> = found
+            .minima
+            .iter()
+            .filter(|m| relative(m) > threshold + slack && relative(m) <= cap * 1.01)
+            .copied()
+            .collect();
+        above.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
+        report.bridges = bridges::add_bridges(
+            &above,
+            &|a, b| cap * pace.scale(a, b),
+            starts,
+            k,
+            layout,
+            &mut cuts,
+            &mut refiner,
+            &mut kept,
+        );
+    }
     Ok((cuts.into_sets(), kept))
 }
 
@@ -145,30 +181,4 @@ fn screen_cap(f: &Features, metric: Metric, layout: &WindowLayout, t: Threshold)
     // A generous upper estimate: the quantile a few grid samples higher, doubled.
     let i = (((values.len() - 1) as f64 * q).ceil() as usize + 3).min(values.len() - 1);
     (2.0 * values[i] + 1e-5) as f32
-}
-
-/// The two transitions of a window pair `(a, b)`: `a → b+k−1` and `b → a+k−1`.
-pub(super) fn pair(
-    a: usize,
-    b: usize,
-    k: usize,
-    cost: f64,
-    alignment: Alignment,
-) -> [TransitionCandidate; 2] {
-    [
-        TransitionCandidate {
-            source: a,
-            target: b + k - 1,
-            cost,
-            alignment,
-            shift: 0,
-        },
-        TransitionCandidate {
-            source: b,
-            target: a + k - 1,
-            cost,
-            alignment: alignment.inverse(),
-            shift: 0,
-        },
-    ]
 }

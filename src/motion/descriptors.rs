@@ -1,0 +1,174 @@
+//! Motion descriptors of every frame, from the poses (no labels): how fast the root moves over
+//! the ground and turns, how high it is above standing, whether both feet are off the ground,
+//! whether the body stands still. The graph keeps them per node so a controller can ask for a
+//! kind of motion (Kovar et al. 2002 §5: the search takes any goal) — a speed, standing, a jump.
+
+use super::contact::CONTACT_HEIGHT;
+use crate::database::Database;
+use crate::ground::{facing_angle, wrap_angle};
+use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
+use serde::{Deserialize, Serialize};
+
+/// Ground speed (m/s) under which a frame counts as standing still.
+pub const STILL_SPEED: f32 = 0.3;
+/// The span (s) ground speed and turn rate are measured over: half a second, about a step each
+/// side, so a gait's sway within a step does not count as speed.
+pub const SPEED_SPAN_S: f64 = 0.5;
+/// The longest airborne stretch (s) that a node must hold to count as a jump: longer than the
+/// flight phases of running (about 0.1 s at 4 m/s on CMU subject 16).
+pub const JUMP_FLIGHT_S: f32 = 0.2;
+
+/// What one frame of the database does.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct FrameMotion {
+    /// Root ground speed (m/s), over [`SPEED_SPAN_S`] centred on the frame.
+    pub speed: f32,
+    /// Turn rate of the facing direction (rad/s, positive turning left, about +Y), over the
+    /// same span.
+    pub turn: f32,
+    /// Root height above its standing height (m): the median root height of the database's
+    /// still frames (of all frames when none is still).
+    pub height: f32,
+    /// Both feet off the ground: every foot's ankle and toe above the lowest they get in the
+    /// clip by more than [`CONTACT_HEIGHT`].
+    pub airborne: bool,
+    /// Standing still: slower than [`STILL_SPEED`] and not airborne.
+    pub still: bool,
+}
+
+/// What one node (a range of frames of one clip) does.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct NodeMotion {
+    /// Mean ground speed (m/s).
+    pub speed: f32,
+    /// Mean turn rate (rad/s).
+    pub turn: f32,
+    /// Highest root height above standing (m).
+    pub height: f32,
+    /// The longest airborne stretch (s).
+    pub flight: f32,
+    /// Share of frames standing still (0–1).
+    pub still: f32,
+}
+
+impl NodeMotion {
+    /// The summary of `frames` (one clip's frames, in order) played at `fps`.
+    pub fn of(frames: &[FrameMotion], fps: f64) -> Self {
+        if frames.is_empty() {
+            return Self::default();
+        }
+        let n = frames.len() as f32;
+        let (mut run, mut longest) = (0usize, 0usize);
+        for f in frames {
+            run = if f.airborne { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        Self {
+            speed: frames.iter().map(|f| f.speed).sum::<f32>() / n,
+            turn: frames.iter().map(|f| f.turn).sum::<f32>() / n,
+            height: frames.iter().map(|f| f.height).fold(f32::MIN, f32::max),
+            flight: (longest as f64 / fps) as f32,
+            still: frames.iter().filter(|f| f.still).count() as f32 / n,
+        }
+    }
+
+    /// Holds a jump: an airborne stretch of at least [`JUMP_FLIGHT_S`].
+    pub fn is_jump(&self) -> bool {
+        self.flight >= JUMP_FLIGHT_S
+    }
+}
+
+/// The descriptors of every frame of `db`, clip after clip (global frame order).
+pub fn frame_motion(db: &Database) -> Vec<FrameMotion> {
+    let sk = &db.skeleton;
+    let fps = db.fps();
+    let feet = Foot::find(sk);
+    let half = ((SPEED_SPAN_S * fps / 2.0).round() as usize).max(1);
+    let mut out = Vec::with_capacity(db.frame_count());
+    let mut pose = Pose::rest(sk);
+    let mut fk = JointTransforms::default();
+    let mut heights = Vec::with_capacity(db.frame_count());
+    for clip in &db.clips {
+        let n = clip.frame_count();
+        let mut root = Vec::with_capacity(n);
+        let mut facing = Vec::with_capacity(n);
+        // Per frame and foot: ankle and toe heights.
+        let mut low = Vec::with_capacity(n * feet.len());
+        for i in 0..n {
+            clip.pose_into(sk, i, &mut pose);
+            root.push(pose.root_translation);
+            facing.push(facing_angle(pose.rotations[0]));
+            if !feet.is_empty() {
+                forward_kinematics(sk, &pose, &mut fk);
+                for f in &feet {
+                    low.push([fk.positions[f.tibia + 1].y, fk.positions[f.toes + 1].y]);
+                }
+            }
+        }
+        let nf = feet.len();
+        let ground: Vec<[f32; 2]> = (0..nf)
+            .map(|f| {
+                let m = |k: usize| {
+                    (0..n)
+                        .map(|i| low[i * nf + f][k])
+                        .fold(f32::INFINITY, f32::min)
+                };
+                [m(0), m(1)]
+            })
+            .collect();
+        for i in 0..n {
+            let (a, b) = (i.saturating_sub(half), (i + half).min(n.saturating_sub(1)));
+            let dt = ((b - a).max(1) as f64 / fps) as f32;
+            let d = root[b] - root[a];
+            let speed = if b > a {
+                (d.x * d.x + d.z * d.z).sqrt() / dt
+            } else {
+                0.0
+            };
+            let turn = if b > a {
+                wrap_angle(facing[b] - facing[a]) as f32 / dt
+            } else {
+                0.0
+            };
+            let airborne = nf > 0
+                && (0..nf).all(|f| {
+                    let [ankle, toe] = low[i * nf + f];
+                    ankle - ground[f][0] > CONTACT_HEIGHT && toe - ground[f][1] > CONTACT_HEIGHT
+                });
+            heights.push(root[i].y);
+            out.push(FrameMotion {
+                speed,
+                turn,
+                height: 0.0,
+                airborne,
+                still: speed < STILL_SPEED && !airborne,
+            });
+        }
+    }
+    // Standing height: the median root height of the still frames.
+    let mut still: Vec<f32> = out
+        .iter()
+        .zip(&heights)
+        .filter(|(m, _)| m.still)
+        .map(|(_, h)| *h)
+        .collect();
+    if still.is_empty() {
+        still = heights.clone();
+    }
+    let standing = crate::stats::quantile(&mut still, 0.5).unwrap_or(0.0);
+    for (m, h) in out.iter_mut().zip(heights) {
+        m.height = h - standing;
+    }
+    out
+}
+
+/// Shares of `speeds` (m/s) in each bin of `edges` (ascending bin edges; a first bin below
+/// the first edge and a last one above the last).
+pub fn speed_histogram(speeds: &[f32], edges: &[f32]) -> Vec<f64> {
+    let mut bins = vec![0usize; edges.len() + 1];
+    for &s in speeds {
+        bins[edges.partition_point(|&e| e <= s)] += 1;
+    }
+    let total = speeds.len().max(1) as f64;
+    bins.into_iter().map(|b| b as f64 / total).collect()
+}

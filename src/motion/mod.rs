@@ -1,0 +1,14 @@
+//! What a piece of motion does, read from its poses alone (no labels): when feet are planted
+//! ([`detect_contacts`]) and per-frame descriptors — ground speed, turn rate, root height above
+//! standing, airborne, standing still ([`FrameMotion`], [`frame_motion`]) — that the graph
+//! stores per node ([`NodeMotion`]) and the controller steers by.
+
+mod contact;
+mod descriptors;
+
+pub(crate) use contact::contact_runs;
+pub use contact::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
+pub use descriptors::{
+    FrameMotion, JUMP_FLIGHT_S, NodeMotion, SPEED_SPAN_S, STILL_SPEED, frame_motion,
+    speed_histogram,
+};

@@ -1,0 +1,67 @@
+//! The legs of a skeleton, found from its bone names and structure: what foot contacts, the
+//! leg IK of the foot-skate cleanup and the motion descriptors read.
+
+use super::Skeleton;
+
+/// A foot: the joints a two-bone leg IK needs, as joint indices (0 = root, `1 + i` = the end of
+/// bone `i`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Foot {
+    /// Bone index of the thigh (`lfemur`).
+    pub femur: usize,
+    /// Bone index of the shin (`ltibia`).
+    pub tibia: usize,
+    /// Bone index of the foot (`lfoot`).
+    pub foot: usize,
+    /// Bone index of the toes (`ltoes`), whose end is the contact point.
+    pub toes: usize,
+}
+
+impl Foot {
+    /// The legs of a skeleton: every thigh bone (by name, as [`is_thigh`] reads it: CMU's
+    /// `lfemur`, BVH's `LeftUpLeg`, `UpperLeg_L`, `Thigh`…) with a chain of three bones below
+    /// it, each the first child of the one before (shin, foot, toes), in bone order (left
+    /// first in CMU, Bandai and Mixamo files). Names below the thigh do not matter.
+    pub fn find(skeleton: &Skeleton) -> Vec<Foot> {
+        let first_child = |b: usize| skeleton.bones.iter().position(|c| c.parent == Some(b));
+        (0..skeleton.bones.len())
+            .filter(|&b| is_thigh(&skeleton.bones[b].name))
+            .filter_map(|femur| {
+                let tibia = first_child(femur)?;
+                let foot = first_child(tibia)?;
+                let toes = first_child(foot)?;
+                Some(Foot {
+                    femur,
+                    tibia,
+                    foot,
+                    toes,
+                })
+            })
+            .collect()
+    }
+
+    /// The leg whose four bones are named, for skeletons whose names [`Foot::find`] does not
+    /// know; `None` when a name is missing or the bones do not form a chain.
+    pub fn from_names(skeleton: &Skeleton, [thigh, shin, foot, toes]: [&str; 4]) -> Option<Foot> {
+        let f = Foot {
+            femur: skeleton.bone_index(thigh)?,
+            tibia: skeleton.bone_index(shin)?,
+            foot: skeleton.bone_index(foot)?,
+            toes: skeleton.bone_index(toes)?,
+        };
+        let chain = skeleton.bones[f.tibia].parent == Some(f.femur)
+            && skeleton.bones[f.foot].parent == Some(f.tibia)
+            && skeleton.bones[f.toes].parent == Some(f.foot);
+        chain.then_some(f)
+    }
+}
+
+/// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,
+/// `upperleg` or `thigh` in it, ignoring case, and not a BVH link bone (`P>K`).
+pub fn is_thigh(name: &str) -> bool {
+    let n = name.to_ascii_lowercase();
+    !n.contains('>')
+        && ["femur", "upleg", "upperleg", "thigh"]
+            .iter()
+            .any(|k| n.contains(k))
+}
