@@ -5,12 +5,15 @@
 //! Data: `assets/mocap/cmu/16` when present (see `scripts/fetch-cmu.sh`), else the bundled
 //! `assets/mocap/sample`; `--mocap DIR` chooses any folder with one `.asf` and its `.amc` clips,
 //! or of `.bvh` files with one hierarchy (e.g. `../shared/mocap/bandai/locomotion-normal`).
-//! `--screenshot FILE --frames N` saves a screenshot after N frames and exits.
+//! `--screenshot FILE --frames N` saves a screenshot after N frames and exits; `--speed M/S`
+//! starts every character at that ground speed (`DesiredSpeed`).
 //!
 //! Controls: left-drag orbits, right- or middle-drag pans (`F` follows the crowd again), the
 //! wheel zooms; click the ground to
 //! send the selected character there; Tab selects the next character; `+`/`-` add or remove
-//! characters; `W`/`S` window (blend) length ±10 frames, `L`/`K` segment length ±20 frames,
+//! characters; `0`–`3` make the selected character stand, walk, jog or run (`` ` `` frees
+//! the pace), Space makes it jump, Shift-click sends a group running to the point
+//! (`crowd_pace/`); `W`/`S` window (blend) length ±10 frames, `L`/`K` segment length ±20 frames,
 //! `T`/`G` threshold quantile ×/÷ 1.5, `M` switches transition points / segments, `R`
 //! rebuilds with these parameters.
 
@@ -20,16 +23,22 @@ use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::PrimaryWindow;
 use bevy_motion_graph::graph::{GraphMode, GraphParams, Threshold};
 use bevy_motion_graph::plugin::{
-    CharacterMotion, GraphStatus, Joint, MotionCharacter, MotionDatabase, MotionGraphDebugPlugin,
-    MotionGraphPlugin, MotionGraphs, SteerTarget, TransitionTaken,
+    CharacterMotion, DesiredSpeed, GraphStatus, Joint, MotionCharacter, MotionDatabase,
+    MotionGraphDebugPlugin, MotionGraphPlugin, MotionGraphs, RequestAction, SteerTarget,
+    TransitionTaken,
 };
 use std::path::PathBuf;
+
+#[path = "crowd_pace/mod.rs"]
+mod pace;
 
 struct Args {
     mocap: PathBuf,
     characters: usize,
     screenshot: Option<PathBuf>,
     frames: u32,
+    /// A ground speed every character starts with (`DesiredSpeed`).
+    speed: Option<f32>,
 }
 
 fn parse_args() -> Args {
@@ -43,6 +52,7 @@ fn parse_args() -> Args {
         characters: 8,
         screenshot: None,
         frames: 300,
+        speed: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -57,6 +67,7 @@ fn parse_args() -> Args {
             "--characters" => a.characters = value().parse().unwrap_or(8),
             "--screenshot" => a.screenshot = Some(PathBuf::from(value())),
             "--frames" => a.frames = value().parse().unwrap_or(300),
+            "--speed" => a.speed = value().parse().ok(),
             other => {
                 eprintln!("unknown argument {other}");
                 std::process::exit(2)
@@ -146,6 +157,7 @@ fn main() {
             characters: args.characters,
             screenshot: args.screenshot,
             frames: args.frames,
+            speed: args.speed,
         })
         .insert_resource(if shot {
             // Screenshots: a fixed 60 Hz clock, so N frames are N/60 s of motion however slow
@@ -156,12 +168,14 @@ fn main() {
         } else {
             bevy::time::TimeUpdateStrategy::Automatic
         })
+        .add_plugins(pace::plugin)
         .add_systems(Startup, setup)
         .add_systems(
             Update,
             (
                 camera_control,
                 keys,
+                track_selection,
                 click_to_steer,
                 dress_characters,
                 log_transitions,
@@ -179,6 +193,7 @@ struct Initial {
     characters: usize,
     screenshot: Option<PathBuf>,
     frames: u32,
+    speed: Option<f32>,
 }
 
 fn setup(
@@ -191,7 +206,10 @@ fn setup(
         .spawn(MotionDatabase::new("crowd", init.folder.clone()))
         .id();
     for i in 0..init.characters {
-        spawn_character(&mut commands, i as u64, i);
+        let c = spawn_character(&mut commands, i as u64, i);
+        if let Some(v) = init.speed {
+            commands.entity(c).insert(DesiredSpeed(v));
+        }
     }
     commands.insert_resource(Scene {
         data: init.data.clone(),
@@ -267,13 +285,15 @@ fn setup(
 #[derive(Component)]
 struct Ground;
 
-fn spawn_character(commands: &mut Commands, seed: u64, slot: usize) {
+fn spawn_character(commands: &mut Commands, seed: u64, slot: usize) -> Entity {
     let (x, z) = ((slot % 4) as f32 * 2.5, (slot / 4) as f32 * 2.5);
-    commands.spawn((
-        MotionCharacter::new("crowd").with_seed(seed),
-        Transform::from_xyz(x, 0.0, z),
-        Visibility::default(),
-    ));
+    commands
+        .spawn((
+            MotionCharacter::new("crowd").with_seed(seed),
+            Transform::from_xyz(x, 0.0, z),
+            Visibility::default(),
+        ))
+        .id()
 }
 
 fn orbit_transform(c: &OrbitCamera) -> Transform {
@@ -389,6 +409,14 @@ fn keys(
     }
 }
 
+fn track_selection(
+    scene: Res<Scene>,
+    chars: Query<Entity, With<MotionCharacter>>,
+    mut selected: ResMut<pace::Selected>,
+) {
+    selected.0 = selected_entity(&scene, &sorted(chars.iter()));
+}
+
 fn selected_entity(scene: &Scene, chars: &[Entity]) -> Option<Entity> {
     chars.get(scene.selected).copied()
 }
@@ -406,6 +434,7 @@ fn sorted(chars: impl Iterator<Item = Entity>) -> Vec<Entity> {
 fn click_to_steer(
     mut commands: Commands,
     buttons: Res<ButtonInput<MouseButton>>,
+    keys: Res<ButtonInput<KeyCode>>,
     motion: Res<AccumulatedMouseMotion>,
     windows: Query<&Window, With<PrimaryWindow>>,
     cams: Query<(&Camera, &GlobalTransform)>,
@@ -419,8 +448,9 @@ fn click_to_steer(
     if buttons.pressed(MouseButton::Left) {
         *dragged += motion.delta.length();
     }
-    // A click (not a drag) on the ground.
-    if !buttons.just_released(MouseButton::Left) || *dragged > 4.0 {
+    // A click (not a drag) on the ground; Shift-clicks send a group (`crowd_pace/`).
+    let shift = keys.pressed(KeyCode::ShiftLeft) || keys.pressed(KeyCode::ShiftRight);
+    if !buttons.just_released(MouseButton::Left) || *dragged > 4.0 || shift {
         return;
     }
     let (Ok(window), Ok((camera, cam_t))) = (windows.single(), cams.single()) else {
@@ -559,6 +589,12 @@ fn panel(
     scene: Res<Scene>,
     dbs: Query<(&MotionDatabase, &GraphStatus)>,
     chars: Query<(Entity, Option<&CharacterMotion>), With<MotionCharacter>>,
+    paces: Query<(
+        Option<&DesiredSpeed>,
+        Option<&pace::MeasuredSpeed>,
+        Option<&RequestAction>,
+    )>,
+    last_action: Res<pace::LastAction>,
     mut text: Query<&mut Text, With<Panel>>,
 ) {
     // Frames per second of wall-clock time (smoothed; `Time` may run on a fixed clock).
@@ -632,6 +668,9 @@ fn panel(
             f.frame,
             if m.blending() { " (blending)" } else { "" }
         );
+        if let Ok((speed, measured, action)) = paces.get(sel) {
+            s += &pace::panel_line(speed, measured, action, &last_action);
+        }
         for l in &scene.log {
             s += &format!("  {l}\n");
         }
