@@ -250,3 +250,61 @@ fn runtime_desired_speed_and_actions() {
     assert!((median - 3.0).abs() <= 0.75, "median {median} m/s");
     assert_eq!(app.world().get::<MotionCharacter>(c).unwrap().speed, 1.0);
 }
+
+/// Fifty speed requests in the runtime (one character, the plugin's own schedule at 60 Hz):
+/// each at a moment of a random walk, 0, 1 or 3 m/s in turn; the time until the root's
+/// half-second ground speed first enters the band (±25 %, below 0.3 m/s for 0). Every request
+/// must be met within 20 s; the times are printed for docs/motion-kinds.md.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn runtime_speed_requests_are_met() {
+    let dir = common::cmu_16("runtime speed requests");
+    let mut app = common::app::headless_app(dir.parent().unwrap(), Default::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new(
+            "cmu",
+            dir.file_name().unwrap().to_string_lossy(),
+        ))
+        .id();
+    wait_ready(&mut app, db);
+    let c = app
+        .world_mut()
+        .spawn(MotionCharacter::new("cmu").with_seed(9))
+        .id();
+    let at = |app: &App| app.world().get::<Transform>(c).unwrap().translation;
+    let mut times = Vec::new();
+    for r in 0..50usize {
+        let target = [0.0f32, 1.0, 3.0][r % 3];
+        // A random walk of 2 to 8 s between requests.
+        app.world_mut().entity_mut(c).remove::<DesiredSpeed>();
+        for _ in 0..60 * (2 + (r * 5) % 7) {
+            app.update();
+        }
+        app.world_mut().entity_mut(c).insert(DesiredSpeed(target));
+        let mut track = vec![at(&app)];
+        let mut met = None;
+        for i in 1..=60 * 20 {
+            app.update();
+            track.push(at(&app));
+            if i >= 30 {
+                let d = track[i] - track[i - 30];
+                let v = (d.x * d.x + d.z * d.z).sqrt() * 2.0;
+                let inside = if target == 0.0 {
+                    v < 0.3
+                } else {
+                    (v - target).abs() <= 0.25 * target
+                };
+                if inside {
+                    met = Some(i as f32 / 60.0);
+                    break;
+                }
+            }
+        }
+        let t = met.unwrap_or_else(|| panic!("request {r} ({target} m/s) not met within 20 s"));
+        times.push(t);
+    }
+    let p50 = quantile(&mut times.clone(), 0.5).unwrap();
+    let p95 = quantile(&mut times.clone(), 0.95).unwrap();
+    eprintln!("runtime: 50 speed requests met after p50 {p50:.2} s, p95 {p95:.2} s");
+}
