@@ -108,6 +108,12 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
     if json {
         return Ok(value.to_string() + "\n");
     }
+    let clips_quarter = graph
+        .clips
+        .iter()
+        .zip(graph.frames_kept_per_clip())
+        .filter(|(c, kept)| *kept * 4 >= c.frames as usize)
+        .count();
     let source = match &unit {
         Some(u) => format!(
             "BVH in {u}, {} fps, window {} frames\n",
@@ -118,13 +124,18 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
     };
     Ok(source
         + &format!(
-            "{} clips, {} frames -> {} nodes, {} edges ({} transitions); pruned {} nodes outside the largest SCC\nthreshold {:.6}, {} local minima, {} candidates, {} dropped as too close\nseconds: parse {:.3}, fk {:.3}, distance {:.3}, graph {:.3}, prune {:.3}, total {:.3}\n",
+            "{} clips, {} frames -> {} nodes, {} edges ({} transitions, {} of them bridges); pruned {} nodes outside the largest SCC\nkept {} frames ({:.1} %); {} of {} clips keep at least a quarter of their frames\nthreshold {:.6}, {} local minima, {} candidates, {} dropped as too close\nseconds: parse {:.3}, fk {:.3}, distance {:.3}, graph {:.3}, prune {:.3}, total {:.3}\n",
             r.clips,
             r.frames,
             graph.nodes.len(),
             graph.edges.len(),
             graph.transition_count(),
+            graph.bridge_count(),
             r.nodes_removed,
+            r.frames_kept,
+            r.frames_kept as f64 / r.frames.max(1) as f64 * 100.0,
+            clips_quarter,
+            r.clips,
             r.threshold,
             r.local_minima,
             r.candidates,
