@@ -71,13 +71,24 @@ impl Features {
     /// Poses, forward kinematics and features of `db` for the metric, window and joint weights
     /// of `params`, with the comparison layout (which windows exist, which pairs are compared).
     pub(crate) fn for_params(db: &Database, params: &super::GraphParams) -> (Self, WindowLayout) {
+        let (poses, positions) = db.poses_and_positions();
+        Self::for_params_of(db, params, &poses, &positions)
+    }
+
+    /// [`Features::for_params`] from every frame's pose and world joint positions
+    /// ([`Database::poses_and_positions`]).
+    pub(crate) fn for_params_of(
+        db: &Database,
+        params: &super::GraphParams,
+        poses: &[Pose],
+        positions: &[Vec3],
+    ) -> (Self, WindowLayout) {
         let k = params.window;
         let weights = params
             .joint_weights
             .clone()
             .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-        let (poses, positions) = db.poses_and_positions();
-        let features = Self::new(db, params.metric, &weights, k, &positions, &poses);
+        let features = Self::new(db, params.metric, &weights, k, positions, poses);
         let layout = WindowLayout::new(&db.clip_starts(), k, params.min_gap.unwrap_or(k).max(1));
         (features, layout)
     }

@@ -6,7 +6,8 @@
 use super::contact::CONTACT_HEIGHT;
 use crate::database::Database;
 use crate::ground::{facing_angle, wrap_angle};
-use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
+use crate::skeleton::{Foot, Pose};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Ground speed (m/s) under which a frame counts as standing still.
@@ -80,31 +81,35 @@ impl NodeMotion {
 
 /// The descriptors of every frame of `db`, clip after clip (global frame order).
 pub fn frame_motion(db: &Database) -> Vec<FrameMotion> {
+    let (poses, positions) = db.poses_and_positions();
+    frame_motion_of(db, &poses, &positions)
+}
+
+/// [`frame_motion`] from every frame's pose and world joint positions, as
+/// [`Database::poses_and_positions`] gives them (the graph build has them already).
+pub fn frame_motion_of(db: &Database, poses: &[Pose], positions: &[Vec3]) -> Vec<FrameMotion> {
     let sk = &db.skeleton;
+    let jc = sk.joint_count();
     let fps = db.fps();
     let feet = Foot::find(sk);
     let half = ((SPEED_SPAN_S * fps / 2.0).round() as usize).max(1);
-    let mut out = Vec::with_capacity(db.frame_count());
-    let mut pose = Pose::rest(sk);
-    let mut fk = JointTransforms::default();
-    let mut heights = Vec::with_capacity(db.frame_count());
-    for clip in &db.clips {
-        let n = clip.frame_count();
-        let mut root = Vec::with_capacity(n);
-        let mut facing = Vec::with_capacity(n);
+    let mut out = Vec::with_capacity(poses.len());
+    let mut heights = Vec::with_capacity(poses.len());
+    let starts = db.clip_starts();
+    for w in starts.windows(2) {
+        let (first, n) = (w[0], w[1] - w[0]);
+        let joint = |i: usize, j: usize| positions[(first + i) * jc + j];
+        let root: Vec<Vec3> = (0..n).map(|i| joint(i, 0)).collect();
+        let facing: Vec<f64> = (0..n)
+            .map(|i| facing_angle(poses[first + i].rotations[0]))
+            .collect();
         // Per frame and foot: ankle and toe heights.
-        let mut low = Vec::with_capacity(n * feet.len());
-        for i in 0..n {
-            clip.pose_into(sk, i, &mut pose);
-            root.push(pose.root_translation);
-            facing.push(facing_angle(pose.rotations[0]));
-            if !feet.is_empty() {
-                forward_kinematics(sk, &pose, &mut fk);
-                for f in &feet {
-                    low.push([fk.positions[f.tibia + 1].y, fk.positions[f.toes + 1].y]);
-                }
-            }
-        }
+        let low: Vec<[f32; 2]> = (0..n)
+            .flat_map(|i| {
+                feet.iter()
+                    .map(move |f| [joint(i, f.tibia + 1).y, joint(i, f.toes + 1).y])
+            })
+            .collect();
         let nf = feet.len();
         let ground: Vec<[f32; 2]> = (0..nf)
             .map(|f| {

@@ -38,7 +38,11 @@ pub fn build_graph_with_progress(
     let t0 = Instant::now();
     let mut seconds = Timings::default();
     let k = params.window;
-    let (features, layout) = Features::for_params(db, params);
+    let (poses, positions) = db.poses_and_positions();
+    let (features, layout) = Features::for_params_of(db, params, &poses, &positions);
+    // The descriptors read the same forward kinematics.
+    let frame_motion = crate::motion::frame_motion_of(db, &poses, &positions);
+    drop((poses, positions));
     seconds.fk = t0.elapsed().as_secs_f64();
     progress(0.05);
 
@@ -105,7 +109,6 @@ pub fn build_graph_with_progress(
         edge_start[i + 1] += edge_start[i];
     }
     edges::assign_probabilities(&mut edges, &edge_start, params, report.threshold);
-    let frame_motion = crate::motion::frame_motion(db);
     let motion = nodes
         .iter()
         .map(|n| {
