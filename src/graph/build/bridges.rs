@@ -3,17 +3,16 @@
 //! A single global threshold (Kovar et al. 2002 §3.2) keeps the motions that resemble each other
 //! often — on CMU subject 16 the walks — and leaves the rest (jogs, runs, jumps) as islands or
 //! dead ends that the pruning to the largest strongly connected component (§3.3) throws away.
-//! Yet the data holds transitions into and out of them, only costlier. Bridges add, cheapest
-//! first, each local minimum of the distance matrix above the threshold (up to a cap) whose
-//! transition lets a part of the graph reach a part it could not reach before: Kruskal's
-//! greedy order over the condensation of the graph (its strongly connected components). A
-//! bridge that only repeats a connection that already exists is never added, so the costlier
+//! Yet the data holds transitions into and out of them, only costlier. Bridges are local minima
+//! of the distance matrix above the threshold (up to a cap), added cheapest first and only where
+//! they bring frames into the main component (the one with the most frames): a *closing* bridge
+//! leaves a frame the main component reaches and enters one that plays back into it; a *detour*
+//! pair enters a clip the main component does not reach and leaves it further on, back into it.
+//! A bridge that only repeats a connection that already exists is never added, so the costlier
 //! transitions appear only where they are the only way between two kinds of motion.
 //!
-//! After every accepted bridge the nodes, edges and components are rebuilt from the cuts (a
-//! bridge cuts its clips, and a cut changes which frames a piece can still reach), so each test
-//! is exact; the candidates are tested in one pass, because a transition that is redundant or
-//! does not fit the cuts stays so as the graph grows.
+//! After every round the nodes, edges and components are rebuilt from the cuts (a bridge cuts
+//! its clips, and a cut changes which frames a piece can still reach), so each test is exact.
 
 use super::candidate::{TransitionCandidate, pair};
 use super::cuts::Cuts;
@@ -86,6 +85,13 @@ impl Components {
     /// Frame `f` plays on into the main component.
     fn returns(&self, f: usize) -> bool {
         self.to_main[self.of_frame[f] as usize]
+    }
+
+    /// Whether `c` closes a loop through the main component that brings frames into it.
+    fn closes(&self, c: &Candidate) -> bool {
+        self.reached(c.leaves())
+            && self.returns(c.enters())
+            && !(self.in_main(c.leaves()) && self.in_main(c.enters()))
     }
 }
 
@@ -170,11 +176,7 @@ pub(super) fn add_bridges(
         let comps = Components::new(starts, cuts, kept, k);
         candidates.retain(|c| cuts.fits(&c.t));
         // The cheapest closing bridge.
-        let closing = candidates.iter().position(|c| {
-            comps.reached(c.leaves())
-                && comps.returns(c.enters())
-                && !(comps.in_main(c.leaves()) && comps.in_main(c.enters()))
-        });
+        let closing = candidates.iter().position(|c| comps.closes(c));
         // The cheapest detour pair: per clip, entries from the reached part and exits back,
         // an exit at least the cut spacing after its entry.
         let mut exits_by_clip: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); starts.len() - 1];
@@ -260,12 +262,9 @@ fn closing_batch(
         if c.d > limit || batch.len() >= MAX_BATCH {
             break;
         }
-        let closing = comps.reached(c.leaves())
-            && comps.returns(c.enters())
-            && !(comps.in_main(c.leaves()) && comps.in_main(c.enters()));
         let (a, b) = (comps.of_frame[c.leaves()], comps.of_frame[c.enters()]);
         let fresh = |x: u32| x == comps.main || !used.contains(&x);
-        if closing && fresh(a) && fresh(b) {
+        if comps.closes(c) && fresh(a) && fresh(b) {
             used.extend([a, b].into_iter().filter(|&x| x != comps.main));
             batch.push(i);
         }
