@@ -161,7 +161,8 @@ pub struct FollowPath(pub Vec<Vec3>);
 pub struct DesiredSpeed(pub f32);
 
 /// A one-off request: play this kind of motion as soon as the graph allows. The plugin removes
-/// it once the motion starts (or when the graph holds none) and writes [`ActionStarted`].
+/// it once the motion starts (or when the graph holds none) and writes [`ActionStarted`];
+/// removing it first cancels the request.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
 #[reflect(Component)]
 pub enum RequestAction {

@@ -57,12 +57,10 @@ pub(crate) fn play(
         } = goals;
         let speed = speed.map(|s| s.0).filter(|v| v.is_finite() && *v >= 0.0);
         m.controller.speed = speed.map(f64::from);
-        let wanted_action = action.map(|a| match a {
+        // The component is the request: removing it cancels one not yet started.
+        m.controller.action = action.map(|a| match a {
             RequestAction::Jump => Action::Jump,
         });
-        if wanted_action.is_some() && m.controller.action.is_none() {
-            m.controller.action = wanted_action;
-        }
         // The control components are read again only when one changed or another one (or
         // none) now decides: a path is not rebuilt every frame.
         let present = match (&path, &target, &heading) {

@@ -204,9 +204,21 @@ impl Controller {
             .motion
             .get(node)
             .is_some_and(|m| m.speed < 2.0 * STILL_SPEED);
-        fn goal(path: Option<&GroundPath>, speed: Option<f64>) -> Goal<'_> {
-            Goal { path, speed }
-        }
+        // A goal that needs moving, from a standing node: the search may see no way out of a
+        // standing loop within its horizon (standing costs nothing against a path's arc
+        // length), so the shortest way to moving motion comes first.
+        let unstick = || {
+            let moving = |n: usize| {
+                graph
+                    .motion
+                    .get(n)
+                    .is_some_and(|m| m.speed >= 2.0 * STILL_SPEED)
+            };
+            (standing && speed != Some(0.0))
+                .then(|| route_to(graph, node, moving))
+                .flatten()
+                .map(|(e, _)| e)
+        };
         let planned = match &self.control {
             Control::Random => speed.map(|v| self.pace_edge(graph, node, v, table.fps)),
             Control::Path(path) => {
@@ -231,17 +243,12 @@ impl Controller {
                     None
                 } else {
                     start.arc = self.path_arc;
-                    Some(
-                        plan(
-                            graph,
-                            table,
-                            &goal(Some(path), speed),
-                            start,
-                            &self.plan,
-                            blend,
-                        )
-                        .edge,
-                    )
+                    let goal = Goal {
+                        path: Some(path),
+                        speed,
+                    };
+                    unstick()
+                        .or_else(|| Some(plan(graph, table, &goal, start, &self.plan, blend).edge))
                 }
             }
             Control::Toward(target) => {
@@ -253,7 +260,7 @@ impl Controller {
                     None
                 } else {
                     let to = *target;
-                    self.plan_to(graph, table, start, to, speed, blend)
+                    unstick().or_else(|| self.plan_to(graph, table, start, to, speed, blend))
                 }
             }
             Control::Heading(angle) => {
@@ -262,23 +269,8 @@ impl Controller {
                     start.position[0] + far * angle.sin(),
                     start.position[1] + far * angle.cos(),
                 ];
-                self.plan_to(graph, table, start, to, speed, blend)
+                unstick().or_else(|| self.plan_to(graph, table, start, to, speed, blend))
             }
-        };
-        // A goal that needs moving, from a standing node: the search may see no way out of a
-        // standing loop within its horizon (standing costs nothing against a path's arc
-        // length), so take the shortest way to moving motion first.
-        let needs_motion = !matches!(self.control, Control::Random) && speed != Some(0.0);
-        let planned = match planned {
-            Some(_) if needs_motion && standing => route_to(graph, node, |n| {
-                graph
-                    .motion
-                    .get(n)
-                    .is_some_and(|m| m.speed >= 2.0 * STILL_SPEED)
-            })
-            .map(|(e, _)| e)
-            .or(planned),
-            p => p,
         };
         let planned = planned.or_else(|| {
             if matches!(self.control, Control::Random) {
