@@ -713,8 +713,18 @@ fn build_reports_clips_kept_and_synth_takes_speeds() {
         args.extend_from_slice(extra);
         mograph(&args)
     };
-    let (code, _, err) = run(&["--speed", "1.2"]);
+    // The sample's jogs run at about 2.9 m/s, its walks at 1.2–1.4: --speed 3 must jog.
+    let (code, _, err) = run(&["--speed", "3"]);
     assert_eq!(code, 0, "{err}");
+    let skeleton = read_asf(dir.join("sample.asf")).unwrap();
+    let poses = read_amc(&out, &skeleton, 120.0).unwrap().poses(&skeleton);
+    let mut v = bevy_motion_graph::synthesis::ground_speeds(&poses, 120.0, 0.5).split_off(6);
+    v.sort_by(f32::total_cmp);
+    let median = v[v.len() / 2];
+    assert!(
+        (2.25..=3.75).contains(&median),
+        "--speed 3: median {median} m/s"
+    );
     let (code, _, err) = run(&["--path", path.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = run(&["--speed=-1"]);

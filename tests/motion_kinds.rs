@@ -9,7 +9,9 @@ mod common;
 use bevy::prelude::*;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
-use bevy_motion_graph::prelude::{DesiredSpeed, MotionCharacter, MotionDatabase, RequestAction};
+use bevy_motion_graph::prelude::{
+    ActionStarted, CharacterMotion, DesiredSpeed, MotionCharacter, MotionDatabase, RequestAction,
+};
 use bevy_motion_graph::skeleton::Pose;
 use bevy_motion_graph::stats::quantile;
 use bevy_motion_graph::synthesis::{
@@ -204,12 +206,9 @@ fn bandai_walks_and_runs_in_one_graph_and_reaches_both_speeds() {
     }
 }
 
-/// The runtime: `DesiredSpeed` paces a character through the graph (its root speed, never the
-/// playback rate), and a `RequestAction::Jump` on data without jumps is answered and removed.
-#[test]
-#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
-fn runtime_desired_speed_and_actions() {
-    let dir = common::cmu_16("runtime pace");
+/// A headless app with CMU subject 16's graph ready, under the name "cmu".
+fn cmu_runtime(test: &str) -> App {
+    let dir = common::cmu_16(test);
     let mut app = common::app::headless_app(dir.parent().unwrap(), Default::default());
     let db = app
         .world_mut()
@@ -219,6 +218,25 @@ fn runtime_desired_speed_and_actions() {
         ))
         .id();
     wait_ready(&mut app, db);
+    app
+}
+
+/// What `ActionStarted` said.
+#[derive(Resource, Default)]
+struct Answers(Vec<bool>);
+
+fn answers(mut read: MessageReader<ActionStarted>, mut seen: ResMut<Answers>) {
+    seen.0.extend(read.read().map(|a| a.available));
+}
+
+/// The runtime: `DesiredSpeed` paces a character through the graph (its root speed, never the
+/// playback rate), and a `RequestAction::Jump` plays one of the graph's jumps, is answered
+/// (`ActionStarted`) and removed.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn runtime_desired_speed_and_actions() {
+    let mut app = cmu_runtime("runtime pace");
+    app.init_resource::<Answers>().add_systems(Last, answers);
     let c = app
         .world_mut()
         .spawn((
@@ -228,13 +246,23 @@ fn runtime_desired_speed_and_actions() {
         ))
         .id();
     let mut track = Vec::new();
-    let mut jumped = false;
+    let mut in_jump = false;
     for _ in 0..60 * 30 {
         app.update();
         track.push(app.world().get::<Transform>(c).unwrap().translation);
-        jumped |= app.world().get::<RequestAction>(c).is_none();
+        let m = app.world().get::<CharacterMotion>(c).unwrap();
+        in_jump |= m.graph().graph.motion[m.node()].is_jump();
     }
-    assert!(jumped, "the jump request was never answered");
+    assert_eq!(
+        app.world().resource::<Answers>().0,
+        vec![true],
+        "one answer: started"
+    );
+    assert!(
+        app.world().get::<RequestAction>(c).is_none(),
+        "the request was removed"
+    );
+    assert!(in_jump, "the character never played a jump node");
     // After the jump, 3 m/s: the speed over the last 10 s (one-second steps).
     let v: Vec<f32> = track[60 * 20..]
         .windows(61)
@@ -258,16 +286,7 @@ fn runtime_desired_speed_and_actions() {
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn runtime_speed_requests_are_met() {
-    let dir = common::cmu_16("runtime speed requests");
-    let mut app = common::app::headless_app(dir.parent().unwrap(), Default::default());
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new(
-            "cmu",
-            dir.file_name().unwrap().to_string_lossy(),
-        ))
-        .id();
-    wait_ready(&mut app, db);
+    let mut app = cmu_runtime("runtime speed requests");
     let c = app
         .world_mut()
         .spawn(MotionCharacter::new("cmu").with_seed(9))
