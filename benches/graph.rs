@@ -7,7 +7,7 @@
 
 use bevy_motion_graph::clip::Clip;
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{GraphParams, build_graph};
+use bevy_motion_graph::graph::{GraphParams, build_graph, build_graph_threaded};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::path::PathBuf;
 
@@ -28,6 +28,16 @@ fn benches(c: &mut Criterion) {
             b.iter(|| {
                 let db = Database::load_dir(&dir, None, 120.0).unwrap();
                 build_graph(&db, &params).unwrap().nodes.len()
+            })
+        });
+        // The single-threaded reference (the default uses every core).
+        g.bench_function("CMU 16: parse + full build, one thread", |b| {
+            b.iter(|| {
+                let db = Database::load_dir(&dir, None, 120.0).unwrap();
+                build_graph_threaded(&db, &params, 1, &mut |_| {})
+                    .unwrap()
+                    .nodes
+                    .len()
             })
         });
         // The three subjects have different skeletons: retarget their clips' channels onto
@@ -55,6 +65,18 @@ fn benches(c: &mut Criterion) {
                     build_graph(&db, &params).unwrap().nodes.len()
                 })
             });
+            g.bench_function(
+                "Bandai locomotion BVH: parse + full build, one thread",
+                |b| {
+                    b.iter(|| {
+                        let db = Database::load_dir(&bandai, None, 120.0).unwrap();
+                        build_graph_threaded(&db, &params, 1, &mut |_| {})
+                            .unwrap()
+                            .nodes
+                            .len()
+                    })
+                },
+            );
         }
     } else {
         eprintln!(

@@ -7,7 +7,7 @@ use bevy_motion_graph::Clip;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
     CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams, Metric, MotionGraph,
-    Threshold, build_graph,
+    Threshold, build_graph, build_graph_threaded,
 };
 
 fn sample() -> Database {
@@ -145,6 +145,23 @@ fn transition_graph_of_the_sample_keeps_its_invariants() {
             .filter(|e| e.kind == EdgeKind::Transition)
             .any(|e| e.shift == 0)
     );
+}
+
+/// The distance matrix is streamed in row chunks on several threads: the graph must not
+/// depend on how many (the sample has several chunks' worth of rows).
+#[test]
+fn the_graph_is_the_same_on_one_thread_or_several() {
+    let db = sample();
+    assert!(db.frame_count() > 3 * 2048, "{} frames", db.frame_count());
+    let params = GraphParams::default();
+    let one = build_graph_threaded(&db, &params, 1, &mut |_| {}).unwrap();
+    for threads in [2, 3] {
+        let many = build_graph_threaded(&db, &params, threads, &mut |_| {}).unwrap();
+        assert_eq!(many.nodes, one.nodes, "{threads} threads");
+        assert_eq!(many.edges, one.edges, "{threads} threads");
+        assert_eq!(many.report.local_minima, one.report.local_minima);
+        assert_eq!(many.report.pairs_compared, one.report.pairs_compared);
+    }
 }
 
 #[test]

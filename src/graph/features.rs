@@ -52,6 +52,9 @@ pub(crate) struct PointCloudFeatures {
     pub padded_weights: Vec<f64>,
     /// The shift taken off each frame's positions (the clip's mean), to restore world units.
     pub shift: Vec<[f64; 2]>,
+    /// Per frame, the sums that involve one window only: `Σw x`, `Σw z`, `Σw |p|²` (f64, the
+    /// same joints and weights), so an exact evaluation multiplies only the cross terms.
+    pub frame_sums: Vec<[f64; 3]>,
 }
 
 /// Local rotations and root terms for the joint-angle metric.
@@ -162,12 +165,26 @@ impl Features {
                         v.extend(std::iter::repeat_n(0.0, padded - used.len()));
                     }
                 }
+                let frame_sums = (0..n)
+                    .map(|f| {
+                        let mut s = [0.0f64; 3];
+                        for (c, &w) in padded_weights.iter().enumerate() {
+                            let i = f * padded + c;
+                            let (x, y, z) = (exact_xyz[0][i], exact_xyz[1][i], exact_xyz[2][i]);
+                            s[0] += w * x;
+                            s[1] += w * z;
+                            s[2] += w * (x * x + y * y + z * z);
+                        }
+                        s
+                    })
+                    .collect();
                 MetricFeatures::PointCloud(PointCloudFeatures {
                     positions,
                     exact_xyz,
                     padded,
                     padded_weights,
                     shift,
+                    frame_sums,
                 })
             }
             Metric::JointAngle => {
@@ -286,32 +303,38 @@ impl Features {
         b: usize,
         frames: std::ops::Range<usize>,
     ) -> [f64; 9] {
-        // Four lanes of nine sums, so the loop vectorises; folded at the end.
+        // The one-window sums come from each frame's; the cross terms are multiplied here,
+        // four lanes of three sums, so the loop vectorises; folded at the end.
         let cloud = self.cloud();
         let j = cloud.padded;
         let [px, py, pz] = &cloud.exact_xyz;
-        let mut acc = [[0.0f64; 4]; 9];
+        let mut single = [0.0f64; 6];
+        let mut acc = [[0.0f64; 4]; 3];
         let lanes = |v: &[f64], at: usize| -> [f64; 4] { [v[at], v[at + 1], v[at + 2], v[at + 3]] };
         for f in frames {
+            let (sa, sb) = (&cloud.frame_sums[a + f], &cloud.frame_sums[b + f]);
+            single[0] += sa[0];
+            single[1] += sa[1];
+            single[2] += sb[0];
+            single[3] += sb[1];
+            single[4] += sa[2];
+            single[5] += sb[2];
             let (ra, rb) = ((a + f) * j, (b + f) * j);
             for c in (0..j).step_by(4) {
                 let w = lanes(&cloud.padded_weights, c);
                 let (x, y, z) = (lanes(px, ra + c), lanes(py, ra + c), lanes(pz, ra + c));
                 let (u, v, q) = (lanes(px, rb + c), lanes(py, rb + c), lanes(pz, rb + c));
                 for l in 0..4 {
-                    acc[0][l] += w[l] * x[l];
-                    acc[1][l] += w[l] * z[l];
-                    acc[2][l] += w[l] * u[l];
-                    acc[3][l] += w[l] * q[l];
-                    acc[4][l] += w[l] * (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]);
-                    acc[5][l] += w[l] * (u[l] * u[l] + v[l] * v[l] + q[l] * q[l]);
-                    acc[6][l] += w[l] * y[l] * v[l];
-                    acc[7][l] += w[l] * (x[l] * u[l] + z[l] * q[l]);
-                    acc[8][l] += w[l] * (x[l] * q[l] - z[l] * u[l]);
+                    acc[0][l] += w[l] * y[l] * v[l];
+                    acc[1][l] += w[l] * (x[l] * u[l] + z[l] * q[l]);
+                    acc[2][l] += w[l] * (x[l] * q[l] - z[l] * u[l]);
                 }
             }
         }
-        acc.map(|l| l.iter().sum::<f64>())
+        let [yy, xx, xz] = acc.map(|l| l.iter().sum::<f64>());
+        [
+            single[0], single[1], single[2], single[3], single[4], single[5], yy, xx, xz,
+        ]
     }
 
     /// The distance and alignment from a window pair's sums.

@@ -58,6 +58,7 @@ pub fn write_heatmap(
         params.metric,
         &layout,
         0.0,
+        1,
         &mut |_| {},
         Some(&mut sink),
     );

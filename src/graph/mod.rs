@@ -40,7 +40,7 @@ pub mod metric;
 mod stream;
 
 pub use crate::ground::{Alignment, facing_angle};
-pub use build::{build_graph, build_graph_with_progress};
+pub use build::{available_threads, build_graph, build_graph_threaded, build_graph_with_progress};
 pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;
 #[cfg(feature = "heatmap")]

@@ -3,7 +3,7 @@
 use crate::{Failure, GraphArgs};
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    HeatmapOptions, MotionGraph, build_graph_with_progress, write_heatmap,
+    HeatmapOptions, MotionGraph, available_threads, build_graph_threaded, write_heatmap,
 };
 use bevy_motion_graph::motion::speed_histogram;
 use std::io::IsTerminal;
@@ -28,7 +28,8 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
     let db = args.load()?;
     let parse = t.elapsed().as_secs_f64();
     let bar = progress_bar("building");
-    let graph = build_graph_with_progress(&db, &args.params(db.fps()), &mut |p| {
+    let threads = args.threads.map_or_else(available_threads, usize::from);
+    let graph = build_graph_threaded(&db, &args.params(db.fps()), threads, &mut |p| {
         bar.set_position((p * 1000.0) as u64)
     })
     .map_err(|e| {

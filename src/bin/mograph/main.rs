@@ -197,6 +197,10 @@ struct GraphArgs {
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
+    /// Threads for the distance matrix (default: every core; the graph is the same for any
+    /// count, 1 is the single-threaded reference).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    threads: Option<u16>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]

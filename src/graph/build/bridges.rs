@@ -16,7 +16,6 @@
 
 use super::candidate::{TransitionCandidate, pair};
 use super::cuts::Cuts;
-use super::edges::{components, nodes_and_edges};
 use super::refine::Refiner;
 use crate::graph::layout::WindowLayout;
 use crate::graph::stream::LocalMinimum;
@@ -35,31 +34,52 @@ struct Components {
 }
 
 impl Components {
-    /// The components of the graph the cuts and transitions make.
-    fn new(starts: &[usize], cuts: &Cuts, kept: &[TransitionCandidate], k: usize) -> Self {
-        let (nodes, edges) = nodes_and_edges(starts, &cuts.sets(), kept, k, false);
-        let comps = components(nodes.len(), &edges);
-        let mut comp_of_node = vec![0u32; nodes.len()];
-        for (c, members) in comps.iter().enumerate() {
-            for n in members {
-                comp_of_node[n.index()] = c as u32;
-            }
-        }
+    /// The components of the graph the cuts and transitions make (the nodes and edges
+    /// `edges::nodes_and_edges` would build, numbered by frame, without building them: a round
+    /// of bridges rebuilds this, on Bandai's 89,000 transitions 29 times).
+    fn new(starts: &[usize], cuts: &Cuts, kept: &[TransitionCandidate]) -> Self {
         let total = starts[starts.len() - 1];
-        let mut of_frame = vec![0u32; total];
-        let mut frames = vec![0usize; comps.len()];
-        for (i, n) in nodes.iter().enumerate() {
-            let s = starts[n.clip as usize];
-            frames[comp_of_node[i] as usize] += n.len();
-            for f in n.start as usize..=n.end as usize {
-                of_frame[s + f] = comp_of_node[i];
+        // Node of each frame: a node starts at every cut.
+        let mut node_of = vec![0u32; total];
+        let mut node_start = Vec::new();
+        for (f, slot) in node_of.iter_mut().enumerate() {
+            if cuts.is_cut(f) {
+                node_start.push(f);
             }
+            *slot = node_start.len() as u32 - 1;
         }
-        let main = (0..comps.len()).max_by_key(|&c| frames[c]).unwrap_or(0) as u32;
-        let mut succ: Vec<Vec<u32>> = vec![Vec::new(); comps.len()];
-        let mut pred: Vec<Vec<u32>> = vec![Vec::new(); comps.len()];
-        for e in &edges {
-            let (a, b) = (comp_of_node[e.from as usize], comp_of_node[e.to as usize]);
+        let nodes = node_start.len();
+        let mut clip_start = vec![false; total + 1];
+        for &s in starts {
+            clip_start[s] = true;
+        }
+        // Continuations (node to the next in its clip), then transitions: leave the node
+        // ending just before the blend, enter the node starting just after it.
+        let mut pairs: Vec<(u32, u32)> = (1..nodes)
+            .filter(|&i| !clip_start[node_start[i]])
+            .map(|i| (i as u32 - 1, i as u32))
+            .collect();
+        pairs.extend(
+            kept.iter()
+                .filter(|t| cuts.is_cut(t.source) && cuts.is_cut(t.target + 1))
+                .map(|t| (node_of[t.source - 1], node_of[t.target + 1])),
+        );
+        let comp_of_node = strong_components(nodes, &pairs);
+        let comps = comp_of_node
+            .iter()
+            .map(|&c| c as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let of_frame: Vec<u32> = node_of.iter().map(|&n| comp_of_node[n as usize]).collect();
+        let mut frames = vec![0usize; comps];
+        for &c in &of_frame {
+            frames[c as usize] += 1;
+        }
+        let main = (0..comps).max_by_key(|&c| frames[c]).unwrap_or(0) as u32;
+        let mut succ: Vec<Vec<u32>> = vec![Vec::new(); comps];
+        let mut pred: Vec<Vec<u32>> = vec![Vec::new(); comps];
+        for &(from, to) in &pairs {
+            let (a, b) = (comp_of_node[from as usize], comp_of_node[to as usize]);
             if a != b {
                 succ[a as usize].push(b);
                 pred[b as usize].push(a);
@@ -93,6 +113,73 @@ impl Components {
             && self.returns(c.enters())
             && !(self.in_main(c.leaves()) && self.in_main(c.enters()))
     }
+}
+
+/// The strongly connected component of each of `nodes` nodes joined by `edges` (Tarjan's
+/// algorithm, iterative; components numbered in the order they complete).
+fn strong_components(nodes: usize, edges: &[(u32, u32)]) -> Vec<u32> {
+    let mut first = vec![0usize; nodes + 1];
+    for &(from, _) in edges {
+        first[from as usize + 1] += 1;
+    }
+    for i in 0..nodes {
+        first[i + 1] += first[i];
+    }
+    let mut next = vec![0u32; edges.len()];
+    let mut fill = first.clone();
+    for &(from, to) in edges {
+        next[fill[from as usize]] = to;
+        fill[from as usize] += 1;
+    }
+    const NONE: u32 = u32::MAX;
+    let mut index = vec![NONE; nodes];
+    let mut low = vec![0u32; nodes];
+    let mut comp = vec![NONE; nodes];
+    let mut stack: Vec<u32> = Vec::new();
+    // (node, next edge to look at)
+    let mut calls: Vec<(u32, usize)> = Vec::new();
+    let (mut counter, mut comps) = (0u32, 0u32);
+    for root in 0..nodes as u32 {
+        if index[root as usize] != NONE {
+            continue;
+        }
+        calls.push((root, first[root as usize]));
+        index[root as usize] = counter;
+        low[root as usize] = counter;
+        counter += 1;
+        stack.push(root);
+        while let Some(&mut (v, ref mut e)) = calls.last_mut() {
+            let vi = v as usize;
+            if *e < first[vi + 1] {
+                let w = next[*e] as usize;
+                *e += 1;
+                if index[w] == NONE {
+                    index[w] = counter;
+                    low[w] = counter;
+                    counter += 1;
+                    stack.push(w as u32);
+                    calls.push((w as u32, first[w]));
+                } else if comp[w] == NONE {
+                    low[vi] = low[vi].min(index[w]);
+                }
+                continue;
+            }
+            calls.pop();
+            if let Some(&(parent, _)) = calls.last() {
+                low[parent as usize] = low[parent as usize].min(low[vi]);
+            }
+            if low[vi] == index[vi] {
+                while let Some(w) = stack.pop() {
+                    comp[w as usize] = comps;
+                    if w == v {
+                        break;
+                    }
+                }
+                comps += 1;
+            }
+        }
+    }
+    comp
 }
 
 /// Which nodes of a graph given by its adjacency `next` can be reached from `from`.
@@ -173,7 +260,7 @@ pub(super) fn add_bridges(
     let clip_of = |f: usize| super::clip_of(starts, f);
     let mut added = 0;
     loop {
-        let comps = Components::new(starts, cuts, kept, k);
+        let comps = Components::new(starts, cuts, kept);
         candidates.retain(|c| cuts.fits(&c.t));
         // The cheapest closing bridge.
         let closing = candidates.iter().position(|c| comps.closes(c));

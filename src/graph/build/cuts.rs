@@ -48,6 +48,11 @@ impl<'a> Cuts<'a> {
             .map(move |e| e as isize - c as isize)
     }
 
+    /// Whether a node starts at global frame `f` (clip starts and ends are cuts).
+    pub(super) fn is_cut(&self, f: usize) -> bool {
+        self.cut[f]
+    }
+
     pub(super) fn free(&self, c: usize) -> bool {
         self.cut[c] || self.near(c).next().is_none()
     }

@@ -7,8 +7,9 @@ use super::candidate::TransitionCandidate;
 use super::clip_of;
 use crate::ground::Alignment;
 use crate::stats::quantile;
+use bevy::platform::collections::HashMap;
 use petgraph::graph::{DiGraph, NodeIndex};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 /// Nodes from cuts, continuation edges along clips, transition edges between nodes.
 pub(super) fn nodes_and_edges(

@@ -33,6 +33,23 @@ pub fn build_graph_with_progress(
     params: &GraphParams,
     progress: &mut dyn FnMut(f32),
 ) -> Result<MotionGraph, GraphError> {
+    build_graph_threaded(db, params, available_threads(), progress)
+}
+
+/// The threads a build uses by default: every core the machine offers.
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
+}
+
+/// [`build_graph_with_progress`] on at most `threads` threads (the distance matrix's row
+/// chunks are independent). The graph is the same for every thread count; 1 is the
+/// single-threaded reference.
+pub fn build_graph_threaded(
+    db: &Database,
+    params: &GraphParams,
+    threads: usize,
+    progress: &mut dyn FnMut(f32),
+) -> Result<MotionGraph, GraphError> {
     let params = &params.at_rate(db.fps());
     validate(db, params)?;
     let t0 = Instant::now();
@@ -60,6 +77,7 @@ pub fn build_graph_with_progress(
                 &layout,
                 params,
                 &starts,
+                threads.max(1),
                 &mut report,
                 progress,
             )?;

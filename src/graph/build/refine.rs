@@ -5,7 +5,8 @@ use super::super::layout::WindowLayout;
 use super::super::metric::Metric;
 use super::super::stream::LocalMinimum;
 use crate::ground::Alignment;
-use std::collections::{HashMap, HashSet};
+// Hashed many times per minimum: the fast (foldhash) maps, not SipHash.
+use bevy::platform::collections::{HashMap, HashSet};
 
 /// Exact f64 values for streamed minima. Where the f32 ordering is not trustworthy, a descent
 /// in f64 finds the true local minimum nearby (the f32 form's rounding is larger than the
@@ -13,17 +14,16 @@ use std::collections::{HashMap, HashSet};
 pub(super) struct Refiner<'a> {
     f: &'a Features,
     metric: Metric,
-    layout: &'a WindowLayout,
+    /// Exact values asked for again (snaps, bridges).
     memo: HashMap<(usize, usize), (f64, Alignment)>,
     seen: HashSet<(usize, usize)>,
 }
 
 impl<'a> Refiner<'a> {
-    pub(super) fn new(f: &'a Features, metric: Metric, layout: &'a WindowLayout) -> Self {
+    pub(super) fn new(f: &'a Features, metric: Metric) -> Self {
         Self {
             f,
             metric,
-            layout,
             memo: HashMap::new(),
             seen: HashSet::new(),
         }
@@ -37,120 +37,185 @@ impl<'a> Refiner<'a> {
             .or_insert_with(|| f.exact(metric, a, b))
     }
 
-    /// Slides from `(a, b)` along its diagonal while a neighbour there is lower, updating the
-    /// window sums two frames at a time. `None` when the valley leaves the compared region.
-    fn slide(
-        &mut self,
-        mut a: usize,
-        mut b: usize,
-        mut d: f64,
-        mut al: Alignment,
-    ) -> Option<(usize, usize, f64, Alignment)> {
-        let (f, k) = (self.f, self.f.window);
-        let mut sums = f.point_cloud_sums(a, b, 0..k);
-        let add = |s: &mut [f64; 9], t: &[f64; 9], sign: f64| {
-            for (x, y) in s.iter_mut().zip(t) {
-                *x += sign * y;
-            }
-        };
-        let mut dir = 0isize;
-        for _ in 0..4 * k {
-            let mut moved = false;
-            for step in [1isize, -1] {
-                if dir != 0 && step != dir {
-                    continue;
-                }
-                let (na, nb) = (a as isize + step, b as isize + step);
-                if na < 0 {
-                    return None;
-                }
-                let (na, nb) = (na as usize, nb as usize);
-                if !self.layout.comparable(na, nb) {
-                    return None;
-                }
-                let mut next = sums;
-                if step == 1 {
-                    add(&mut next, &f.point_cloud_sums(a, b, 0..1), -1.0);
-                    add(&mut next, &f.point_cloud_sums(a, b, k..k + 1), 1.0);
-                } else {
-                    add(&mut next, &f.point_cloud_sums(a, b, k - 1..k), -1.0);
-                    add(&mut next, &f.point_cloud_sums(na, nb, 0..1), 1.0);
-                }
-                let (nd, nal) = f.point_cloud_finish(&next, na, nb);
-                if nd < d {
-                    (a, b, d, al, sums) = (na, nb, nd, nal, next);
-                    dir = step;
-                    moved = true;
-                    break;
-                }
-            }
-            if !moved {
-                break;
-            }
-        }
-        Some((a, b, d, al))
+    /// Whether `m` lies within three cells of a minimum already found: tolerant candidates
+    /// cluster around each true minimum, and its basin has been searched.
+    pub(super) fn near_found(&self, m: &LocalMinimum) -> bool {
+        let (a, b) = (m.a as usize, m.b as usize);
+        (-3isize..=3).any(|da| {
+            (-3isize..=3).any(|db| {
+                let (na, nb) = (a as isize + da, b as isize + db);
+                na >= 0 && nb >= 0 && self.seen.contains(&(na as usize, nb as usize))
+            })
+        })
+    }
+
+    /// A descent's minimum, if it is at most `threshold` and not found before.
+    pub(super) fn accept(&mut self, found: Option<Refined>, threshold: f64) -> Option<Refined> {
+        let (a, b, d, al) = found?;
+        (d <= threshold && self.seen.insert((a, b))).then_some((a, b, d, al))
     }
 
     /// The true local minimum near `m`, if it is at most `threshold` and not found before.
     ///
-    /// With `skip_visited`, a cell that an earlier descent already evaluated is skipped (its
-    /// basin has been searched): the builder's shortcut, not used when every minimum is wanted.
-    pub(super) fn refine(
+    /// With `skip_visited`, a candidate near a minimum already found is skipped (its basin has
+    /// been searched): the builder's shortcut, not used when every minimum is wanted.
+    #[cfg(test)]
+    fn refine(
         &mut self,
+        layout: &WindowLayout,
         m: &LocalMinimum,
         threshold: f64,
         skip_visited: bool,
-    ) -> Option<(usize, usize, f64, Alignment)> {
-        let (mut a, mut b) = (m.a as usize, m.b as usize);
-        if skip_visited {
-            // Tolerant candidates cluster around each true minimum: skip cells an earlier
-            // descent evaluated, or that lie within three cells of a minimum already found.
-            let near_seen = (-3isize..=3).any(|da| {
-                (-3isize..=3).any(|db| {
-                    let (na, nb) = (a as isize + da, b as isize + db);
-                    na >= 0 && nb >= 0 && self.seen.contains(&(na as usize, nb as usize))
-                })
-            });
-            if near_seen || self.memo.contains_key(&(a, b)) {
+    ) -> Option<Refined> {
+        if skip_visited && self.near_found(m) {
+            return None;
+        }
+        let found = descend(self.f, self.metric, layout, m);
+        self.accept(found, threshold)
+    }
+}
+
+/// Slides from `(a, b)` along its diagonal while a neighbour there is lower, updating the
+/// window sums two frames at a time. `None` when the valley leaves the compared region.
+fn slide(
+    f: &Features,
+    layout: &WindowLayout,
+    mut a: usize,
+    mut b: usize,
+    mut d: f64,
+    mut al: Alignment,
+) -> Option<(usize, usize, f64, Alignment)> {
+    let k = f.window;
+    let mut sums = f.point_cloud_sums(a, b, 0..k);
+    let add = |s: &mut [f64; 9], t: &[f64; 9], sign: f64| {
+        for (x, y) in s.iter_mut().zip(t) {
+            *x += sign * y;
+        }
+    };
+    let mut dir = 0isize;
+    for _ in 0..4 * k {
+        let mut moved = false;
+        for step in [1isize, -1] {
+            if dir != 0 && step != dir {
+                continue;
+            }
+            let (na, nb) = (a as isize + step, b as isize + step);
+            if na < 0 {
                 return None;
             }
-        }
-        let (mut d, mut al) = self.exact(a, b);
-        if m.margin < 1.0 {
-            for step in 0..=MAX_DESCENT {
-                if step == MAX_DESCENT {
-                    // Still sliding: not near a minimum (its own candidate will find it).
-                    return None;
-                }
-                if self.metric == Metric::PointCloud {
-                    // Valleys run along diagonals: slide along ours first, two frames a step.
-                    (a, b, d, al) = self.slide(a, b, d, al)?;
-                }
-                let mut best = (d, a, b, al);
-                for (da, db) in NEIGHBOURS {
-                    let (na, nb) = (a as isize + da, b as isize + db);
-                    if na < 0 || nb < 0 {
-                        return None;
-                    }
-                    let (na, nb) = (na as usize, nb as usize);
-                    let (na, nb) = (na.min(nb), na.max(nb));
-                    if !self.layout.comparable(na, nb) {
-                        // The valley runs into the edge of the compared region.
-                        return None;
-                    }
-                    let (nd, nal) = self.exact(na, nb);
-                    if nd < best.0 {
-                        best = (nd, na, nb, nal);
-                    }
-                }
-                if best.1 == a && best.2 == b {
-                    break;
-                }
-                (d, a, b, al) = best;
+            let (na, nb) = (na as usize, nb as usize);
+            if !layout.comparable(na, nb) {
+                return None;
+            }
+            let mut next = sums;
+            if step == 1 {
+                add(&mut next, &f.point_cloud_sums(a, b, 0..1), -1.0);
+                add(&mut next, &f.point_cloud_sums(a, b, k..k + 1), 1.0);
+            } else {
+                add(&mut next, &f.point_cloud_sums(a, b, k - 1..k), -1.0);
+                add(&mut next, &f.point_cloud_sums(na, nb, 0..1), 1.0);
+            }
+            let (nd, nal) = f.point_cloud_finish(&next, na, nb);
+            if nd < d {
+                (a, b, d, al, sums) = (na, nb, nd, nal, next);
+                dir = step;
+                moved = true;
+                break;
             }
         }
-        (d <= threshold && self.seen.insert((a, b))).then_some((a, b, d, al))
+        if !moved {
+            break;
+        }
     }
+    Some((a, b, d, al))
+}
+
+/// A refined minimum: its window pair, exact distance and alignment.
+pub(super) type Refined = (usize, usize, f64, Alignment);
+
+/// The true (f64) local minimum of the basin a streamed minimum `m` lies in, found by descent
+/// from it where its f32 margin is not trustworthy; `None` when the valley leaves the compared
+/// region or the descent does not settle. Reads nothing but its arguments, so the build runs
+/// many at once.
+pub(super) fn descend(
+    f: &Features,
+    metric: Metric,
+    layout: &WindowLayout,
+    m: &LocalMinimum,
+) -> Option<Refined> {
+    let mut memo: HashMap<(usize, usize), (f64, Alignment)> = HashMap::new();
+    let mut exact =
+        |a: usize, b: usize| *memo.entry((a, b)).or_insert_with(|| f.exact(metric, a, b));
+    let (mut a, mut b) = (m.a as usize, m.b as usize);
+    let (mut d, mut al) = exact(a, b);
+    if m.margin < 1.0 {
+        for step in 0..=MAX_DESCENT {
+            if step == MAX_DESCENT {
+                // Still sliding: not near a minimum (its own candidate will find it).
+                return None;
+            }
+            if metric == Metric::PointCloud {
+                // Valleys run along diagonals: slide along ours first, two frames a step.
+                (a, b, d, al) = slide(f, layout, a, b, d, al)?;
+            }
+            let mut best = (d, a, b, al);
+            for (da, db) in NEIGHBOURS {
+                let (na, nb) = (a as isize + da, b as isize + db);
+                if na < 0 || nb < 0 {
+                    return None;
+                }
+                let (na, nb) = (na as usize, nb as usize);
+                let (na, nb) = (na.min(nb), na.max(nb));
+                if !layout.comparable(na, nb) {
+                    // The valley runs into the edge of the compared region.
+                    return None;
+                }
+                let (nd, nal) = exact(na, nb);
+                if nd < best.0 {
+                    best = (nd, na, nb, nal);
+                }
+            }
+            if best.1 == a && best.2 == b {
+                break;
+            }
+            (d, a, b, al) = best;
+        }
+    }
+    Some((a, b, d, al))
+}
+
+/// [`descend`] for every minimum of `minima`, on up to `threads` threads, in order.
+pub(super) fn descend_all(
+    f: &Features,
+    metric: Metric,
+    layout: &WindowLayout,
+    minima: &[LocalMinimum],
+    threads: usize,
+) -> Vec<Option<Refined>> {
+    let threads = threads.clamp(1, minima.len().div_ceil(64).max(1));
+    if threads == 1 {
+        return minima
+            .iter()
+            .map(|m| descend(f, metric, layout, m))
+            .collect();
+    }
+    let per = minima.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = minima
+            .chunks(per)
+            .map(|part| {
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|m| descend(f, metric, layout, m))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        parts
+            .into_iter()
+            .flat_map(|p| p.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
 }
 
 /// Every refined local minimum at or below `threshold` (for tests against a naive search).
@@ -162,12 +227,12 @@ fn refine_all(
     minima: &[LocalMinimum],
     threshold: f64,
 ) -> Vec<(usize, usize, f64, Alignment)> {
-    let mut r = Refiner::new(f, metric, layout);
+    let mut r = Refiner::new(f, metric);
     let slack = threshold * 0.05 + 1e-5;
     minima
         .iter()
         .filter(|m| m.d as f64 <= threshold + slack)
-        .filter_map(|m| r.refine(m, threshold, false))
+        .filter_map(|m| r.refine(layout, m, threshold, false))
         .collect()
 }
 
@@ -297,6 +362,7 @@ mod tests {
             Metric::PointCloud,
             &layout,
             f32::INFINITY,
+            1,
             &mut |_| {},
             Some(&mut sink),
         );

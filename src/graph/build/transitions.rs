@@ -11,11 +11,14 @@ use super::bridges;
 use super::candidate::{TransitionCandidate, pair};
 use super::cuts::Cuts;
 use super::pace::Pace;
-use super::refine::Refiner;
+use super::refine::{Refiner, descend, descend_all};
 use crate::graph::stream::LocalMinimum;
 use crate::ground::Alignment;
 use crate::stats::quantile;
 use std::collections::BTreeSet;
+
+/// Minima whose descents run at once (a few milliseconds of work on each thread).
+const DESCENT_BATCH: usize = 4096;
 
 /// Cuts of every clip and the transitions kept, in transition-point mode.
 pub(super) fn transition_points(
@@ -23,6 +26,7 @@ pub(super) fn transition_points(
     layout: &WindowLayout,
     params: &GraphParams,
     starts: &[usize],
+    threads: usize,
     report: &mut BuildReport,
     progress: &mut dyn FnMut(f32),
 ) -> Result<(Vec<BTreeSet<usize>>, Vec<TransitionCandidate>), GraphError> {
@@ -36,7 +40,15 @@ pub(super) fn transition_points(
     } else {
         f32::NEG_INFINITY
     };
-    let found = stream(features, params.metric, layout, cap, &mut inner, None);
+    let found = stream(
+        features,
+        params.metric,
+        layout,
+        cap,
+        threads,
+        &mut inner,
+        None,
+    );
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
     let threshold = threshold_value(params.threshold, found.samples)?;
@@ -74,41 +86,63 @@ pub(super) fn transition_points(
     report.candidates = 2 * minima.len();
     let spacing = params.min_node.unwrap_or(k / 4);
     let mut cuts = Cuts::new(starts, spacing);
-    let mut refiner = Refiner::new(features, params.metric, layout);
+    let mut refiner = Refiner::new(features, params.metric);
     let mut kept = Vec::new();
-    for m in &minima {
-        let (a, b) = (m.a as usize, m.b as usize);
-        if !pair(a, b, k, 0.0, Alignment::IDENTITY)
+    let could_place = |cuts: &Cuts, m: &LocalMinimum| {
+        pair(m.a as usize, m.b as usize, k, 0.0, Alignment::IDENTITY)
             .iter()
             .any(|t| cuts.fits(t))
-        {
-            continue;
-        }
-        let Some((a, b, d, al)) = refiner.refine(m, limit(a, b), true) else {
-            continue;
-        };
-        for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
-            if cuts.fits(&t) {
-                cuts.insert(&t);
-                kept.push(t);
+    };
+    // In batches: the descents of a batch's minima that could still be placed run on every
+    // thread at once; placing them stays in order, best first.
+    for batch in minima.chunks(DESCENT_BATCH) {
+        let todo: Vec<LocalMinimum> = batch
+            .iter()
+            .filter(|m| could_place(&cuts, m) && !refiner.near_found(m))
+            .copied()
+            .collect();
+        let mut descents = todo
+            .iter()
+            .map(|m| (m.a, m.b))
+            .zip(descend_all(features, params.metric, layout, &todo, threads))
+            .peekable();
+        for m in batch {
+            let done = descents.next_if(|((a, b), _)| (*a, *b) == (m.a, m.b));
+            if !could_place(&cuts, m) || refiner.near_found(m) {
                 continue;
             }
-            // Snap: slide the window pair along its diagonal so a cut lands on an
-            // existing cut nearby, if the shifted pair is still under the threshold.
-            for delta in cuts.snaps(&t) {
-                let (sa, sb) = (a as isize + delta, b as isize + delta);
-                if sa < 0 || sb < 0 || !layout.comparable(sa as usize, sb as usize) {
+            // A minimum that could not be placed when its batch began may fit now (rare).
+            let found = match done {
+                Some((_, found)) => found,
+                None => descend(features, params.metric, layout, m),
+            };
+            let (a, b) = (m.a as usize, m.b as usize);
+            let Some((a, b, d, al)) = refiner.accept(found, limit(a, b)) else {
+                continue;
+            };
+            for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
+                if cuts.fits(&t) {
+                    cuts.insert(&t);
+                    kept.push(t);
                     continue;
                 }
-                let (sa, sb) = (sa as usize, sb as usize);
-                let (sd, sal) = refiner.exact(sa, sb);
-                let mut shifted = pair(sa, sb, k, sd, sal)[side];
-                shifted.shift = delta as i32;
-                if sd <= limit(sa, sb) && cuts.fits(&shifted) {
-                    cuts.insert(&shifted);
-                    kept.push(shifted);
-                    report.snapped += 1;
-                    break;
+                // Snap: slide the window pair along its diagonal so a cut lands on an
+                // existing cut nearby, if the shifted pair is still under the threshold.
+                for delta in cuts.snaps(&t) {
+                    let (sa, sb) = (a as isize + delta, b as isize + delta);
+                    if sa < 0 || sb < 0 || !layout.comparable(sa as usize, sb as usize) {
+                        continue;
+                    }
+                    let (sa, sb) = (sa as usize, sb as usize);
+                    let (sd, sal) = refiner.exact(sa, sb);
+                    let mut shifted = pair(sa, sb, k, sd, sal)[side];
+                    shifted.shift = delta as i32;
+                    if sd <= limit(sa, sb) && cuts.fits(&shifted) {
+                        cuts.insert(&shifted);
+                        kept.push(shifted);
+                        report.snapped += 1;
+                        break;
+                    }
                 }
             }
         }
