@@ -391,6 +391,11 @@ fn synth_follows_a_path_from_a_prebuilt_graph_and_refuses_bad_options() {
         ("[[1, 1]]", "at least two distinct points"),
         ("[[0, 0], [1, ", "bad.json:1: not a path"),
         ("{\"x\": 1}", "not a path"),
+        // Found by fuzzing: the projection onto this path panicked (`min > max`).
+        (
+            "[[0, 0], [1e308, 1e308], [-1e308, -1e308]]",
+            "path point 1 lies more than 1,000 km from the origin",
+        ),
     ] {
         std::fs::write(&bad, text).unwrap();
         let (code, _, err) = mograph(&[
@@ -421,6 +426,20 @@ fn synth_follows_a_path_from_a_prebuilt_graph_and_refuses_bad_options() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("--blend"), "{err}");
+    // Lengths and rates that overflowed allocations (capacity overflow, an abort at 7.7 PB).
+    for (args, want) in [
+        (&["--seconds", "1e12"][..], "one run writes at most 1000000"),
+        (&["--seconds", "1e300"][..], "one run writes at most 1000000"),
+        (&["--seconds", "2", "--fps", "1e308"][..], "--fps must be a frame rate"),
+    ] {
+        let mut all = vec!["synth", "--graph", graph.to_str().unwrap()];
+        all.extend(args);
+        all.extend(["--out", out.to_str().unwrap()]);
+        let (code, _, err) = mograph(&all);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
 }
 
 #[test]

@@ -164,6 +164,114 @@ fn the_graph_is_the_same_on_one_thread_or_several() {
     }
 }
 
+/// A `.mgraph` whose hashes match its content but whose parts do not fit together is refused
+/// on loading, with what is wrong, and such a graph is never written (each case indexed out of
+/// bounds, divided by zero or produced NaN before the check).
+#[test]
+fn inconsistent_graphs_are_refused_on_load_and_save() {
+    let db = sample();
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    let nodes = g.nodes.len() as u32;
+    type Damage = fn(&mut MotionGraph, u32);
+    let cases: [(&str, Damage); 9] = [
+        ("an edge into a missing clip", |g, _| {
+            g.edges[0].target.clip = 1000
+        }),
+        ("no nodes", |g, _| {
+            g.nodes.clear();
+        }),
+        ("no edges", |g, _| {
+            g.edges.clear();
+            g.edge_start.iter_mut().for_each(|s| *s = 0);
+        }),
+        ("a node on clip 99", |g, _| g.nodes[1].clip = 99),
+        ("an edge index of 1e9", |g, _| {
+            g.edge_start[1] = 1_000_000_000
+        }),
+        ("an edge to a missing node", |g, n| g.edges[0].to = n),
+        ("an alignment of 1e308 radians", |g, _| {
+            g.edges[0].alignment.angle = 1e308;
+        }),
+        ("a node past its clip's end", |g, _| {
+            g.nodes[0].end = 1_000_000
+        }),
+        ("a NaN probability", |g, _| {
+            g.edges[0].probability = f64::NAN
+        }),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (what, damage) in cases {
+        let mut bad = g.clone();
+        damage(&mut bad, nodes);
+        assert!(bad.check_structure().is_err(), "{what}: accepted");
+        // Written by hand with matching hashes, as a damaged file would be.
+        let path = dir.path().join("bad.mgraph");
+        assert!(
+            matches!(bad.save(&path), Err(CacheError::Inconsistent(_))),
+            "{what}: written"
+        );
+        assert!(!path.exists(), "{what}: a file was left");
+        let mut forged = g.clone();
+        forged.nodes = bad.nodes.clone();
+        forged.edges = bad.edges.clone();
+        forged.edge_start = bad.edge_start.clone();
+        let text = serde_json::to_string(&serde_json::json!({
+            "magic": "bevy_motion_graph/mgraph",
+            "version": bevy_motion_graph::graph::FORMAT_VERSION,
+            "database_hash": forged.database_hash,
+            "params_hash": params_hash_of(&g),
+            "graph": forged,
+        }))
+        .unwrap_or_default();
+        // (JSON has no NaN: serde writes it as null, which reads back as a format error.)
+        match MotionGraph::from_bytes(text.as_bytes()) {
+            Err(e @ (CacheError::Inconsistent(_) | CacheError::Format(_))) => {
+                eprintln!("{what}: {e}")
+            }
+            other => panic!("{what}: loaded as {other:?}"),
+        }
+    }
+}
+
+/// The parameter hash a cache file records, read back from one the library wrote.
+fn params_hash_of(g: &MotionGraph) -> u64 {
+    let bytes = g.to_bytes().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    v["params_hash"].as_u64().unwrap()
+}
+
+/// A tiny σ used to underflow every transition weight to 0 (0/0 = NaN probabilities).
+#[test]
+fn a_tiny_sigma_gives_finite_probabilities() {
+    let db = sample();
+    let params = GraphParams {
+        sigma: Some(1e-300),
+        ..GraphParams::default()
+    };
+    let g = build_graph(&db, &params).unwrap();
+    for n in 0..g.nodes.len() {
+        let out = g.out_edges(n);
+        assert!(
+            out.iter().all(|e| e.probability.is_finite()),
+            "node {n}: {out:?}"
+        );
+        let total: f64 = out.iter().map(|e| e.probability).sum();
+        assert!((total - 1.0).abs() < 1e-9, "node {n}: {total}");
+    }
+    assert!(g.check_structure().is_ok());
+    let all_continuation = GraphParams {
+        continuation_share: 1.0,
+        ..GraphParams::default()
+    };
+    assert!(matches!(
+        build_graph(&db, &all_continuation),
+        Err(GraphError::InvalidParams {
+            param: "continuation_share",
+            ..
+        })
+    ));
+}
+
 #[test]
 fn segment_graph_of_the_sample_keeps_its_invariants() {
     let db = sample();
@@ -377,7 +485,7 @@ fn the_cache_round_trips_and_detects_stale_graphs() {
     assert!(built);
     assert_eq!(rebuilt.clips.len(), db.clips.len() - 1);
     // Another version, and garbage, are errors.
-    let text = String::from_utf8(g.to_bytes()).unwrap();
+    let text = String::from_utf8(g.to_bytes().unwrap()).unwrap();
     let future = text.replacen(
         &format!("\"version\":{}", bevy_motion_graph::graph::FORMAT_VERSION),
         "\"version\":99",
@@ -392,7 +500,7 @@ fn the_cache_round_trips_and_detects_stale_graphs() {
         Err(CacheError::Format(_))
     ));
     assert!(matches!(
-        MotionGraph::from_bytes(&g.to_bytes()[..100]),
+        MotionGraph::from_bytes(&g.to_bytes().unwrap()[..100]),
         Err(CacheError::Format(_))
     ));
 }

@@ -40,6 +40,10 @@ pub enum CacheError {
     /// The bytes are not a motion graph file.
     #[error("not a bevy_motion_graph .mgraph file: {0}")]
     Format(String),
+    /// The graph's parts do not fit together ([`MotionGraph::check_structure`]): read from a
+    /// damaged or hand-edited file, or about to be written.
+    #[error("inconsistent graph: {0}")]
+    Inconsistent(String),
     /// A file of another format version.
     #[error(".mgraph format version {found}, this build reads version {expected}")]
     Version {
@@ -61,8 +65,10 @@ pub(crate) fn params_hash(p: &GraphParams) -> u64 {
 }
 
 impl MotionGraph {
-    /// Serialises the graph with its format version and hashes.
-    pub fn to_bytes(&self) -> Vec<u8> {
+    /// Serialises the graph with its format version and hashes; a graph that
+    /// [`MotionGraph::check_structure`] refuses is not written (it could not be read back).
+    pub fn to_bytes(&self) -> Result<Vec<u8>, CacheError> {
+        self.check_structure().map_err(CacheError::Inconsistent)?;
         let env = Envelope {
             magic: MAGIC.into(),
             version: FORMAT_VERSION,
@@ -70,7 +76,7 @@ impl MotionGraph {
             params_hash: params_hash(&self.params),
             graph: self.clone(),
         };
-        serde_json::to_vec(&env).unwrap_or_default()
+        serde_json::to_vec(&env).map_err(|e| CacheError::Inconsistent(e.to_string()))
     }
 
     /// Reads a graph written by [`MotionGraph::to_bytes`].
@@ -92,21 +98,14 @@ impl MotionGraph {
         if env.params_hash != params_hash(&g.params) || env.database_hash != g.database_hash {
             return Err(CacheError::Format("hashes do not match the content".into()));
         }
-        let consistent = g.edge_start.len() == g.nodes.len() + 1
-            && g.edge_start.last().copied() == Some(g.edges.len() as u32)
-            && g.edges
-                .iter()
-                .all(|e| (e.from as usize) < g.nodes.len() && (e.to as usize) < g.nodes.len());
-        if !consistent {
-            return Err(CacheError::Format("edges refer to missing nodes".into()));
-        }
+        g.check_structure().map_err(CacheError::Inconsistent)?;
         Ok(g)
     }
 
     /// Writes the graph to `path` (conventionally `*.mgraph`).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CacheError> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_bytes()).map_err(|source| CacheError::Io {
+        std::fs::write(path, self.to_bytes()?).map_err(|source| CacheError::Io {
             path: path.display().to_string(),
             source,
         })

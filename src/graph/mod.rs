@@ -31,6 +31,7 @@
 
 mod build;
 mod cache;
+mod check;
 mod distance;
 mod features;
 #[cfg(feature = "heatmap")]

@@ -35,7 +35,8 @@ pub use motion::{
 };
 pub use pace::{PACE_HORIZON_S, PACE_TOLERANCE, PaceValues};
 pub use plan::{
-    Goal, GroundPath, PathError, Plan, PlanConfig, PlanStart, SPEED_WEIGHT, plan, plan_path,
+    Goal, GroundPath, MAX_PATH_COORDINATE, PathError, Plan, PlanConfig, PlanStart, SPEED_WEIGHT,
+    plan, plan_path,
 };
 pub use player::{Player, PlayerConfig, TakenEdge};
 pub use route::route_to;

@@ -25,6 +25,10 @@ pub struct GroundPath {
     speeds: Vec<f64>,
 }
 
+/// The farthest a path point may lie from the origin (m): far beyond any game level, and
+/// near enough that lengths and projections stay finite (`1e308` overflows them).
+pub const MAX_PATH_COORDINATE: f64 = 1e6;
+
 /// Why a path was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PathError {
@@ -34,6 +38,9 @@ pub enum PathError {
     /// A coordinate is NaN or infinite.
     #[error("path point {0} is not finite")]
     NotFinite(usize),
+    /// A coordinate lies farther than [`MAX_PATH_COORDINATE`] from the origin.
+    #[error("path point {0} lies more than 1,000 km from the origin")]
+    TooFar(usize),
     /// A speed is negative, NaN or infinite, or there is not one per point.
     #[error("path point {0} has no valid speed (m/s, finite and ≥ 0)")]
     BadSpeed(usize),
@@ -62,6 +69,9 @@ impl GroundPath {
         for (i, p) in points.iter().enumerate() {
             if !(p[0].is_finite() && p[1].is_finite()) {
                 return Err(PathError::NotFinite(i));
+            }
+            if p[0].abs().max(p[1].abs()) > MAX_PATH_COORDINATE {
+                return Err(PathError::TooFar(i));
             }
             if kept.last().is_none_or(|q| ground_distance(*q, *p) > 1e-9) {
                 kept.push(*p);

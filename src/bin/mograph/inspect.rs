@@ -67,9 +67,7 @@ pub(crate) fn inspect(
     {
         return Ok(bvh_summary(file, &read_bvh(file)?, json));
     }
-    if !(fps.is_finite() && fps > 0.0) {
-        return Err(Failure(format!("--fps must be positive, got {fps}")));
-    }
+    crate::check_fps(fps)?;
     let skeleton_path = match skeleton {
         Some(p) => p.to_path_buf(),
         None => find_skeleton_for(file)?,

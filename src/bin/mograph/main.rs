@@ -263,9 +263,7 @@ impl GraphArgs {
     }
 
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(Failure(format!("--fps must be positive, got {}", self.fps)));
-        }
+        check_fps(self.fps)?;
         if let Some(scale) = checked_scale(self.scale)? {
             if self.skeleton.is_some() {
                 return Err(Failure(
@@ -365,4 +363,18 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The highest `--fps` taken: capture runs at 30 to 480 fps; beyond this a clip's frame times
+/// and the frame counts computed from them stop meaning anything.
+pub(crate) const MAX_FPS: f64 = 1000.0;
+
+/// `--fps` is a positive rate up to [`MAX_FPS`].
+pub(crate) fn check_fps(fps: f64) -> Result<(), Failure> {
+    if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
+        return Err(Failure(format!(
+            "--fps must be a frame rate in (0, {MAX_FPS}], got {fps}"
+        )));
+    }
+    Ok(())
 }

@@ -6,6 +6,10 @@ use bevy_motion_graph::graph::MotionGraph;
 use std::path::Path;
 use std::time::Instant;
 
+/// The most frames one `synth` run writes: 2.3 hours at 120 fps, about 1 GB of poses in
+/// memory; far beyond a one-hour take, and far below what would exhaust memory.
+const MAX_FRAMES: usize = 1_000_000;
+
 pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failure> {
     use bevy_motion_graph::synthesis::{
         BlendCurve, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
@@ -65,8 +69,15 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     let prepared = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let fps = db.fps();
+    let frames = (seconds * fps).round().max(1.0);
+    if frames > MAX_FRAMES as f64 {
+        return Err(Failure(format!(
+            "--seconds {seconds} is {frames:.0} frames at {fps} fps; one run writes at most {MAX_FRAMES} ({:.1} hours at this rate)",
+            MAX_FRAMES as f64 / fps / 3600.0
+        )));
+    }
     let options = SynthesisOptions {
-        frames: (seconds * fps).round().max(1.0) as usize,
+        frames: frames as usize,
         seed: opts.seed,
         curve: match opts.curve {
             CurveArg::Sine => BlendCurve::Sine,

@@ -179,15 +179,23 @@ pub(super) fn assign_probabilities(
             _ => 0.0,
         };
         let cont_share = 1.0 - trans_share;
+        // Weights relative to the node's cheapest transition (the softmax's usual shift): the
+        // same probabilities, but a small σ cannot underflow every weight to 0 (0/0 = NaN).
+        let cheapest = out
+            .iter()
+            .filter(|e| e.kind == EdgeKind::Transition)
+            .map(|e| weight_cost(e.cost))
+            .fold(f64::INFINITY, f64::min);
+        let weight = |c: f64| (-(weight_cost(c) - cheapest) / sigma).exp();
         let z: f64 = out
             .iter()
             .filter(|e| e.kind == EdgeKind::Transition)
-            .map(|e| (-weight_cost(e.cost) / sigma).exp())
+            .map(|e| weight(e.cost))
             .sum();
         for e in out.iter_mut() {
             e.probability = match e.kind {
                 EdgeKind::Continuation => cont_share,
-                EdgeKind::Transition => trans_share * (-weight_cost(e.cost) / sigma).exp() / z,
+                EdgeKind::Transition => trans_share * weight(e.cost) / z,
             };
         }
         // Exact normalisation against rounding.

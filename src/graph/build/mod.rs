@@ -186,11 +186,12 @@ fn validate(db: &Database, p: &GraphParams) -> Result<(), GraphError> {
             ),
         );
     }
-    if !(0.0..=1.0).contains(&p.continuation_share) {
+    // At 1 every transition would get probability 0 while the pruning counted on them.
+    if !(0.0..1.0).contains(&p.continuation_share) {
         return bad(
             "continuation_share",
             format!(
-                "continuation share must be in [0, 1], got {}",
+                "continuation share must be in [0, 1) (at 1 a walk never takes a transition), got {}",
                 p.continuation_share
             ),
         );
