@@ -46,6 +46,36 @@ fn check_fk_json(asf: &Path, amc: &Path, frame: usize) {
     }
 }
 
+/// Bone names go through serde: a quote or a backslash in a name still gives valid JSON (the
+/// hand-written JSON of before printed them raw).
+#[test]
+fn fk_json_escapes_bone_names() {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let tmp = tempfile::tempdir().unwrap();
+    let rename = |text: String| text.replace("hand", "ha\\nd\"q");
+    let asf = tmp.path().join("tiny.asf");
+    let amc = tmp.path().join("tiny.amc");
+    std::fs::write(
+        &asf,
+        rename(std::fs::read_to_string(fixtures.join("tiny.asf")).unwrap()),
+    )
+    .unwrap();
+    std::fs::write(
+        &amc,
+        rename(std::fs::read_to_string(fixtures.join("tiny.amc")).unwrap()),
+    )
+    .unwrap();
+    assert!(
+        read_asf(&asf)
+            .unwrap()
+            .bones
+            .iter()
+            .any(|b| b.name == "ha\\nd\"q"),
+        "the renamed bone"
+    );
+    check_fk_json(&asf, &amc, 0);
+}
+
 #[test]
 fn fk_json_lists_every_bone_and_the_root_in_metres() {
     let dir = common::sample_dir();
@@ -429,8 +459,14 @@ fn synth_follows_a_path_from_a_prebuilt_graph_and_refuses_bad_options() {
     // Lengths and rates that overflowed allocations (capacity overflow, an abort at 7.7 PB).
     for (args, want) in [
         (&["--seconds", "1e12"][..], "one run writes at most 1000000"),
-        (&["--seconds", "1e300"][..], "one run writes at most 1000000"),
-        (&["--seconds", "2", "--fps", "1e308"][..], "--fps must be a frame rate"),
+        (
+            &["--seconds", "1e300"][..],
+            "one run writes at most 1000000",
+        ),
+        (
+            &["--seconds", "2", "--fps", "1e308"][..],
+            "--fps must be a frame rate",
+        ),
     ] {
         let mut all = vec!["synth", "--graph", graph.to_str().unwrap()];
         all.extend(args);

@@ -4,7 +4,7 @@
 //! each a line per bone with that bone's dof values in `dof` order. Bone lines may come in any
 //! order; bones without dof are absent. The frame rate is not in the file.
 
-use super::error::{ParseError, ParseErrorKind, decode_utf8};
+use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8};
 use crate::clip::{Clip, DEFAULT_FPS};
 use crate::skeleton::{AngleUnit, Skeleton};
 use std::collections::HashMap;
@@ -274,7 +274,14 @@ pub fn parse_amc(
 #[inline]
 fn parse_value(token: &str, line: usize, bone: &str) -> Result<f64, ParseError> {
     match token.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if v.abs() <= MAX_FILE_VALUE => Ok(v),
+        Ok(v) if v.is_finite() => Err(ParseError::new(
+            line,
+            ParseErrorKind::Number,
+            format!(
+                "bone `{bone}`: `{token}` is beyond ±10,000,000, no length or angle a pose can hold"
+            ),
+        )),
         Ok(_) => Err(ParseError::new(
             line,
             ParseErrorKind::Number,

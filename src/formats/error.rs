@@ -101,10 +101,22 @@ pub fn decode_utf8(bytes: &[u8]) -> Result<&str, ParseError> {
     })
 }
 
-/// Parses one number token, rejecting NaN and infinities (which no pose or bone can hold).
+/// The largest magnitude a number in a skeleton or motion file may have. Real files stay far
+/// below it (a million millimetres is a kilometre; a million degrees is meaningless already);
+/// beyond it finite values overflow forward kinematics (a bone `length 1e308` posed NaN, a root
+/// value of `1e41` posed infinity).
+pub const MAX_FILE_VALUE: f64 = 1e7;
+
+/// Parses one number token, rejecting NaN, infinities (which no pose or bone can hold) and
+/// magnitudes beyond [`MAX_FILE_VALUE`].
 pub(crate) fn parse_finite(token: &str, line: usize, what: &str) -> Result<f64, ParseError> {
     match token.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if v.abs() <= MAX_FILE_VALUE => Ok(v),
+        Ok(v) if v.is_finite() => Err(ParseError::new(
+            line,
+            ParseErrorKind::Number,
+            format!("{what}: `{token}` is beyond ±10,000,000, no length or angle a pose can hold"),
+        )),
         Ok(_) => Err(ParseError::new(
             line,
             ParseErrorKind::Number,

@@ -131,22 +131,22 @@ pub(crate) fn fk(
     let pose = clip.pose(&s, frame);
     let mut out = JointTransforms::default();
     forward_kinematics(&s, &pose, &mut out);
+    let names: Vec<&str> = (0..s.joint_count()).map(|j| s.joint_name(j)).collect();
+    all_finite(
+        motion,
+        frame,
+        &names,
+        out.positions.iter().map(|p| p.as_dvec3().to_array()),
+    )?;
     let mut text = String::new();
     if json {
-        text.push_str("{\"joints\": {");
-        for j in 0..s.joint_count() {
-            let p = out.positions[j];
-            let sep = if j == 0 { "" } else { ", " };
-            let _ = write!(
-                text,
-                "{sep}\"{}\": [{}, {}, {}]",
-                s.joint_name(j),
-                p.x,
-                p.y,
-                p.z
-            );
-        }
-        text.push_str("}}\n");
+        // Through serde, so any bone name comes out as valid JSON.
+        let joints: serde_json::Map<String, serde_json::Value> = names
+            .iter()
+            .zip(&out.positions)
+            .map(|(name, p)| (name.to_string(), serde_json::json!([p.x, p.y, p.z])))
+            .collect();
+        text = serde_json::json!({ "joints": joints }).to_string() + "\n";
     } else {
         for j in 0..s.joint_count() {
             let p = out.positions[j];
@@ -217,6 +217,28 @@ fn bvh_summary(path: &Path, b: &Bvh, json: bool) -> String {
 
 /// `fk` on a `.bvh`: world joint positions of one frame in metres, keyed by the file's joint
 /// names (the root included), at `--scale` or the guessed unit.
+/// Every joint position is a finite number, or the command fails naming the first that is not:
+/// finite inputs can still overflow (a bone `length 1e308`, a value of `1e41`).
+fn all_finite(
+    file: &Path,
+    frame: usize,
+    names: &[&str],
+    positions: impl IntoIterator<Item = [f64; 3]>,
+) -> Result<(), Failure> {
+    match names
+        .iter()
+        .zip(positions)
+        .find(|(_, p)| !p.iter().all(|v| v.is_finite()))
+    {
+        Some((name, _)) => Err(Failure(format!(
+            "{}: frame {frame}: the position of `{}` is not a finite number (a bone length or channel value too large to pose)",
+            file.display(),
+            name.escape_debug()
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn bvh_fk(motion: &Path, scale: Option<f64>, frame: usize, json: bool) -> Result<String, Failure> {
     let b = read_bvh(motion)?;
     let metres = match crate::checked_scale(scale)? {
@@ -242,6 +264,9 @@ fn bvh_fk(motion: &Path, scale: Option<f64>, frame: usize, json: bool) -> Result
     }
     let mut pose = BvhPose::default();
     bvh_forward_kinematics(&b, frame, &mut pose);
+    let names: Vec<&str> = b.joints.iter().map(|j| j.name.as_str()).collect();
+    let metric: Vec<_> = pose.positions.iter().map(|p| *p * metres).collect();
+    all_finite(motion, frame, &names, metric.iter().map(|p| p.to_array()))?;
     let mut text = String::new();
     if json {
         let joints: serde_json::Map<String, serde_json::Value> = b

@@ -8,7 +8,7 @@ mod write;
 
 pub use write::write_asf;
 
-use super::error::{ParseError, ParseErrorKind, decode_utf8, parse_finite};
+use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8, parse_finite};
 use crate::skeleton::{AngleUnit, Bone, Dof, Root, RotationOrder, Skeleton, Units};
 use bone::{PartialBone, finish_bone, parse_limits, vec3};
 use std::collections::HashMap;
@@ -27,6 +27,9 @@ enum Section {
     BoneData,
     Hierarchy,
 }
+
+/// The smallest `:units length` taken: one unit is then 254 m (`0.0254 / length`).
+const MIN_UNITS_LENGTH: f64 = 1e-4;
 
 /// Parses the text of an `.asf` file.
 pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
@@ -146,11 +149,15 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
                     "mass" => units.mass = parse_finite(want_one("mass")?, line, "units mass")?,
                     "length" => {
                         let v = parse_finite(want_one("length")?, line, "units length")?;
-                        if v <= 0.0 {
+                        // Metres per unit are 0.0254 / length: outside this range they are
+                        // not finite (1e-320 gave infinity) or nothing a skeleton is measured in.
+                        if !(MIN_UNITS_LENGTH..=MAX_FILE_VALUE).contains(&v) {
                             return Err(ParseError::new(
                                 line,
                                 ParseErrorKind::Value,
-                                format!("units length must be positive, found {v}"),
+                                format!(
+                                    "units length must be between {MIN_UNITS_LENGTH} and 10,000,000, found {v:?}"
+                                ),
                             ));
                         }
                         units.length = v;
