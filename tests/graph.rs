@@ -240,6 +240,54 @@ fn params_hash_of(g: &MotionGraph) -> u64 {
     v["params_hash"].as_u64().unwrap()
 }
 
+/// A pose held for thousands of frames (a stand, a T-pose) must not make every pair of its
+/// frames a candidate: its plateau gives one minimum per row, so the minima grow with the
+/// frames, not their square (10,000 held frames gave 6.2 million edges and 4.6 GB; 20,000
+/// aborted).
+#[test]
+fn a_long_held_pose_keeps_the_candidates_linear() {
+    let db = sample();
+    let held_frames = 4000;
+    let c = &db.clips[0];
+    let w = c.channels_per_frame();
+    let pose = c.data()[..w].to_vec();
+    let held = Clip::from_channels(
+        "held",
+        w,
+        pose.repeat(held_frames),
+        c.fps,
+        c.angle_unit,
+    )
+    .unwrap();
+    let clips = vec![head(&db.clips[0], 600), head(&db.clips[1], 600), held];
+    let db = Database::new(db.skeleton.clone(), clips).unwrap();
+    let params = GraphParams {
+        window: 10,
+        frame_rate: None,
+        threshold: Threshold::Quantile(0.1),
+        ..GraphParams::default()
+    };
+    let g = build_graph(&db, &params).unwrap();
+    let frames = db.frame_count();
+    eprintln!(
+        "{frames} frames ({held_frames} held): {} local minima, threshold {:.3e}, {} nodes",
+        g.report.local_minima,
+        g.report.threshold,
+        g.nodes.len()
+    );
+    // The held block alone has 8 million pairs, nearly all equal.
+    assert!(
+        g.report.local_minima <= 100 * frames,
+        "{} minima for {frames} frames",
+        g.report.local_minima
+    );
+    // The quantile is taken over distances that are not rounding noise, so the moving clips
+    // keep transitions among themselves.
+    assert!(g.report.threshold > 1e-4, "threshold {}", g.report.threshold);
+    check_invariants(&db, &g);
+    assert!(g.nodes.iter().any(|n| n.clip < 2), "only the held pose is left");
+}
+
 /// A tiny σ used to underflow every transition weight to 0 (0/0 = NaN probabilities).
 #[test]
 fn a_tiny_sigma_gives_finite_probabilities() {

@@ -447,7 +447,7 @@ pub enum GraphError {
     },
     /// No pair of windows is at or below the threshold.
     #[error(
-        "no transition at or below the threshold {threshold:.6} (the best candidate costs {best:.6}); raise the threshold or add clips"
+        "no transition at or below the threshold {threshold:.4e} (the best candidate costs {best:.4e}); raise the threshold or add clips"
     )]
     NoTransitions {
         /// The threshold in the metric's units.

@@ -311,12 +311,17 @@ impl<'a> Shared<'a> {
                     let banned = ok_prefix[band_end.max(lo)] - ok_prefix[lo];
                     result.cells += (valid_cols - banned) as u64;
                     if a % SAMPLE == 0 {
+                        // Cells no further from 0 than rounding (a held pose against itself)
+                        // are left out: in a long stand they would be most of the sample and
+                        // pull a quantile threshold down to noise.
+                        let mag = stats.as_ref().map(|s| &s.mag);
+                        let noise = |b: usize| mag.map_or(0.0, |m| (m[a] + m[b]) * rounding);
                         let first = lo.div_ceil(SAMPLE) * SAMPLE;
                         result.samples.extend(
                             (first..=last)
                                 .step_by(SAMPLE)
-                                .map(|b| row_d[b])
-                                .filter(|v| v.is_finite()),
+                                .filter(|&b| row_d[b].is_finite() && row_d[b] > noise(b))
+                                .map(|b| row_d[b]),
                         );
                     }
                 }

@@ -62,6 +62,11 @@ pub(super) fn find_minima(
                 .filter(move |(_, v)| any != 0 && **v != 0)
                 .map(move |(i, _)| base + i)
         });
+        // A flat cell (every neighbour within the rounding bound of it) is one of a plateau:
+        // a pose held still compared with itself or another still stretch, where every cell
+        // passes the test. One per row and clip is kept, so a held pose costs a candidate per
+        // frame, not one per pair of frames (a 20,000-frame stand made 200 million).
+        let mut flat_kept = false;
         for i in hits {
             let b = lo + i;
             let d = mid[b];
@@ -77,6 +82,18 @@ pub(super) fn find_minima(
             ];
             let slack = if d <= cap { tol } else { 0.0 };
             if neighbours.iter().all(|&v| d - slack <= v && v.is_finite()) {
+                // Flat: the neighbours within a few f32 ulps of the cell's terms (what adding
+                // and taking off the same products leaves), or the cell itself no further from
+                // 0 than rounding: far tighter than any real valley's floor.
+                let terms = mag.map_or(1.0, |m| m[a] + m[b]);
+                if d <= terms * rounding
+                    || neighbours.iter().all(|&v| v - d <= terms * FLAT_ROUNDING)
+                {
+                    if flat_kept {
+                        continue;
+                    }
+                    flat_kept = true;
+                }
                 let next = neighbours.iter().fold(f32::INFINITY, |m, &v| m.min(v));
                 // The f32 ordering is trusted only beyond a conservative bound (40× the
                 // screening tolerance): the f32 error at a cell can exceed the tolerance.
@@ -92,3 +109,6 @@ pub(super) fn find_minima(
         }
     }
 }
+
+/// Relative f32 rounding of a cell whose neighbours count as equal to it (a plateau).
+const FLAT_ROUNDING: f32 = 1e-7;
