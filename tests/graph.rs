@@ -251,14 +251,8 @@ fn a_long_held_pose_keeps_the_candidates_linear() {
     let c = &db.clips[0];
     let w = c.channels_per_frame();
     let pose = c.data()[..w].to_vec();
-    let held = Clip::from_channels(
-        "held",
-        w,
-        pose.repeat(held_frames),
-        c.fps,
-        c.angle_unit,
-    )
-    .unwrap();
+    let held =
+        Clip::from_channels("held", w, pose.repeat(held_frames), c.fps, c.angle_unit).unwrap();
     let clips = vec![head(&db.clips[0], 600), head(&db.clips[1], 600), held];
     let db = Database::new(db.skeleton.clone(), clips).unwrap();
     let params = GraphParams {
@@ -283,9 +277,16 @@ fn a_long_held_pose_keeps_the_candidates_linear() {
     );
     // The quantile is taken over distances that are not rounding noise, so the moving clips
     // keep transitions among themselves.
-    assert!(g.report.threshold > 1e-4, "threshold {}", g.report.threshold);
+    assert!(
+        g.report.threshold > 1e-4,
+        "threshold {}",
+        g.report.threshold
+    );
     check_invariants(&db, &g);
-    assert!(g.nodes.iter().any(|n| n.clip < 2), "only the held pose is left");
+    assert!(
+        g.nodes.iter().any(|n| n.clip < 2),
+        "only the held pose is left"
+    );
 }
 
 /// A tiny σ used to underflow every transition weight to 0 (0/0 = NaN probabilities).

@@ -345,6 +345,111 @@ fn two_databases_at_once_one_from_a_prebuilt_graph() {
     );
 }
 
+/// A folder with the 4-joint test skeleton (`tests/fixtures/tiny.asf`) and two clips of
+/// periodic motion, enough for a graph.
+fn tiny_database(root: &Path, name: &str) -> std::path::PathBuf {
+    let dir = root.join(name);
+    std::fs::create_dir(&dir).unwrap();
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    // The loader finds a clip's skeleton by its name before the last `_`.
+    std::fs::copy(fixtures.join("tiny.asf"), dir.join("wave.asf")).unwrap();
+    let tau = std::f64::consts::TAU;
+    for c in 0..2 {
+        let phase = c as f64;
+        let mut text = String::from("#!OML:ASF tiny.asf\n:FULLY-SPECIFIED\n:DEGREES\n");
+        for f in 1..=1800 {
+            let t = f as f64 / 120.0;
+            // Root order RY TX TY TZ RX RZ; arm rx; hand rz rx ry.
+            text += &format!(
+                "{f}\nroot {} {} {} {} 0 0\narm {}\nhand {} {} {}\n",
+                20.0 * (tau * t / 7.0 + phase).sin(),
+                30.0 * t,
+                30.0 + 2.0 * (tau * t * 2.0).sin(),
+                5.0 * (tau * t / 3.0 + phase).sin(),
+                40.0 * (tau * t * (1.0 + 0.1 * phase)).sin(),
+                20.0 * (tau * t * 0.7).sin(),
+                10.0 * (tau * t * 1.3 + phase).cos(),
+                5.0 * (tau * t * 0.5).sin(),
+            );
+        }
+        std::fs::write(dir.join(format!("wave_{c}.amc")), text).unwrap();
+    }
+    dir
+}
+
+/// A character switched between databases of different skeletons (31 joints and 4) is bound
+/// afresh each time: its joints are the new skeleton's, its pose finite. Both databases are at
+/// generation 1, which the binding once took for "nothing changed"; with other generations it
+/// kept the old joints and buffers and indexed them by the new skeleton.
+#[test]
+fn a_character_switches_between_databases_of_different_skeletons() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_sample(tmp.path(), "walks");
+    tiny_database(tmp.path(), "tiny");
+    let mut app = app(tmp.path());
+    let a = app
+        .world_mut()
+        .spawn(MotionDatabase::new("walks", "walks"))
+        .id();
+    let b = app
+        .world_mut()
+        .spawn(MotionDatabase::new("tiny", "tiny"))
+        .id();
+    for db in [a, b] {
+        let status = wait_ready(&mut app, db);
+        assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    }
+    let c = app
+        .world_mut()
+        .spawn(MotionCharacter::new("walks").with_seed(3))
+        .id();
+    let names = |app: &App, c: Entity| -> Vec<String> {
+        joints_of(app, c)
+            .iter()
+            .map(|&j| app.world().get::<Name>(j).unwrap().as_str().to_string())
+            .collect()
+    };
+    let mut seen_joints = Vec::new();
+    for (database, joints) in [("walks", 31), ("tiny", 4), ("walks", 31)] {
+        app.world_mut()
+            .get_mut::<MotionCharacter>(c)
+            .unwrap()
+            .database = database.into();
+        for _ in 0..120 {
+            app.update();
+        }
+        let m = app.world().get::<CharacterMotion>(c).unwrap();
+        assert_eq!(m.graph().name, database);
+        let skeleton = &m.graph().database.skeleton;
+        let want: Vec<String> = (0..skeleton.joint_count())
+            .map(|j| skeleton.joint_name(j).to_string())
+            .collect();
+        assert_eq!(want.len(), joints);
+        assert_eq!(names(&app, c), want, "joints after switching to {database}");
+        let positions = world_positions(&app, c);
+        assert!(positions.iter().all(|p| p.is_finite()), "{positions:?}");
+        // Every joint entity carries its index in the new skeleton.
+        for (i, &j) in joints_of(&app, c).iter().enumerate() {
+            let joint = app.world().get::<Joint>(j).unwrap();
+            assert_eq!((joint.character, joint.index as usize), (c, i));
+        }
+        seen_joints.push(joints_of(&app, c));
+    }
+    // What the tiny skeleton did not name again was despawned, not left behind.
+    let live_joints = app
+        .world_mut()
+        .query::<&Joint>()
+        .iter(app.world())
+        .filter(|j| j.character == c)
+        .count();
+    assert_eq!(live_joints, 31);
+    let stale = seen_joints[0]
+        .iter()
+        .filter(|e| !seen_joints[2].contains(e) && app.world().get_entity(**e).is_ok())
+        .count();
+    assert_eq!(stale, 0, "joints of the first binding left in the world");
+}
+
 #[test]
 fn bad_control_input_is_dropped_and_the_character_walks_on() {
     let mut app = sample_app();

@@ -4,7 +4,7 @@
 use super::components::{Joint, MotionCharacter, MotionDatabase};
 use super::motion::{CharacterMotion, CharacterPose, JointOut};
 use super::playback::sample_into;
-use super::resources::{MotionGraphs, PlaybackConfig};
+use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::graph::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
@@ -14,6 +14,7 @@ use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use glam::Affine3A;
 use std::collections::{HashMap, HashSet, VecDeque};
+use std::sync::Arc;
 
 /// The hierarchy queries that find a character's existing joints by name.
 #[derive(SystemParam)]
@@ -67,8 +68,9 @@ pub(crate) fn bind_characters(
             }
             continue;
         };
-        match motion {
-            Some((mut m, pose)) if m.graph.generation != graph.generation => {
+        let old = match motion {
+            Some((m, _)) if Arc::ptr_eq(&m.graph, graph) => continue,
+            Some((mut m, pose)) if rebuilt_same_rig(&m.graph, graph) => {
                 // The graph was rebuilt: carry on from where the root is now.
                 let root = pose.root_translation;
                 let origin = Alignment {
@@ -88,94 +90,165 @@ pub(crate) fn bind_characters(
                 );
                 m.controller = controller;
                 m.graph = graph.clone();
+                continue;
             }
-            Some(_) => {}
-            None => {
-                let sk = &graph.database.skeleton;
-                let n = sk.joint_count();
-                // Joints the character already has, by name.
-                let mut found: HashMap<String, Entity> = HashMap::new();
-                let mut stack = vec![entity];
-                while let Some(e) = stack.pop() {
-                    if let Ok(kids) = rig.children.get(e) {
-                        for &k in kids {
-                            if let Ok(name) = rig.names.get(k) {
-                                found.insert(name.as_str().to_string(), k);
-                            }
-                            stack.push(k);
-                        }
-                    }
+            // Another database, or a skeleton that changed: bound afresh on the new
+            // skeleton's joints (the old joints and buffers would be indexed by the new one).
+            Some((m, _)) => Some((m.joints.clone(), m.spawned.clone())),
+            None => None,
+        };
+        bind_afresh(
+            &mut commands,
+            entity,
+            &character,
+            transform,
+            graph,
+            &rig,
+            &config,
+            old,
+        );
+    }
+}
+
+/// Whether `new` is `old`'s database rebuilt on the same skeleton (joint names and parents),
+/// so a character carries on with its joints and buffers.
+fn rebuilt_same_rig(old: &ReadyGraph, new: &ReadyGraph) -> bool {
+    let (a, b) = (&old.database.skeleton, &new.database.skeleton);
+    old.name == new.name
+        && a.joint_count() == b.joint_count()
+        && (0..a.joint_count())
+            .all(|j| a.joint_name(j) == b.joint_name(j) && a.joint_parent(j) == b.joint_parent(j))
+}
+
+/// Binds `entity` to `graph`: finds its joints among its descendants by name or spawns them,
+/// and starts a player where it stands. `old` holds the joints of a previous binding and which
+/// the plugin spawned: those the new skeleton names again are reused (re-parented), the rest
+/// despawned; the character's own joints lose their `Joint` marker.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the binding system's state, handed to the one place that binds"
+)]
+fn bind_afresh(
+    commands: &mut Commands,
+    entity: Entity,
+    character: &MotionCharacter,
+    transform: &Transform,
+    graph: &Arc<ReadyGraph>,
+    rig: &RigQueries,
+    config: &PlaybackConfig,
+    old: Option<(Vec<Entity>, Vec<bool>)>,
+) {
+    let sk = &graph.database.skeleton;
+    let n = sk.joint_count();
+    let (old_joints, old_spawned) = old.unwrap_or_default();
+    let ours: HashSet<Entity> = old_joints
+        .iter()
+        .zip(&old_spawned)
+        .filter(|(_, s)| **s)
+        .map(|(e, _)| *e)
+        .collect();
+    // Joints the character already has, by name.
+    let mut found: HashMap<String, Entity> = HashMap::new();
+    let mut stack = vec![entity];
+    while let Some(e) = stack.pop() {
+        if let Ok(kids) = rig.children.get(e) {
+            for &k in kids {
+                if let Ok(name) = rig.names.get(k) {
+                    found.insert(name.as_str().to_string(), k);
                 }
-                let mut joints: Vec<Entity> = Vec::with_capacity(n);
-                let mut direct = true;
-                for j in 0..n {
-                    let name = sk.joint_name(j).to_string();
-                    let parent = sk.joint_parent(j).map_or(entity, |p| joints[p]);
-                    let e = match found.get(&name) {
-                        Some(&e) => {
-                            // A rig of the user's may put other nodes between joints.
-                            direct &= rig.parents.get(e).is_ok_and(|c| c.parent() == parent);
-                            e
-                        }
-                        None => commands
-                            .spawn((Name::new(name), Transform::default(), ChildOf(parent)))
-                            .id(),
-                    };
-                    commands.entity(e).insert(Joint {
-                        character: entity,
-                        index: j as u16,
-                    });
-                    joints.push(e);
-                }
-                let origin = Alignment {
-                    angle: facing_angle(transform.rotation),
-                    translation: [
-                        transform.translation.x as f64,
-                        transform.translation.z as f64,
-                    ],
-                };
-                let mut controller = Controller::new(character.seed);
-                let player = Player::new(
-                    &graph.graph,
-                    &graph.table,
-                    &mut controller,
-                    None,
-                    origin,
-                    PlayerConfig {
-                        curve: config.curve,
-                        blend: config.blend,
-                    },
-                );
-                let rest = Pose::rest(sk);
-                let mut joint_children = vec![0u16; n + 1];
-                for j in 0..n {
-                    joint_children[sk.joint_parent(j).unwrap_or(n)] += 1;
-                }
-                let m = CharacterMotion {
-                    graph: graph.clone(),
-                    player,
-                    controller,
-                    pending: 0.0,
-                    joints,
-                    recent: VecDeque::new(),
-                };
-                let mut pose = CharacterPose {
-                    root_translation: rest.root_translation,
-                    root_rotation: rest.rotations[0],
-                    out: vec![JointOut::default(); n],
-                    body: *transform,
-                    posed: false,
-                    body_global: Affine3A::IDENTITY,
-                    direct,
-                    joint_children,
-                    plain: true,
-                    attachments: None,
-                    propagate_attachments: false,
-                };
-                let ground = transform.translation.y;
-                sample_into(&m, &mut pose, ground, true, &mut (rest.clone(), rest));
-                commands.entity(entity).insert((m, pose));
+                stack.push(k);
             }
         }
     }
+    let mut joints: Vec<Entity> = Vec::with_capacity(n);
+    let mut spawned: Vec<bool> = Vec::with_capacity(n);
+    let mut direct = true;
+    for j in 0..n {
+        let name = sk.joint_name(j).to_string();
+        let parent = sk.joint_parent(j).map_or(entity, |p| joints[p]);
+        let (e, own) = match found.get(&name) {
+            Some(&e) if ours.contains(&e) => {
+                // One of the plugin's from the last binding: it follows the new hierarchy.
+                commands.entity(e).insert(ChildOf(parent));
+                (e, true)
+            }
+            Some(&e) => {
+                // A rig of the user's may put other nodes between joints.
+                direct &= rig.parents.get(e).is_ok_and(|c| c.parent() == parent);
+                (e, false)
+            }
+            None => (
+                commands
+                    .spawn((Name::new(name), Transform::default(), ChildOf(parent)))
+                    .id(),
+                true,
+            ),
+        };
+        commands.entity(e).insert(Joint {
+            character: entity,
+            index: j as u16,
+        });
+        joints.push(e);
+        spawned.push(own);
+    }
+    // Last, so the joints reused above have been moved out from under them.
+    for (&e, &own) in old_joints.iter().zip(&old_spawned) {
+        if joints.contains(&e) {
+            continue;
+        }
+        if own {
+            commands.entity(e).despawn();
+        } else {
+            commands.entity(e).remove::<Joint>();
+        }
+    }
+    let origin = Alignment {
+        angle: facing_angle(transform.rotation),
+        translation: [
+            transform.translation.x as f64,
+            transform.translation.z as f64,
+        ],
+    };
+    let mut controller = Controller::new(character.seed);
+    let player = Player::new(
+        &graph.graph,
+        &graph.table,
+        &mut controller,
+        None,
+        origin,
+        PlayerConfig {
+            curve: config.curve,
+            blend: config.blend,
+        },
+    );
+    let rest = Pose::rest(sk);
+    let mut joint_children = vec![0u16; n + 1];
+    for j in 0..n {
+        joint_children[sk.joint_parent(j).unwrap_or(n)] += 1;
+    }
+    let m = CharacterMotion {
+        graph: graph.clone(),
+        player,
+        controller,
+        pending: 0.0,
+        joints,
+        spawned,
+        recent: VecDeque::new(),
+    };
+    let mut pose = CharacterPose {
+        root_translation: rest.root_translation,
+        root_rotation: rest.rotations[0],
+        out: vec![JointOut::default(); n],
+        body: *transform,
+        posed: false,
+        body_global: Affine3A::IDENTITY,
+        direct,
+        joint_children,
+        plain: true,
+        attachments: None,
+        propagate_attachments: false,
+    };
+    let ground = transform.translation.y;
+    sample_into(&m, &mut pose, ground, true, &mut (rest.clone(), rest));
+    commands.entity(entity).insert((m, pose));
 }

@@ -25,6 +25,8 @@ pub struct CharacterMotion {
     pub(crate) pending: f64,
     /// The joint entities.
     pub(crate) joints: Vec<Entity>,
+    /// Which of them the plugin spawned (the others were the character's own, found by name).
+    pub(crate) spawned: Vec<bool>,
     /// The last transitions taken, newest last (at most [`RECENT_TRANSITIONS`]).
     pub(crate) recent: VecDeque<TakenEdge>,
 }
