@@ -203,6 +203,22 @@ fn bad_requests_fail_with_one_line() {
     let (code, _, err) = mograph(&["inspect", "/no/such/file.asf"]);
     assert_eq!(code, 1);
     assert!(err.starts_with("/no/such/file.asf:0: cannot read"), "{err}");
+    // A missing --db folder says so (it once suggested --skeleton), a missing graph names
+    // itself once.
+    let (code, _, err) = mograph(&["build", "--db", "/no/such/folder"]);
+    assert_eq!(code, 1);
+    assert!(err.starts_with("/no/such/folder: no such folder;"), "{err}");
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--graph",
+        "/no/such.mgraph",
+        "--seconds",
+        "1",
+        "--out",
+        "/tmp/unwritten.amc",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(err.matches("/no/such.mgraph").count(), 1, "{err}");
     let tmp = tempfile::tempdir().unwrap();
     let lone = tmp.path().join("walk.amc");
     std::fs::copy(&amc, &lone).unwrap();

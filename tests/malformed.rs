@@ -60,3 +60,60 @@ fn every_malformed_file_is_an_error_naming_file_line_and_cause() {
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
+
+/// What real files carry and the parsers once refused or echoed: a UTF-8 byte-order mark and
+/// old Mac (CR-only) line ends are read; a 4-million-character token and a NUL byte come back
+/// cut and escaped, in one short line.
+#[test]
+fn marks_line_ends_long_tokens_and_control_bytes() {
+    let fixtures = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let asf = std::fs::read_to_string(fixtures.join("tiny.asf")).unwrap();
+    let amc = std::fs::read_to_string(fixtures.join("tiny.amc")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let skeleton = tiny_skeleton();
+    for (name, text) in [
+        ("bom.asf", format!("\u{feff}{asf}")),
+        ("cr.asf", asf.replace('\n', "\r")),
+    ] {
+        let s = read_asf(write(name, &text)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.bones.len(), skeleton.bones.len(), "{name}");
+    }
+    let plain = read_amc(write("plain.amc", &amc), &skeleton, 120.0).unwrap();
+    for (name, text) in [
+        ("bom.amc", format!("\u{feff}{amc}")),
+        ("cr.amc", amc.replace('\n', "\r")),
+    ] {
+        let c = read_amc(write(name, &text), &skeleton, 120.0)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(c.data(), plain.data(), "{name}");
+    }
+    let long = "x".repeat(4_000_000);
+    for (name, text, says) in [
+        (
+            "long.amc",
+            amc.replacen("hand 90 90 0", &format!("{long} 90 90 0"), 1),
+            "… (3,99",
+        ),
+        (
+            "nul.amc",
+            amc.replacen("hand 90 90 0", "ha\0nd 90 90 0", 1),
+            "unknown bone `ha\\u{0}nd`",
+        ),
+    ] {
+        let e = read_amc(write(name, &text), &skeleton, 120.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{name}: {e}");
+        assert!(
+            e.chars().count() < 300 + 100,
+            "{name}: {} characters",
+            e.len()
+        );
+        assert!(!e.contains('\0') && !e.contains('\n'), "{name}: {e:?}");
+    }
+}

@@ -50,6 +50,7 @@ pub fn parse_amc(
     skeleton: &Skeleton,
     options: &AmcOptions,
 ) -> Result<Clip, ParseError> {
+    let text = &*super::text::plain_text(text);
     if !(options.fps.is_finite() && options.fps > 0.0) {
         return Err(ParseError::new(
             1,

@@ -64,7 +64,8 @@ impl ParseError {
             file: None,
             line,
             kind,
-            cause: cause.into(),
+            // Whatever token the file held, the message stays one short line.
+            cause: super::text::one_line(&cause.into()),
         }
     }
 

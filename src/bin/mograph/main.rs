@@ -264,6 +264,17 @@ impl GraphArgs {
 
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         check_fps(self.fps)?;
+        if !dir.is_dir() {
+            return Err(Failure(format!(
+                "{}: {}; --db names the folder of .asf and .amc (or .bvh) files",
+                dir.display(),
+                if dir.exists() {
+                    "not a folder"
+                } else {
+                    "no such folder"
+                }
+            )));
+        }
         if let Some(scale) = checked_scale(self.scale)? {
             if self.skeleton.is_some() {
                 return Err(Failure(

@@ -2,7 +2,7 @@
 
 use crate::build::build_with_bar;
 use crate::{CurveArg, Failure, GraphArgs, SynthArgs};
-use bevy_motion_graph::graph::MotionGraph;
+use bevy_motion_graph::graph::{CacheError, MotionGraph};
 use std::path::Path;
 use std::time::Instant;
 
@@ -38,8 +38,11 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     let t = Instant::now();
     let (db, graph, dir) = match &opts.graph_file {
         Some(file) => {
-            let g =
-                MotionGraph::load(file).map_err(|e| Failure(format!("{}: {e}", file.display())))?;
+            let g = MotionGraph::load(file).map_err(|e| match e {
+                // Already names the file.
+                CacheError::Io { .. } => Failure(e.to_string()),
+                _ => Failure(format!("{}: {e}", file.display())),
+            })?;
             let dir = match (&args.db, &g.source) {
                 (Some(d), _) => d.clone(),
                 (None, Some(s)) => s.clone(),

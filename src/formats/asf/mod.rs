@@ -33,6 +33,7 @@ const MIN_UNITS_LENGTH: f64 = 1e-4;
 
 /// Parses the text of an `.asf` file.
 pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
+    let text = &*super::text::plain_text(text);
     let mut section = Section::Start;
     let mut version = String::new();
     let mut name = String::new();
@@ -46,6 +47,7 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
     let mut current: Option<PartialBone> = None;
     let mut in_limits = false;
     let mut hierarchy: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
+    let mut has_parent: Vec<bool> = Vec::new();
     let mut hierarchy_open = false;
     let mut hierarchy_closed = false;
     let mut hierarchy_line = 0;
@@ -444,11 +446,12 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
                             ));
                         }
                         let ci = lookup(c)?;
-                        let taken = hierarchy
-                            .iter()
-                            .any(|(_, cs): &(Option<usize>, Vec<usize>)| cs.contains(&ci))
-                            || children.contains(&ci);
-                        if taken {
+                        // A flag per bone, not a scan of the lines so far (100,000 bones took
+                        // 12 s).
+                        if has_parent.len() <= ci {
+                            has_parent.resize(bones.len().max(ci + 1), false);
+                        }
+                        if std::mem::replace(&mut has_parent[ci], true) {
                             return Err(ParseError::new(
                                 line,
                                 ParseErrorKind::Hierarchy,

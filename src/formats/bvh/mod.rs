@@ -153,7 +153,7 @@ pub fn parse_bvh_bytes(bytes: &[u8]) -> Result<Bvh, ParseError> {
 
 /// Parses the text of a `.bvh` file.
 pub fn parse_bvh(text: &str) -> Result<Bvh, ParseError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = &*crate::formats::text::plain_text(text);
     let mut lines = Lines::new(text);
     let joints = hierarchy::parse_hierarchy(&mut lines)?;
     let width: usize = joints.iter().map(|j| j.channels.len()).sum();
