@@ -8,7 +8,7 @@ mod amc;
 mod asf;
 pub mod bvh;
 mod error;
-mod text;
+pub(crate) mod text;
 
 pub use amc::{AmcOptions, parse_amc, parse_amc_bytes, write_amc, write_amc_with};
 pub use asf::{parse_asf, parse_asf_bytes, write_asf};

@@ -3,6 +3,7 @@
 
 use super::{GraphError, GraphParams, MotionGraph, build_graph};
 use crate::database::{Database, Fnv};
+use crate::formats::text::one_line;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -68,7 +69,8 @@ impl MotionGraph {
     /// Serialises the graph with its format version and hashes; a graph that
     /// [`MotionGraph::check_structure`] refuses is not written (it could not be read back).
     pub fn to_bytes(&self) -> Result<Vec<u8>, CacheError> {
-        self.check_structure().map_err(CacheError::Inconsistent)?;
+        self.check_structure()
+            .map_err(|e| CacheError::Inconsistent(one_line(&e)))?;
         let env = Envelope {
             magic: MAGIC.into(),
             version: FORMAT_VERSION,
@@ -81,10 +83,13 @@ impl MotionGraph {
 
     /// Reads a graph written by [`MotionGraph::to_bytes`].
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, CacheError> {
-        let header: Header =
-            serde_json::from_slice(bytes).map_err(|e| CacheError::Format(e.to_string()))?;
+        let header: Header = serde_json::from_slice(bytes)
+            .map_err(|e| CacheError::Format(one_line(&e.to_string())))?;
         if header.magic != MAGIC {
-            return Err(CacheError::Format(format!("magic `{}`", header.magic)));
+            return Err(CacheError::Format(one_line(&format!(
+                "magic `{}`",
+                header.magic
+            ))));
         }
         if header.version != FORMAT_VERSION {
             return Err(CacheError::Version {
@@ -92,13 +97,14 @@ impl MotionGraph {
                 expected: FORMAT_VERSION,
             });
         }
-        let env: Envelope =
-            serde_json::from_slice(bytes).map_err(|e| CacheError::Format(e.to_string()))?;
+        let env: Envelope = serde_json::from_slice(bytes)
+            .map_err(|e| CacheError::Format(one_line(&e.to_string())))?;
         let g = env.graph;
         if env.params_hash != params_hash(&g.params) || env.database_hash != g.database_hash {
             return Err(CacheError::Format("hashes do not match the content".into()));
         }
-        g.check_structure().map_err(CacheError::Inconsistent)?;
+        g.check_structure()
+            .map_err(|e| CacheError::Inconsistent(one_line(&e)))?;
         Ok(g)
     }
 

@@ -3,6 +3,7 @@
 //! file can name clip 7 of 2, a node past its clip's end, or an alignment of 1e308 radians).
 
 use super::{EdgeKind, MotionGraph};
+use crate::database::Database;
 
 /// The largest alignment angle (radians) a transition can need: builds write angles from
 /// `atan2`, in [−π, π].
@@ -84,7 +85,7 @@ impl MotionGraph {
                     .all(|t| t.is_finite() && t.abs() <= MAX_TRANSLATION);
                 if !(cost_ok && angle_ok && moved_ok) {
                     return Err(format!(
-                        "an edge of node {n} has cost {} and alignment {:?}",
+                        "an edge of node {n} has cost {:?} and alignment {:?}",
                         e.cost, e.alignment
                     ));
                 }
@@ -98,7 +99,7 @@ impl MotionGraph {
                 }
                 if !(e.probability.is_finite() && (0.0..=1.0).contains(&e.probability)) {
                     return Err(format!(
-                        "an edge of node {n} has probability {}",
+                        "an edge of node {n} has probability {:?}",
                         e.probability
                     ));
                 }
@@ -122,6 +123,31 @@ impl MotionGraph {
                 "{} frame descriptors for {frames} frames",
                 self.frame_motion.len()
             ));
+        }
+        Ok(())
+    }
+
+    /// Whether this graph can be played on `db`: the same clips, by name and frame count, in
+    /// order. The database hash a graph records says which data it was built from; this says
+    /// that its frame references stay inside that data even when the file was altered after.
+    pub fn check_database(&self, db: &Database) -> Result<(), String> {
+        if self.clips.len() != db.clips.len() {
+            return Err(format!(
+                "the graph has {} clips, the database {}",
+                self.clips.len(),
+                db.clips.len()
+            ));
+        }
+        for (i, (g, c)) in self.clips.iter().zip(&db.clips).enumerate() {
+            if g.name != c.name || g.frames as usize != c.frame_count() {
+                return Err(format!(
+                    "clip {i} is `{}` ({} frames) in the graph, `{}` ({} frames) in the database",
+                    g.name.escape_debug(),
+                    g.frames,
+                    c.name.escape_debug(),
+                    c.frame_count()
+                ));
+            }
         }
         Ok(())
     }

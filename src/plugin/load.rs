@@ -192,6 +192,7 @@ pub(crate) fn drive_databases(
             .filter(|g| {
                 g.database_hash == database.content_hash()
                     && g.params == params.at_rate(database.fps())
+                    && g.check_database(&database).is_ok()
             });
         let progress = load.progress.clone();
         progress.store(0f32.to_bits(), Ordering::Relaxed);

@@ -54,6 +54,13 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
                 }
             };
             let db = args.load_from(&dir)?;
+            if let Err(e) = g.check_database(&db) {
+                return Err(Failure(format!(
+                    "{}: the graph does not fit {}: {e}; rebuild it",
+                    file.display(),
+                    dir.display()
+                )));
+            }
             if g.database_hash != db.content_hash() {
                 return Err(Failure(format!(
                     "{}: the graph was built from other data than {}; rebuild it",

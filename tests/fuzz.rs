@@ -1,0 +1,368 @@
+//! Mutation fuzzing of everything that reads a file: the ASF, AMC and BVH parsers and the
+//! `.mgraph` loader, over real files (the bundled sample, the test fixtures, the malformed
+//! corpus). A mutated file must give a value or one clean error line: no panic, no error over
+//! 400 characters or holding a control character, and what parses poses finitely (forward
+//! kinematics of its frames; a random walk on a loaded graph).
+//!
+//! A few seconds in CI (`FUZZ_CASES` cases per target, 96 by default); a long campaign runs
+//! each target for `FUZZ_SECONDS` seconds instead, e.g.
+//! `FUZZ_SECONDS=600 cargo test --release --test fuzz -- --nocapture`.
+
+mod common;
+
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
+use bevy_motion_graph::formats::{
+    AmcOptions, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes, read_amc, read_asf, write_bvh,
+};
+use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
+use bevy_motion_graph::synthesis::{BlendCurve, synthesize_random};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use std::panic::AssertUnwindSafe;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// One change to a file's bytes; positions are fractions of the length, so one strategy fits
+/// every file.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// Flip one bit.
+    Flip(f64, u8),
+    /// Insert bytes.
+    Insert(f64, Vec<u8>),
+    /// Delete up to this many bytes.
+    Delete(f64, usize),
+    /// Repeat a stretch of the file in place.
+    Repeat(f64, usize, usize),
+    /// Replace the number token nearest the position by a hostile one.
+    Number(f64, &'static str),
+    /// Cut the file here.
+    Truncate(f64),
+}
+
+/// Numbers that have broken parsers and the arithmetic after them.
+const HOSTILE: [&str; 14] = [
+    "1e308",
+    "-1e308",
+    "1e41",
+    "1e-320",
+    "0",
+    "-0",
+    "nan",
+    "inf",
+    "-inf",
+    "1e7",
+    "10000001",
+    "4294967296",
+    "-1",
+    "99999999999999999999999",
+];
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let at = 0.0..1.0f64;
+    prop_oneof![
+        (at.clone(), 0u8..8).prop_map(|(p, b)| Mutation::Flip(p, b)),
+        (
+            at.clone(),
+            prop::collection::vec(
+                prop_oneof![
+                    Just(b'\n'),
+                    Just(b'\r'),
+                    Just(b' '),
+                    Just(b'{'),
+                    Just(b'}'),
+                    Just(b'"'),
+                    Just(0u8),
+                    Just(0xffu8),
+                    any::<u8>()
+                ],
+                1..16
+            )
+        )
+            .prop_map(|(p, v)| Mutation::Insert(p, v)),
+        (at.clone(), 1usize..64).prop_map(|(p, n)| Mutation::Delete(p, n)),
+        (at.clone(), 1usize..200, 1usize..50).prop_map(|(p, n, k)| Mutation::Repeat(p, n, k)),
+        (at.clone(), prop::sample::select(&HOSTILE[..])).prop_map(|(p, s)| Mutation::Number(p, s)),
+        at.prop_map(Mutation::Truncate),
+    ]
+}
+
+fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
+    let at = |p: f64, len: usize| ((p * len as f64) as usize).min(len);
+    match m {
+        Mutation::Flip(p, bit) if !bytes.is_empty() => {
+            let i = at(*p, bytes.len() - 1);
+            bytes[i] ^= 1 << bit;
+        }
+        Mutation::Flip(..) => {}
+        Mutation::Insert(p, v) => {
+            let i = at(*p, bytes.len());
+            bytes.splice(i..i, v.iter().copied());
+        }
+        Mutation::Delete(p, n) => {
+            let i = at(*p, bytes.len());
+            let j = (i + n).min(bytes.len());
+            bytes.drain(i..j);
+        }
+        Mutation::Repeat(p, n, k) => {
+            let i = at(*p, bytes.len());
+            let j = (i + n).min(bytes.len());
+            let piece: Vec<u8> = bytes[i..j].to_vec();
+            // Bounded: a mutation never makes a file larger than a few megabytes.
+            if piece.len() * k < 4 << 20 {
+                for _ in 0..*k {
+                    bytes.splice(j..j, piece.iter().copied());
+                }
+            }
+        }
+        Mutation::Number(p, s) => {
+            let i = at(*p, bytes.len());
+            let is_num = |b: u8| b.is_ascii_digit() || b == b'.' || b == b'-' || b == b'e';
+            let Some(start) = (i..bytes.len()).find(|&k| bytes[k].is_ascii_digit()) else {
+                return;
+            };
+            let mut lo = start;
+            while lo > 0 && is_num(bytes[lo - 1]) {
+                lo -= 1;
+            }
+            let mut hi = start;
+            while hi < bytes.len() && is_num(bytes[hi]) {
+                hi += 1;
+            }
+            bytes.splice(lo..hi, s.bytes());
+        }
+        Mutation::Truncate(p) => {
+            let i = at(*p, bytes.len());
+            bytes.truncate(i);
+        }
+    }
+}
+
+/// An error message as a user would see it: one short line without control characters
+/// (`Ok(false)`: nothing parsed).
+fn clean(message: &str) -> Result<bool, String> {
+    if message.chars().count() > 400 {
+        let start: String = message.chars().take(600).collect();
+        return Err(format!(
+            "a {}-character error: {start}",
+            message.chars().count()
+        ));
+    }
+    if message.chars().any(char::is_control) {
+        return Err(format!("a control character in {message:?}"));
+    }
+    Ok(false)
+}
+
+/// Runs `check` on mutations of `seeds`: `FUZZ_CASES` cases, or as many as `FUZZ_SECONDS`
+/// allows. A panic inside `check` is a failure like any other.
+fn campaign(name: &str, seeds: &[Vec<u8>], check: &dyn Fn(&[u8]) -> Result<bool, String>) {
+    assert!(!seeds.is_empty(), "{name}: no seed files");
+    let seconds: Option<u64> = std::env::var("FUZZ_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let cases: u32 = std::env::var("FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(96);
+    let deadline = seconds.map(|s| Instant::now() + Duration::from_secs(s));
+    let strategy = (0..seeds.len(), prop::collection::vec(mutation(), 1..6));
+    let mut runs = 0u64;
+    let parsed = std::sync::atomic::AtomicU64::new(0);
+    loop {
+        let mut runner = TestRunner::new(Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let result = runner.run(&strategy, |(seed, mutations)| {
+            let mut bytes = seeds[seed].clone();
+            for m in &mutations {
+                apply(&mut bytes, m);
+            }
+            match std::panic::catch_unwind(AssertUnwindSafe(|| check(&bytes))) {
+                Ok(Ok(value)) => {
+                    parsed.fetch_add(u64::from(value), std::sync::atomic::Ordering::Relaxed);
+                    Ok(())
+                }
+                Ok(Err(e)) => Err(TestCaseError::fail(e)),
+                Err(_) => Err(TestCaseError::fail("panicked")),
+            }
+        });
+        if let Err(e) = result {
+            panic!("{name}: {e}");
+        }
+        runs += u64::from(cases);
+        if deadline.is_none_or(|d| Instant::now() >= d) {
+            break;
+        }
+    }
+    eprintln!(
+        "fuzz {name}: {runs} mutated files, every one a value ({}) or a clean error",
+        parsed.into_inner()
+    );
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
+}
+
+/// The seeds of one kind: the bundled and fixture files of that extension, and the malformed
+/// corpus's.
+fn seeds(extension: &str, extra: &[PathBuf]) -> Vec<Vec<u8>> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed");
+    let mut files: Vec<PathBuf> = extra.to_vec();
+    for dir in [root.clone(), root.join("bvh")] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|e| e == extension) {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files.iter().map(|p| std::fs::read(p).unwrap()).collect()
+}
+
+/// The first `frames` frames of an AMC text (header included).
+fn head_amc(path: &Path, frames: usize) -> Vec<u8> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut out = String::new();
+    let mut seen = 0;
+    for line in text.lines() {
+        if line.trim().parse::<u64>().is_ok() {
+            seen += 1;
+            if seen > frames {
+                break;
+            }
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
+fn finite_fk(skeleton: &bevy_motion_graph::Skeleton, pose: &Pose) -> Result<(), String> {
+    let mut out = JointTransforms::default();
+    forward_kinematics(skeleton, pose, &mut out);
+    match out.positions.iter().position(|p| !p.is_finite()) {
+        Some(j) => Err(format!("joint {j} posed at {:?}", out.positions[j])),
+        None => Ok(()),
+    }
+}
+
+#[test]
+fn mutated_asf_files_parse_or_fail_cleanly() {
+    let sample = common::sample_dir().join("sample.asf");
+    let seeds = seeds("asf", &[sample, fixtures().join("tiny.asf")]);
+    campaign("asf", &seeds, &|bytes| match parse_asf_bytes(bytes) {
+        Ok(s) => finite_fk(&s, &Pose::rest(&s)).map(|()| true),
+        Err(e) => clean(&e.to_string()),
+    });
+}
+
+#[test]
+fn mutated_amc_files_parse_or_fail_cleanly() {
+    let tiny = read_asf(fixtures().join("tiny.asf")).unwrap();
+    let sample = read_asf(common::sample_dir().join("sample.asf")).unwrap();
+    let walk = head_amc(&common::sample_dir().join("sample_walk_01.amc"), 40);
+    let mut tiny_seeds = seeds("amc", &[fixtures().join("tiny.amc")]);
+    tiny_seeds.push(std::fs::read(fixtures().join("tiny.amc")).unwrap());
+    let options = AmcOptions::default();
+    for (name, skeleton, seeds) in [
+        ("amc (sample)", &sample, vec![walk]),
+        ("amc (tiny)", &tiny, tiny_seeds),
+    ] {
+        campaign(
+            name,
+            &seeds,
+            &|bytes| match parse_amc_bytes(bytes, skeleton, &options) {
+                Ok(clip) => {
+                    for f in 0..clip.frame_count().min(50) {
+                        finite_fk(skeleton, &clip.pose(skeleton, f))?;
+                    }
+                    Ok(true)
+                }
+                Err(e) => clean(&e.to_string()),
+            },
+        );
+    }
+}
+
+#[test]
+fn mutated_bvh_files_parse_or_fail_cleanly() {
+    let dir = common::sample_dir();
+    let s = read_asf(dir.join("sample.asf")).unwrap();
+    let mut clip = read_amc(dir.join("sample_walk_01.amc"), &s, 120.0).unwrap();
+    let w = clip.channels_per_frame();
+    clip = bevy_motion_graph::Clip::from_channels(
+        clip.name.clone(),
+        w,
+        clip.data()[..30 * w].to_vec(),
+        clip.fps,
+        clip.angle_unit,
+    )
+    .unwrap();
+    let sample_bvh = write_bvh(&acclaim_to_bvh(&s, &clip).unwrap()).into_bytes();
+    let mut all = seeds("bvh", &[]);
+    all.push(sample_bvh);
+    campaign("bvh", &all, &|bytes| match parse_bvh_bytes(bytes) {
+        Ok(b) => {
+            let mut pose = bevy_motion_graph::formats::bvh::fk::BvhPose::default();
+            for f in 0..b.frame_count().min(50) {
+                bevy_motion_graph::formats::bvh::fk::bvh_forward_kinematics(&b, f, &mut pose);
+                if let Some(p) = pose.positions.iter().find(|p| !p.is_finite()) {
+                    return Err(format!("frame {f}: a joint at {p:?}"));
+                }
+            }
+            Ok(true)
+        }
+        Err(e) => clean(&e.to_string()),
+    });
+}
+
+/// A mutated `.mgraph` either fails to load (or to fit its database) with a clean error, or
+/// loads, fits, and plays a random walk of finite poses.
+#[test]
+fn mutated_graph_files_load_or_fail_cleanly() {
+    let dir = common::sample_dir();
+    let full = Database::load_dir(&dir, None, 120.0).unwrap();
+    // Two short clips keep each case fast.
+    let clips = full
+        .clips
+        .iter()
+        .take(2)
+        .map(|c| {
+            let w = c.channels_per_frame();
+            bevy_motion_graph::Clip::from_channels(
+                c.name.clone(),
+                w,
+                c.data()[..400 * w].to_vec(),
+                c.fps,
+                c.angle_unit,
+            )
+            .unwrap()
+        })
+        .collect();
+    let db = Database::new(full.skeleton.clone(), clips).unwrap();
+    let graph = build_graph(&db, &GraphParams::default()).unwrap();
+    let bytes = graph.to_bytes().unwrap();
+    campaign("mgraph", &[bytes], &|bytes| {
+        let g = match MotionGraph::from_bytes(bytes) {
+            Ok(g) => g,
+            Err(e) => return clean(&e.to_string()),
+        };
+        if let Err(e) = g.check_database(&db) {
+            return clean(&e);
+        }
+        let walk = synthesize_random(&db, &g, 240, Some(1), BlendCurve::Sine);
+        for (f, pose) in walk.poses.iter().enumerate() {
+            if !pose.root_translation.is_finite() || pose.rotations.iter().any(|q| !q.is_finite()) {
+                return Err(format!("frame {f} of the walk is not finite"));
+            }
+        }
+        Ok(true)
+    });
+}
