@@ -6,8 +6,16 @@
 //! (`--no-compare` skips the AnimationPlayer run, for profiling; `--breakdown` prints the time
 //! of each phase to stderr; `--change-ticks` turns on
 //! `TransformWrites::Propagate`; `--single-threaded` runs both apps' schedules with Bevy's
-//! `SingleThreadedExecutor`).
+//! `SingleThreadedExecutor`; `--mocap DIR` names the capture folder, else CMU 16 from
+//! `$MOCAP_DIR`, else the bundled sample, said on stderr).
+//!
+//! `--soak` checks instead of timing: every joint transform every frame (`non_finite`), the
+//! transitions of every character in every simulated minute at 60 Hz (`stuck_minutes`), and
+//! peak memory after the first minute and at the end (`peak_rss_mib_*`). The hour-long soak:
+//! `cargo run --release --example stress --features animation-compare -- --soak --characters 100 --frames 216000`.
 
+#[path = "common/soak.rs"]
+mod soak;
 #[path = "common/stress.rs"]
 mod stress;
 
@@ -28,7 +36,28 @@ fn arg(name: &str, default: usize) -> usize {
 fn main() {
     let characters = arg("--characters", 2000).max(1);
     let frames = arg("--frames", 300).max(1);
-    let (folder, label) = stress::default_mocap();
+    let args: Vec<String> = std::env::args().collect();
+    let (folder, label) = match args.iter().position(|a| a == "--mocap") {
+        Some(i) => {
+            let Some(dir) = args.get(i + 1).map(std::path::PathBuf::from) else {
+                eprintln!("--mocap: name a folder");
+                std::process::exit(2)
+            };
+            if !dir.is_dir() {
+                eprintln!("{}: no such folder", dir.display());
+                std::process::exit(1)
+            }
+            let dir = std::fs::canonicalize(&dir).unwrap_or(dir);
+            (dir, "--mocap")
+        }
+        None => {
+            let (folder, label) = stress::default_mocap();
+            if label == "sample" {
+                eprintln!("stress: no CMU 16 under $MOCAP_DIR; measuring the bundled sample");
+            }
+            (folder, label)
+        }
+    };
     let change_ticks = std::env::args().any(|a| a == "--change-ticks");
     let mut app = stress::motion_graph_app_with(
         &folder,
@@ -57,6 +86,10 @@ fn main() {
         .query::<&bevy_motion_graph::plugin::Joint>()
         .iter(app.world())
         .count();
+    if std::env::args().any(|a| a == "--soak") {
+        run_soak(&mut app, characters, frames, label, &folder, joints);
+        return;
+    }
     let ours = stress::time_frames(&mut app, characters, frames);
     if breakdown {
         let b = *app.world().resource::<stress::Breakdown>();
@@ -92,6 +125,63 @@ fn main() {
         out["animation_player_us_per_character_frame"] =
             ((theirs * 1000.0).round() / 1000.0).into();
         out["ratio_to_animation_player"] = ((ours / theirs * 1000.0).round() / 1000.0).into();
+    }
+    println!("{out}");
+}
+
+/// `--soak`: `frames` frames with every joint checked and transitions counted per minute.
+fn run_soak(
+    app: &mut bevy::prelude::App,
+    characters: usize,
+    frames: usize,
+    label: &str,
+    folder: &std::path::Path,
+    joints: usize,
+) {
+    use bevy::prelude::*;
+    app.init_resource::<soak::Soak>();
+    app.add_systems(
+        PostUpdate,
+        soak::check.after(bevy::transform::TransformSystems::Propagate),
+    );
+    let chars: Vec<Entity> = app
+        .world_mut()
+        .query_filtered::<Entity, With<bevy_motion_graph::plugin::MotionCharacter>>()
+        .iter(app.world())
+        .collect();
+    let t = std::time::Instant::now();
+    let mut after_minute = None;
+    for f in 1..=frames {
+        app.update();
+        if f % soak::MINUTE == 0 {
+            soak::end_minute(&mut app.world_mut().resource_mut::<soak::Soak>(), &chars);
+            if f == soak::MINUTE {
+                after_minute = soak::peak_rss_mib();
+            }
+        }
+    }
+    let s = app.world().resource::<soak::Soak>();
+    let end = soak::peak_rss_mib();
+    let round = |v: f64| (v * 10.0).round() / 10.0;
+    let mut out = serde_json::json!({
+        "soak": true,
+        "characters": characters,
+        "frames": frames,
+        "simulated_minutes": s.minutes,
+        "data": label,
+        "folder": folder.display().to_string(),
+        "joints_per_character": joints / characters.max(1),
+        "non_finite": s.non_finite,
+        "stuck_minutes": s.stuck_minutes,
+        "transitions": s.transitions,
+        "seconds": round(t.elapsed().as_secs_f64()),
+    });
+    // Left out, not null, where the kernel does not say.
+    if let Some(m) = after_minute {
+        out["peak_rss_mib_after_one_minute"] = round(m).into();
+    }
+    if let Some(m) = end {
+        out["peak_rss_mib"] = round(m).into();
     }
     println!("{out}");
 }

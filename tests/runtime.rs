@@ -450,6 +450,107 @@ fn a_character_switches_between_databases_of_different_skeletons() {
     assert_eq!(stale, 0, "joints of the first binding left in the world");
 }
 
+/// A graph rebuilt under a character (new parameters) does not make it jump: it goes on from
+/// the clip frame it was playing, where it was. The largest joint step at the switch is held to
+/// the source's 99.9th-percentile step over the same time (two capture frames per 60 Hz
+/// update); before, the character restarted at a random node.
+#[test]
+fn a_rebuilt_graph_carries_characters_on_without_a_jump() {
+    let mut app = sample_app();
+    let db = spawn_sample_database(&mut app);
+    wait_ready(&mut app, db);
+    let characters: Vec<Entity> = (0..6)
+        .map(|i| {
+            app.world_mut()
+                .spawn(MotionCharacter::new("sample").with_seed(40 + i))
+                .id()
+        })
+        .collect();
+    for _ in 0..90 {
+        app.update();
+    }
+    let generation = |app: &App, c: Entity| {
+        app.world()
+            .get::<CharacterMotion>(c)
+            .unwrap()
+            .graph()
+            .generation
+    };
+    let before = generation(&app, characters[0]);
+    app.world_mut()
+        .get_mut::<MotionDatabase>(db)
+        .unwrap()
+        .params
+        .threshold = bevy_motion_graph::graph::Threshold::Quantile(0.03);
+    let mut last: Vec<Vec<Vec3>> = characters
+        .iter()
+        .map(|&c| world_positions(&app, c))
+        .collect();
+    let mut switch_steps = Vec::new();
+    // Each character's largest step over the last 30 updates before the switch.
+    let mut recent: Vec<std::collections::VecDeque<f32>> = vec![Default::default(); 6];
+    let mut recent_max = Vec::new();
+    let mut steps = 0;
+    while switch_steps.len() < characters.len() {
+        app.update();
+        steps += 1;
+        assert!(steps < 20_000, "the graph was never rebuilt");
+        for (i, &c) in characters.iter().enumerate() {
+            let now = world_positions(&app, c);
+            let step = now
+                .iter()
+                .zip(&last[i])
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0f32, f32::max);
+            if generation(&app, c) != before && switch_steps.len() == i {
+                switch_steps.push(step);
+                recent_max.push(recent[i].iter().copied().fold(0.0f32, f32::max));
+            }
+            recent[i].push_back(step);
+            if recent[i].len() > 30 {
+                recent[i].pop_front();
+            }
+            last[i] = now;
+        }
+    }
+    // The source: the largest joint move over two capture frames, p99.9 over every clip.
+    let graphs = app.world().resource::<MotionGraphs>();
+    let ready = graphs.get("sample").unwrap();
+    let sk = &ready.database.skeleton;
+    let mut source = Vec::new();
+    let mut fk = [
+        bevy_motion_graph::skeleton::JointTransforms::default(),
+        bevy_motion_graph::skeleton::JointTransforms::default(),
+    ];
+    for clip in &ready.database.clips {
+        for f in 0..clip.frame_count().saturating_sub(2) {
+            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(sk, f), &mut fk[0]);
+            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(sk, f + 2), &mut fk[1]);
+            let step = fk[0]
+                .positions
+                .iter()
+                .zip(&fk[1].positions)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0f32, f32::max);
+            source.push(step);
+        }
+    }
+    source.sort_by(f32::total_cmp);
+    let p999 = source[source.len() * 999 / 1000];
+    eprintln!(
+        "steps at the switch {switch_steps:?}; source p99.9 {p999}; largest of each character's 30 steps before {recent_max:?}"
+    );
+    // A step at a random moment exceeds the source's p99.9 one time in a thousand; one that
+    // does is still no jump when the character was moving as fast just before.
+    for (i, s) in switch_steps.iter().enumerate() {
+        assert!(
+            *s <= p999 || *s <= recent_max[i],
+            "character {i} jumped {s} m at the rebuild (source p99.9 {p999}, its own recent steps up to {})",
+            recent_max[i]
+        );
+    }
+}
+
 #[test]
 fn bad_control_input_is_dropped_and_the_character_walks_on() {
     let mut app = sample_app();

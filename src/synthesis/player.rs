@@ -124,6 +124,77 @@ impl Player {
         player
     }
 
+    /// A player that goes on from clip frame `at`, placed by `placement` (where a previous
+    /// player had that clip): a character whose graph was rebuilt over the same clips carries
+    /// on from the frame it was playing instead of jumping to a new start. `None` when no node
+    /// of `graph` holds the frame (the rebuild pruned it).
+    pub fn resume(
+        graph: &MotionGraph,
+        table: &PoseTable,
+        controller: &mut Controller,
+        at: FrameRef,
+        placement: Alignment,
+        config: PlayerConfig,
+    ) -> Option<Self> {
+        let node = graph
+            .nodes
+            .iter()
+            .position(|n| n.clip == at.clip && n.start <= at.frame && at.frame <= n.end)?;
+        let entry = at.frame as i64;
+        let here = placement.apply(table.roots[table.row(at.clip, entry)]);
+        let mut player = Player {
+            config,
+            node,
+            segment: Segment::Play {
+                clip: at.clip,
+                first: entry,
+                frames: 0,
+                placement,
+            },
+            after_blend: None,
+            next: (node, entry, placement),
+            u: 0.0,
+            last_decision: [here.x as f64, here.z as f64],
+            clock: 0.0,
+        };
+        player.enter(graph, table, controller, node, entry, placement);
+        Some(player)
+    }
+
+    /// The clip frame and placement a rebuilt graph should go on from ([`Player::resume`]):
+    /// the frame being played, or during a blend the side that weighs more now (the source
+    /// before the blend's middle, the target after), so the pose moves least.
+    pub fn resume_point(&self) -> (FrameRef, Alignment) {
+        let at = |clip: u32, first: i64| FrameRef {
+            clip,
+            frame: (first + self.u as i64).max(0) as u32,
+        };
+        match self.segment {
+            Segment::Play {
+                clip,
+                first,
+                placement,
+                ..
+            } => (at(clip, first), placement),
+            Segment::Blend {
+                a,
+                a_first,
+                b,
+                b_first,
+                frames,
+                from,
+                to,
+                ..
+            } => {
+                if self.u * 2.0 < frames as f64 {
+                    (at(a, a_first), from)
+                } else {
+                    (at(b, b_first), to)
+                }
+            }
+        }
+    }
+
     /// The placement that puts `node`'s first frame's root at `origin`'s translation, facing
     /// `origin`'s angle.
     pub fn start_placement(
