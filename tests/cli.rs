@@ -264,6 +264,8 @@ fn build_reports_the_graph_as_json_and_writes_a_loadable_cache() {
         "no progress bar when stderr is not a terminal: {err}"
     );
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    // Unknown fields are left out, never null (an Acclaim database has no BVH unit).
+    assert!(!stdout.contains("null"), "{stdout}");
     for key in [
         "clips",
         "frames",

@@ -107,7 +107,7 @@ pub(crate) fn build(args: &GraphArgs, out: Option<&Path>, json: bool) -> Result<
         },
     });
     if json {
-        return Ok(value.to_string() + "\n");
+        return Ok(crate::json_line(value));
     }
     let clips_quarter = graph
         .clips

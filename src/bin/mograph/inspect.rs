@@ -15,7 +15,7 @@ pub(crate) fn is_asf(path: &Path) -> bool {
 pub(crate) fn skeleton_summary(path: &Path, s: &Skeleton, json: bool) -> String {
     let dof = s.bone_dof_count();
     if json {
-        serde_json::json!({
+        crate::json_line(serde_json::json!({
             "kind": "skeleton",
             "file": path.display().to_string(),
             "name": s.name,
@@ -28,9 +28,7 @@ pub(crate) fn skeleton_summary(path: &Path, s: &Skeleton, json: bool) -> String 
             "units": {"mass": s.units.mass, "length": s.units.length,
                       "angle": format!("{:?}", s.units.angle).to_lowercase()},
             "metres_per_unit": s.scale,
-        })
-        .to_string()
-            + "\n"
+        }))
     } else {
         let mut out = String::new();
         let _ = writeln!(out, "skeleton {} ({})", path.display(), s.name);
@@ -76,7 +74,7 @@ pub(crate) fn inspect(
     let clip = read_amc(file, &s, fps)?;
     let bones = 1 + s.bones.iter().filter(|b| !b.dof.is_empty()).count();
     Ok(if json {
-        serde_json::json!({
+        crate::json_line(serde_json::json!({
             "kind": "clip",
             "file": file.display().to_string(),
             "skeleton": skeleton_path.display().to_string(),
@@ -87,9 +85,7 @@ pub(crate) fn inspect(
             "bones": bones,
             "channels": clip.channels_per_frame(),
             "angle": format!("{:?}", clip.angle_unit).to_lowercase(),
-        })
-        .to_string()
-            + "\n"
+        }))
     } else {
         format!(
             "clip {} (skeleton {})\n  frames {} ({} to {})  {:.3} s at {} fps\n  bones with channels {} (root included), {} channels per frame\n",
@@ -146,7 +142,7 @@ pub(crate) fn fk(
             .zip(&out.positions)
             .map(|(name, p)| (name.to_string(), serde_json::json!([p.x, p.y, p.z])))
             .collect();
-        text = serde_json::json!({ "joints": joints }).to_string() + "\n";
+        text = crate::json_line(serde_json::json!({ "joints": joints }));
     } else {
         for j in 0..s.joint_count() {
             let p = out.positions[j];
@@ -182,7 +178,7 @@ fn bvh_summary(path: &Path, b: &Bvh, json: bool) -> String {
     let root = b.joints.first().map_or("", |j| j.name.as_str());
     let unit = b.guess_unit();
     if json {
-        serde_json::json!({
+        crate::json_line(serde_json::json!({
             "kind": "bvh",
             "file": path.display().to_string(),
             "root": root,
@@ -196,9 +192,7 @@ fn bvh_summary(path: &Path, b: &Bvh, json: bool) -> String {
             "pose_height": b.pose_height(),
             "guessed_unit": unit.map(|u| u.name),
             "metres_per_unit": unit.map(|u| u.metres),
-        })
-        .to_string()
-            + "\n"
+        }))
     } else {
         format!(
             "bvh {} (root {root})\n  joints {} (+{end_sites} end sites), {} channels per frame\n  frames {frames}  {seconds:.3} s at {:.3} fps\n  first frame {:.3} units tall: {}\n",
@@ -278,8 +272,7 @@ fn bvh_fk(motion: &Path, scale: Option<f64>, frame: usize, json: bool) -> Result
                 (j.name.clone(), serde_json::json!([m.x, m.y, m.z]))
             })
             .collect();
-        text =
-            serde_json::json!({ "joints": joints, "metres_per_unit": metres }).to_string() + "\n";
+        text = crate::json_line(serde_json::json!({ "joints": joints, "metres_per_unit": metres }));
     } else {
         for (j, p) in b.joints.iter().zip(&pose.positions) {
             let m = *p * metres;

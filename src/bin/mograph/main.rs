@@ -389,3 +389,20 @@ pub(crate) fn check_fps(fps: f64) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+/// A JSON value as one output line, with unknown fields left out rather than `null` (serde
+/// writes `None`, and any non-finite number, as `null`).
+pub(crate) fn json_line(mut value: serde_json::Value) -> String {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(map) => {
+                map.retain(|_, x| !x.is_null());
+                map.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    strip(&mut value);
+    value.to_string() + "\n"
+}

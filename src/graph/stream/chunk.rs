@@ -69,6 +69,12 @@ pub(super) struct Buffers {
 }
 
 impl Buffers {
+    /// What one thread's buffers take (bytes).
+    pub(super) fn bytes(shared: &Shared) -> usize {
+        let n = shared.layout.n;
+        4 * (shared.planes() * shared.ring_rows() * n + 2 * shared.planes() * n + 3 * n)
+    }
+
     pub(super) fn new(shared: &Shared) -> Self {
         let n = shared.layout.n;
         Self {

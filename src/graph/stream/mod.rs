@@ -83,7 +83,11 @@ pub(crate) fn stream(
         .map(|a0| a0..(a0 + CHUNK).min(n - k + 1))
         .collect();
     let rows_done = std::sync::atomic::AtomicUsize::new(0);
-    let threads = threads.clamp(1, chunks.len());
+    // Each thread holds its own ring of GEMM rows (planes × ring rows × n floats: 27 MB on
+    // CMU 16, 770 MB at 500,000 frames): no more threads than fit in the budget.
+    let per_thread = Buffers::bytes(&shared);
+    let affordable = (THREAD_BUFFER_BUDGET / per_thread.max(1)).max(1);
+    let threads = threads.clamp(1, chunks.len()).min(affordable);
     let mut parts: Vec<StreamResult> = if threads == 1 || row_sink.is_some() {
         let mut parts = Vec::with_capacity(chunks.len());
         let mut buffers = Buffers::new(&shared);
@@ -145,6 +149,10 @@ pub(crate) fn stream(
 /// Rows per chunk of the stream (a multiple of [`RESTART`] and [`BLOCK`]): each chunk recomputes
 /// one block of GEMM rows and one row of context, a few per cent of its work.
 const CHUNK: usize = 2048;
+
+/// The most memory the threads' stream buffers may take together (bytes); one thread always
+/// runs, whatever its buffers need.
+const THREAD_BUFFER_BUDGET: usize = 512 << 20;
 
 /// A chunk reports progress every this many rows.
 pub(super) const REPORT_EVERY: usize = 256;
