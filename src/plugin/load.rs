@@ -45,9 +45,10 @@ impl BuildMessages<'_> {
 /// Loading state of one database entity.
 #[derive(Component)]
 pub(crate) struct DatabaseLoad {
-    /// The folder's `.asf` and `.amc` files, each loaded on its own (one bad clip fails only
-    /// itself), or why the folder could not be listed.
-    files: Result<Vec<UntypedHandle>, BuildError>,
+    /// The folder's `.asf`, `.amc` and `.bvh` files, each loaded on its own (one bad clip
+    /// fails only itself), or why the folder could not be listed; while the listing runs on
+    /// the IO task pool, its task.
+    files: FolderFiles,
     prebuilt: Option<Handle<MotionGraphAsset>>,
     task: Option<Task<Result<Built, BuildError>>>,
     progress: Arc<AtomicU32>,
@@ -55,6 +56,30 @@ pub(crate) struct DatabaseLoad {
     ids: Vec<UntypedAssetId>,
     dirty: bool,
     generation: u64,
+}
+
+/// A database folder's files: being listed off the main thread, or listed and loading.
+enum FolderFiles {
+    Listing(Task<Result<Vec<std::path::PathBuf>, BuildError>>),
+    Listed(Result<Vec<UntypedHandle>, BuildError>),
+}
+
+impl FolderFiles {
+    /// Moves a finished listing on to loading its files; the handles once there are some.
+    fn poll(
+        &mut self,
+        server: &AssetServer,
+        folder: &str,
+    ) -> Option<&Result<Vec<UntypedHandle>, BuildError>> {
+        if let FolderFiles::Listing(task) = self {
+            let listed = block_on(poll_once(task))?;
+            *self = FolderFiles::Listed(listed.map(|paths| load_files(server, folder, paths)));
+        }
+        match self {
+            FolderFiles::Listed(files) => Some(files),
+            FolderFiles::Listing(_) => None,
+        }
+    }
 }
 
 struct Built {
@@ -145,7 +170,10 @@ pub(crate) fn drive_databases(
         }
         // Wait until every file of the folder has settled (loaded or failed).
         let load = &mut *load;
-        let files = match &load.files {
+        let Some(files) = load.files.poll(server, &db.folder) else {
+            continue;
+        };
+        let files = match files {
             Ok(files) => files,
             Err(error) => {
                 messages.fail(entity, &mut status, error.clone());
@@ -341,22 +369,24 @@ fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or_default().to_string()
 }
 
-/// Lists an asset folder through its asset source and starts loading every `.asf`, `.amc` and
-/// `.bvh` file in it.
-fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>, BuildError> {
+/// Lists an asset folder through its asset source on the IO task pool (a slow or remote
+/// source does not stall the frame); [`load_files`] then starts loading its files.
+fn list_folder(server: &AssetServer, folder: &str) -> FolderFiles {
     use bevy::asset::AssetPath;
     use bevy::tasks::futures_lite::StreamExt;
-    let path = AssetPath::parse(folder).into_owned();
-    let fail = |reason: String| BuildError::ListFolder {
-        folder: folder.to_string(),
-        reason,
-    };
-    let source = server
-        .get_source(path.source().clone_owned())
-        .map_err(|e| fail(e.to_string()))?;
-    let reader = source.reader();
-    let mut listed: Vec<std::path::PathBuf> = block_on(async {
-        let mut stream = reader
+    let server = server.clone();
+    let folder = folder.to_string();
+    FolderFiles::Listing(bevy::tasks::IoTaskPool::get().spawn(async move {
+        let path = AssetPath::parse(&folder).into_owned();
+        let fail = |reason: String| BuildError::ListFolder {
+            folder: folder.clone(),
+            reason,
+        };
+        let source = server
+            .get_source(path.source().clone_owned())
+            .map_err(|e| fail(e.to_string()))?;
+        let mut stream = source
+            .reader()
             .read_directory(path.path())
             .await
             .map_err(|e| fail(e.to_string()))?;
@@ -364,16 +394,26 @@ fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>,
         while let Some(p) = stream.next().await {
             out.push(p);
         }
-        Ok::<_, BuildError>(out)
-    })?;
-    listed.sort();
+        out.sort();
+        Ok(out)
+    }))
+}
+
+/// Starts loading every `.asf`, `.amc` and `.bvh` file of a listed folder.
+fn load_files(
+    server: &AssetServer,
+    folder: &str,
+    listed: Vec<std::path::PathBuf>,
+) -> Vec<UntypedHandle> {
+    use bevy::asset::AssetPath;
+    let source = AssetPath::parse(folder).source().clone_owned();
     let mut handles = Vec::new();
     for p in listed {
         let ext = p
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
-        let asset = AssetPath::from(p).with_source(path.source().clone_owned());
+        let asset = AssetPath::from(p).with_source(source.clone());
         match ext.as_str() {
             "amc" => handles.push(server.load::<ClipAsset>(asset).untyped()),
             "asf" => handles.push(server.load::<SkeletonAsset>(asset).untyped()),
@@ -381,7 +421,7 @@ fn list_folder(server: &AssetServer, folder: &str) -> Result<Vec<UntypedHandle>,
             _ => {}
         }
     }
-    Ok(handles)
+    handles
 }
 
 impl ReadyGraph {
