@@ -4,6 +4,7 @@
 
 use super::components::{GraphFailed, GraphReady, GraphStatus, MotionDatabase};
 use super::error::BuildError;
+use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, ReadyGraph};
 use crate::clip::Clip;
@@ -56,30 +57,6 @@ pub(crate) struct DatabaseLoad {
     ids: Vec<UntypedAssetId>,
     dirty: bool,
     generation: u64,
-}
-
-/// A database folder's files: being listed off the main thread, or listed and loading.
-enum FolderFiles {
-    Listing(Task<Result<Vec<std::path::PathBuf>, BuildError>>),
-    Listed(Result<Vec<UntypedHandle>, BuildError>),
-}
-
-impl FolderFiles {
-    /// Moves a finished listing on to loading its files; the handles once there are some.
-    fn poll(
-        &mut self,
-        server: &AssetServer,
-        folder: &str,
-    ) -> Option<&Result<Vec<UntypedHandle>, BuildError>> {
-        if let FolderFiles::Listing(task) = self {
-            let listed = block_on(poll_once(task))?;
-            *self = FolderFiles::Listed(listed.map(|paths| load_files(server, folder, paths)));
-        }
-        match self {
-            FolderFiles::Listed(files) => Some(files),
-            FolderFiles::Listing(_) => None,
-        }
-    }
 }
 
 struct Built {
@@ -164,6 +141,10 @@ pub(crate) fn drive_databases(
                 }
             }
             continue;
+        }
+        if load.files.added_files(server, &db.folder) {
+            // Hot reload: a file joined the folder.
+            load.dirty = true;
         }
         if !load.dirty {
             continue;
@@ -367,61 +348,6 @@ fn bvh_database(
 /// Bevy's load errors carry a backtrace after the message.
 fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or_default().to_string()
-}
-
-/// Lists an asset folder through its asset source on the IO task pool (a slow or remote
-/// source does not stall the frame); [`load_files`] then starts loading its files.
-fn list_folder(server: &AssetServer, folder: &str) -> FolderFiles {
-    use bevy::asset::AssetPath;
-    use bevy::tasks::futures_lite::StreamExt;
-    let server = server.clone();
-    let folder = folder.to_string();
-    FolderFiles::Listing(bevy::tasks::IoTaskPool::get().spawn(async move {
-        let path = AssetPath::parse(&folder).into_owned();
-        let fail = |reason: String| BuildError::ListFolder {
-            folder: folder.clone(),
-            reason,
-        };
-        let source = server
-            .get_source(path.source().clone_owned())
-            .map_err(|e| fail(e.to_string()))?;
-        let mut stream = source
-            .reader()
-            .read_directory(path.path())
-            .await
-            .map_err(|e| fail(e.to_string()))?;
-        let mut out = Vec::new();
-        while let Some(p) = stream.next().await {
-            out.push(p);
-        }
-        out.sort();
-        Ok(out)
-    }))
-}
-
-/// Starts loading every `.asf`, `.amc` and `.bvh` file of a listed folder.
-fn load_files(
-    server: &AssetServer,
-    folder: &str,
-    listed: Vec<std::path::PathBuf>,
-) -> Vec<UntypedHandle> {
-    use bevy::asset::AssetPath;
-    let source = AssetPath::parse(folder).source().clone_owned();
-    let mut handles = Vec::new();
-    for p in listed {
-        let ext = p
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
-        let asset = AssetPath::from(p).with_source(source.clone());
-        match ext.as_str() {
-            "amc" => handles.push(server.load::<ClipAsset>(asset).untyped()),
-            "asf" => handles.push(server.load::<SkeletonAsset>(asset).untyped()),
-            "bvh" => handles.push(server.load::<BvhAsset>(asset).untyped()),
-            _ => {}
-        }
-    }
-    handles
 }
 
 impl ReadyGraph {

@@ -9,6 +9,7 @@ mod components;
 #[cfg(feature = "debug-gizmos")]
 mod debug;
 mod error;
+mod folder;
 mod load;
 mod loaders;
 mod motion;
