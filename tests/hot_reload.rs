@@ -74,7 +74,9 @@ fn a_clip_rewritten_or_added_on_disk_rebuilds_the_graph_and_characters_carry_on(
         .world_mut()
         .spawn(MotionDatabase::new("walks", "walks"))
         .id();
-    update_until(&mut app, 120.0, "the first graph", |app| ready(app, db).is_some());
+    update_until(&mut app, 120.0, "the first graph", |app| {
+        ready(app, db).is_some()
+    });
     let characters: Vec<Entity> = (0..3)
         .map(|i| {
             app.world_mut()
@@ -90,7 +92,10 @@ fn a_clip_rewritten_or_added_on_disk_rebuilds_the_graph_and_characters_carry_on(
 
     // Rewrite a clip: its first half only.
     let text = std::fs::read_to_string(sample.join(&names[1])).unwrap();
-    let frames = text.lines().filter(|l| l.trim().parse::<u32>().is_ok()).count();
+    let frames = text
+        .lines()
+        .filter(|l| l.trim().parse::<u32>().is_ok())
+        .count();
     let mut kept = String::new();
     let mut seen = 0;
     for line in text.lines() {
@@ -118,7 +123,11 @@ fn a_clip_rewritten_or_added_on_disk_rebuilds_the_graph_and_characters_carry_on(
         .find(|c| names[1].starts_with(c.name.as_str()))
         .map(|c| c.frame_count())
         .unwrap();
-    assert_eq!(rewritten, frames / 2, "the rebuilt database holds the rewritten clip");
+    assert_eq!(
+        rewritten,
+        frames / 2,
+        "the rebuilt database holds the rewritten clip"
+    );
 
     // Add a clip.
     std::fs::copy(sample.join(&names[3]), dir.join(&names[3])).unwrap();

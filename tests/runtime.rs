@@ -551,6 +551,100 @@ fn a_rebuilt_graph_carries_characters_on_without_a_jump() {
     }
 }
 
+/// When the clip a character plays changed in the rebuilt database (here: the folder swapped
+/// for a copy whose clips are moved 3 m along x, the same database name and skeleton), it goes
+/// on from the frame nearest the pose it shows and fades into it: no joint steps further at the
+/// switch than the source's p99.9 step (or its own steps just before) plus the fade's share.
+#[test]
+fn a_rebuild_over_changed_clips_fades_into_the_nearest_frame() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_sample(tmp.path(), "walks");
+    let moved = copy_sample(tmp.path(), "moved");
+    for e in std::fs::read_dir(&moved).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "amc") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let shifted: String = text
+                .lines()
+                .map(|l| match l.strip_prefix("root ") {
+                    Some(rest) => {
+                        let mut v: Vec<f64> =
+                            rest.split_whitespace().map(|t| t.parse().unwrap()).collect();
+                        v[0] += 3.0 / 0.056444;
+                        let v: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+                        format!("root {}\n", v.join(" "))
+                    }
+                    None => format!("{l}\n"),
+                })
+                .collect();
+            std::fs::write(&p, shifted).unwrap();
+        }
+    }
+    let mut app = app(tmp.path());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("walks", "walks"))
+        .id();
+    wait_ready(&mut app, db);
+    let characters: Vec<Entity> = (0..6)
+        .map(|i| {
+            app.world_mut()
+                .spawn(MotionCharacter::new("walks").with_seed(70 + i))
+                .id()
+        })
+        .collect();
+    for _ in 0..90 {
+        app.update();
+    }
+    let generation = |app: &App, c: Entity| {
+        app.world()
+            .get::<CharacterMotion>(c)
+            .unwrap()
+            .graph()
+            .generation
+    };
+    let before = generation(&app, characters[0]);
+    app.world_mut().get_mut::<MotionDatabase>(db).unwrap().folder = "moved".into();
+    let mut last: Vec<Vec<Vec3>> = characters
+        .iter()
+        .map(|&c| world_positions(&app, c))
+        .collect();
+    let mut recent: Vec<std::collections::VecDeque<f32>> = vec![Default::default(); 6];
+    let mut at_switch = Vec::new();
+    let mut steps = 0;
+    while at_switch.len() < characters.len() {
+        app.update();
+        steps += 1;
+        assert!(steps < 20_000, "the graph was never rebuilt");
+        for (i, &c) in characters.iter().enumerate() {
+            let now = world_positions(&app, c);
+            let step = now
+                .iter()
+                .zip(&last[i])
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0f32, f32::max);
+            if generation(&app, c) != before && at_switch.len() == i {
+                let own = recent[i].iter().copied().fold(0.0f32, f32::max);
+                at_switch.push((step, own));
+            }
+            recent[i].push_back(step);
+            if recent[i].len() > 30 {
+                recent[i].pop_front();
+            }
+            last[i] = now;
+        }
+    }
+    eprintln!("steps at the switch (and the largest of the 30 before): {at_switch:?}");
+    for (i, (step, own)) in at_switch.iter().enumerate() {
+        // Fading over the blend window, the first frame moves the pose a small share of
+        // the way; the 0.43-0.96 m jumps of a restart are far beyond this.
+        assert!(
+            *step <= 0.25f32.max(*own * 1.5),
+            "character {i} jumped {step} m (its own steps before: up to {own})"
+        );
+    }
+}
+
 #[test]
 fn bad_control_input_is_dropped_and_the_character_walks_on() {
     let mut app = sample_app();

@@ -5,6 +5,7 @@ use super::components::{Joint, MotionCharacter, MotionDatabase};
 use super::motion::{CharacterMotion, CharacterPose, JointOut};
 use super::playback::sample_into;
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
+use super::resume::{nearest_in, resume_in};
 use crate::graph::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
@@ -80,19 +81,26 @@ pub(crate) fn bind_characters(
                 let mut controller = Controller::new(character.seed.map(|s| s ^ graph.generation));
                 controller.set(m.controller.control.clone());
                 let config = m.player.config;
-                // Where the same clip frame is still in the graph, go on from it; else start
-                // afresh where the root stands.
-                m.player =
-                    resume_in(&m.graph, graph, &m.player, &mut controller).unwrap_or_else(|| {
-                        Player::new(
-                            &graph.graph,
-                            &graph.table,
-                            &mut controller,
-                            None,
-                            origin,
-                            config,
-                        )
-                    });
+                // Where the same clip frame is still in the graph, go on from it; else from
+                // the frame nearest the pose shown now, fading into it.
+                let (player, fade) = match resume_in(&m.graph, graph, &m.player, &mut controller) {
+                    Some(p) => (p, None),
+                    None => nearest_in(&m.graph, graph, &m.player, &mut controller, origin)
+                        .map(|(p, f)| (p, Some(f)))
+                        .unwrap_or_else(|| {
+                            let p = Player::new(
+                                &graph.graph,
+                                &graph.table,
+                                &mut controller,
+                                None,
+                                origin,
+                                config,
+                            );
+                            (p, None)
+                        }),
+                };
+                m.player = player;
+                m.fade = fade;
                 m.controller = controller;
                 m.graph = graph.clone();
                 continue;
@@ -113,40 +121,6 @@ pub(crate) fn bind_characters(
             old,
         );
     }
-}
-
-/// A player on `new` that goes on from the clip frame `player` plays on `old`, placed where
-/// it was: when a node of `new` holds the frame and the clip's data there is unchanged (same
-/// name, same root and rotations), as when only the graph's parameters changed.
-fn resume_in(
-    old: &ReadyGraph,
-    new: &ReadyGraph,
-    player: &Player,
-    controller: &mut Controller,
-) -> Option<Player> {
-    let (at, placement) = player.resume_point();
-    let name = &old.graph.clips.get(at.clip as usize)?.name;
-    let clip = new.graph.clips.iter().position(|c| &c.name == name)? as u32;
-    let there = crate::graph::FrameRef {
-        clip,
-        frame: at.frame,
-    };
-    if at.frame >= new.graph.clips[clip as usize].frames {
-        return None;
-    }
-    let (a, b) = (old.table.row_of(at), new.table.row_of(there));
-    if old.table.roots[a] != new.table.roots[b] || old.table.rotations(a) != new.table.rotations(b)
-    {
-        return None;
-    }
-    Player::resume(
-        &new.graph,
-        &new.table,
-        controller,
-        there,
-        placement,
-        player.config,
-    )
 }
 
 /// Whether `new` is `old`'s database rebuilt on the same skeleton (joint names and parents),
@@ -273,6 +247,7 @@ fn bind_afresh(
         joints,
         spawned,
         recent: VecDeque::new(),
+        fade: None,
     };
     let mut pose = CharacterPose {
         root_translation: rest.root_translation,

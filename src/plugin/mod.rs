@@ -15,6 +15,7 @@ mod loaders;
 mod motion;
 mod playback;
 mod resources;
+mod resume;
 mod write;
 
 pub use components::{

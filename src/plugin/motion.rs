@@ -29,6 +29,8 @@ pub struct CharacterMotion {
     pub(crate) spawned: Vec<bool>,
     /// The last transitions taken, newest last (at most [`RECENT_TRANSITIONS`]).
     pub(crate) recent: VecDeque<TakenEdge>,
+    /// Fading from the pose shown when the graph was rebuilt under the character.
+    pub(crate) fade: Option<super::resume::Fade>,
 }
 
 impl CharacterMotion {

@@ -131,6 +131,9 @@ pub(crate) fn play(
                 });
             },
         );
+        if m.fade.as_mut().is_some_and(|f| !f.advance(frames)) {
+            m.fade = None;
+        }
         if let Some(outcome) = m.controller.take_action() {
             let (action, available) = match outcome {
                 ActionOutcome::Started(Action::Jump) => (RequestAction::Jump, true),
@@ -199,6 +202,9 @@ pub(crate) fn sample_into(
     *posed = true;
     let (pose, scratch) = buffers;
     player.sample_local(&graph.table, pose, scratch);
+    if let Some(fade) = &m.fade {
+        fade.apply(player.config.curve, pose);
+    }
     *root_translation = pose.root_translation;
     *root_rotation = pose.rotations[0];
     let sk = &graph.database.skeleton;
