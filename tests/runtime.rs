@@ -568,8 +568,10 @@ fn a_rebuild_over_changed_clips_fades_into_the_nearest_frame() {
                 .lines()
                 .map(|l| match l.strip_prefix("root ") {
                     Some(rest) => {
-                        let mut v: Vec<f64> =
-                            rest.split_whitespace().map(|t| t.parse().unwrap()).collect();
+                        let mut v: Vec<f64> = rest
+                            .split_whitespace()
+                            .map(|t| t.parse().unwrap())
+                            .collect();
                         v[0] += 3.0 / 0.056444;
                         let v: Vec<String> = v.iter().map(|x| x.to_string()).collect();
                         format!("root {}\n", v.join(" "))
@@ -604,7 +606,10 @@ fn a_rebuild_over_changed_clips_fades_into_the_nearest_frame() {
             .generation
     };
     let before = generation(&app, characters[0]);
-    app.world_mut().get_mut::<MotionDatabase>(db).unwrap().folder = "moved".into();
+    app.world_mut()
+        .get_mut::<MotionDatabase>(db)
+        .unwrap()
+        .folder = "moved".into();
     let mut last: Vec<Vec<Vec3>> = characters
         .iter()
         .map(|&c| world_positions(&app, c))

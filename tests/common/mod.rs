@@ -3,6 +3,7 @@
 
 pub mod app;
 pub mod malformed;
+pub mod mutate;
 
 use std::path::PathBuf;
 
