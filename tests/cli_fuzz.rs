@@ -1,7 +1,8 @@
 //! The CLI contract under mutation: mutated skeletons, clips and BVH files through `mograph
 //! inspect`, `fk`, `build` and `synth` (as the fuzz campaign that found the NaN outputs and
 //! panics did). Every run exits 0, 1 or 2; a failure is one line under 300 characters without
-//! control characters; a success's JSON parses and holds no `null`, its text no `NaN` or `inf`.
+//! control characters; a success's JSON parses and holds no `null` (serde writes a NaN as
+//! null), and a synthesized file reads back.
 //!
 //! A few dozen runs in CI (`FUZZ_CASES`, 24 per target by default); `FUZZ_SECONDS=600 cargo
 //! test --release --features cli --test cli_fuzz -- --nocapture` for a campaign.
@@ -31,14 +32,6 @@ fn run(args: &[&str]) -> Result<bool, String> {
                     .map_err(|e| format!("{what}: invalid JSON ({e}): {stdout:.200}"))?;
                 if v.to_string().contains("null") {
                     return Err(format!("{what}: null in {stdout:.300}"));
-                }
-            }
-            for bad in ["NaN", "inf"] {
-                if stdout
-                    .split(|c: char| !c.is_alphanumeric())
-                    .any(|w| w == bad || w == "-inf")
-                {
-                    return Err(format!("{what}: printed {bad}: {stdout:.300}"));
                 }
             }
             Ok(true)
@@ -153,6 +146,10 @@ fn mutated_files_through_every_command_keep_the_contract() {
         std::fs::write(&file, bytes).map_err(|e| e.to_string())?;
         let a = run(&["build", "--db", &d, "--json"])?;
         let b = run(&["synth", "--db", &d, "--seconds", "2", "--out", &o])?;
+        // What synth wrote reads back (it once wrote `root NaN …` lines).
+        if b && !run(&["inspect", &o, "--skeleton", &asf_s, "--json"])? {
+            return Err("synth wrote a clip inspect refuses".into());
+        }
         Ok(a || b)
     });
 }

@@ -114,7 +114,16 @@ pub fn parse_amc(
             ParseErrorKind::Truncated,
             format!(
                 "frame {frame_number} is missing {} (truncated file or missing bone lines)",
-                missing.join(", ")
+                // A few names, and how many more: the message stays one short line.
+                if missing.len() > 4 {
+                    format!(
+                        "{} and {} other bones",
+                        missing[..3].join(", "),
+                        missing.len() - 3
+                    )
+                } else {
+                    missing.join(", ")
+                }
             ),
         ))
     };

@@ -19,11 +19,12 @@ pub(crate) fn plain_text(text: &str) -> Cow<'_, str> {
 /// The longest run of non-space characters an error message shows whole.
 const LONGEST_TOKEN: usize = 60;
 
-/// The longest error message (characters) before it is cut.
-const LONGEST_MESSAGE: usize = 280;
+/// The longest cause (characters) before it is cut: with the `FILE:LINE: ` before it, a
+/// message stays under 300 characters for any path up to 80.
+const LONGEST_MESSAGE: usize = 200;
 
 /// `cause` fit for one line: control characters escaped (`\u{0}`), every run of non-space
-/// characters longer than 60 cut (`… (4,000,000 more characters)`), and the whole cut at 280
+/// characters longer than 60 cut (`… (4,000,000 more characters)`), and the whole cut at 200
 /// characters.
 pub(crate) fn one_line(cause: &str) -> String {
     let mut out = String::with_capacity(cause.len().min(LONGEST_MESSAGE + 40));

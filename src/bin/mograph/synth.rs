@@ -100,6 +100,17 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
         ..Default::default()
     };
     let motion = synthesize(&db, &graph, &table, &options);
+    // Nothing non-finite is written (a file `inspect` would then refuse).
+    if let Some(f) = motion
+        .poses
+        .iter()
+        .position(|p| !p.root_translation.is_finite() || p.rotations.iter().any(|q| !q.is_finite()))
+    {
+        return Err(Failure(format!(
+            "{}: synthesized frame {f} is not finite; nothing written",
+            dir.display()
+        )));
+    }
     let name = opts
         .out
         .file_stem()
