@@ -245,6 +245,31 @@ fn generate_sample_writes_a_loadable_database() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// `--minutes M --fps F` writes at least M minutes at F frames per second, which `build --db
+/// DIR --fps F` reads back (its `frames` the source frames).
+#[test]
+fn generate_sample_writes_any_number_of_minutes_at_any_rate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("big");
+    let d = dir.to_str().unwrap();
+    let (code, out, err) = mograph(&["generate-sample", d, "--minutes", "3", "--fps", "30"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("at 30 fps"), "{out}");
+    let (code, out, err) = mograph(&["build", "--db", d, "--fps", "30", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let frames = v["frames"].as_u64().unwrap();
+    // Whole clips: at least three minutes, less than one clip (10 s) more.
+    assert!((5400..5400 + 300).contains(&frames), "{frames} frames");
+    assert_eq!(v["fps"], 30.0);
+    assert!(v["transitions"].as_u64().unwrap() > 100, "{out}");
+    for bad in ["0", "-1", "nan", "1e9"] {
+        let (code, _, err) = mograph(&["generate-sample", d, &format!("--minutes={bad}")]);
+        assert_eq!(code, 1, "--minutes {bad}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}
+
 #[test]
 fn build_reports_the_graph_as_json_and_writes_a_loadable_cache() {
     let db = common::sample_dir();

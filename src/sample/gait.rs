@@ -2,7 +2,7 @@
 //! phase, with the root moved so the stance foot stays planted.
 
 use super::skeleton::METRE;
-use crate::clip::{Clip, DEFAULT_FPS};
+use crate::clip::Clip;
 use crate::skeleton::{
     AngleUnit, JointTransforms, Pose, Skeleton, forward_kinematics, pose_from_channels,
 };
@@ -123,11 +123,12 @@ pub(super) fn generate_clip(
     name: &str,
     script: Script,
     seconds: f64,
+    fps: f64,
     rng: &mut ChaCha8Rng,
 ) -> Clip {
     let layout = ChannelOffsets::new(skeleton);
-    let frames = (seconds * DEFAULT_FPS).round() as usize;
-    let dt = 1.0 / DEFAULT_FPS;
+    let frames = (seconds * fps).round() as usize;
+    let dt = 1.0 / fps;
     let speed_wobble = Wobble::new(rng);
     let stride_wobble = Wobble::new(rng);
     let heading_wobble = Wobble::new(rng);
@@ -147,7 +148,7 @@ pub(super) fn generate_clip(
         skeleton.bone_index("ltibia").unwrap_or(0) + 1,
         skeleton.bone_index("rtibia").unwrap_or(0) + 1,
     );
-    let mut clip = Clip::new(name, skeleton, DEFAULT_FPS, AngleUnit::Degrees);
+    let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
     clip.comments
         .push(" synthetic sample clip made by bevy_motion_graph (not motion capture)".into());
     let mut ch = vec![0.0f64; layout.width];

@@ -9,7 +9,9 @@
 //! puts the lowest foot joint on the ground, so the feet do not skate.
 //!
 //! `mograph generate-sample DIR` writes the files; the repository ships its output in
-//! `assets/mocap/sample/`.
+//! `assets/mocap/sample/`. `--minutes M [--fps F]` writes as much motion as asked for, the
+//! clip scripts repeated with fresh variation (a test database of any size, without
+//! downloading one).
 
 mod gait;
 mod skeleton;
@@ -37,6 +39,7 @@ pub fn generate_sample(seed: u64) -> (Skeleton, Vec<Clip>) {
                 &format!("sample_{name}"),
                 *script,
                 *seconds,
+                crate::clip::DEFAULT_FPS,
                 &mut rng,
             )
         })
@@ -60,4 +63,39 @@ pub fn write_sample(dir: &std::path::Path, seed: u64) -> std::io::Result<Vec<std
         written.push(path);
     }
     Ok(written)
+}
+
+/// Writes `minutes` of synthetic motion at `fps` into `dir`: `sample.asf` and the sample's clip
+/// scripts over and over (`sample_walk_01_0001.amc`, …), each with its own variation, clip by
+/// clip so memory stays one clip's. Returns the files written and the frames in all.
+pub fn write_minutes(
+    dir: &std::path::Path,
+    minutes: f64,
+    fps: f64,
+    seed: u64,
+) -> std::io::Result<(Vec<std::path::PathBuf>, usize)> {
+    std::fs::create_dir_all(dir)?;
+    let skeleton = sample_skeleton();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let asf = dir.join("sample.asf");
+    std::fs::write(&asf, crate::formats::write_asf(&skeleton))?;
+    let mut written = vec![asf];
+    let (mut seconds, mut frames) = (0.0, 0usize);
+    'rounds: for round in 1.. {
+        for (name, script, length) in CLIPS {
+            if seconds >= minutes * 60.0 {
+                break 'rounds;
+            }
+            let clip_name = format!("sample_{name}_{round:04}");
+            let clip = generate_clip(&skeleton, &clip_name, *script, *length, fps, &mut rng);
+            seconds += *length;
+            frames += clip.frame_count();
+            let text = crate::formats::write_amc_with(&clip, &skeleton, Some(4))
+                .map_err(std::io::Error::other)?;
+            let path = dir.join(format!("{clip_name}.amc"));
+            std::fs::write(&path, text)?;
+            written.push(path);
+        }
+    }
+    Ok((written, frames))
 }

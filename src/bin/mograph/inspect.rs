@@ -159,6 +159,32 @@ pub(crate) fn fk(
     Ok(text)
 }
 
+/// The most minutes `generate-sample --minutes` writes (a week of motion; about 60 GB of text
+/// at 30 fps).
+const MAX_MINUTES: f64 = 10_080.0;
+
+pub(crate) fn generate_minutes(
+    dir: &Path,
+    minutes: f64,
+    fps: f64,
+    seed: u64,
+) -> Result<String, Failure> {
+    if !(minutes.is_finite() && minutes > 0.0 && minutes <= MAX_MINUTES) {
+        return Err(Failure(format!(
+            "--minutes must be in (0, {MAX_MINUTES}], got {minutes}"
+        )));
+    }
+    crate::check_fps(fps)?;
+    let (files, frames) = bevy_motion_graph::sample::write_minutes(dir, minutes, fps, seed)
+        .map_err(|e| Failure(format!("{}: cannot write the sample: {e}", dir.display())))?;
+    Ok(format!(
+        "wrote {} clips and sample.asf to {} ({frames} frames at {fps} fps, {:.1} minutes)\n",
+        files.len() - 1,
+        dir.display(),
+        frames as f64 / fps / 60.0
+    ))
+}
+
 pub(crate) fn generate(dir: &Path, seed: u64) -> Result<String, Failure> {
     let files = bevy_motion_graph::sample::write_sample(dir, seed)
         .map_err(|e| Failure(format!("{}: cannot write the sample: {e}", dir.display())))?;

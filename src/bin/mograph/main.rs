@@ -114,6 +114,14 @@ enum Command {
         /// Random seed.
         #[arg(long, default_value_t = bevy_motion_graph::sample::SAMPLE_SEED)]
         seed: u64,
+        /// Write this many minutes of motion (the clip scripts repeated with fresh variation)
+        /// instead of the sample's nine clips: a test database of any size.
+        #[arg(long)]
+        minutes: Option<f64>,
+        /// Frames per second of the generated clips (with --minutes; read them back with
+        /// `build --db DIR --fps F`).
+        #[arg(long, default_value_t = DEFAULT_FPS, requires = "minutes")]
+        fps: f64,
     },
 }
 
@@ -359,7 +367,15 @@ fn main() -> ExitCode {
             scale,
             out,
         } => convert::convert(skeleton.as_deref(), &motion, scale, &out),
-        Command::GenerateSample { dir, seed } => inspect::generate(&dir, seed),
+        Command::GenerateSample {
+            dir,
+            seed,
+            minutes,
+            fps,
+        } => match minutes {
+            None => inspect::generate(&dir, seed),
+            Some(m) => inspect::generate_minutes(&dir, m, fps, seed),
+        },
         Command::Build { graph, out, json } => build::build(&graph, out.as_deref(), json),
         Command::Heatmap { graph, out, size } => build::heatmap(&graph, &out, size),
         Command::Synth { graph, synth: opts } => synth::synth(&graph, &opts),
