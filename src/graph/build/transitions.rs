@@ -51,6 +51,7 @@ pub(super) fn transition_points(
     );
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
+    let all_minima = found.minima;
     let threshold = threshold_value(params.threshold, found.samples)?;
     report.threshold = threshold;
     // Best first by the f32 value; a minimum is refined in f64 only when one of its
@@ -64,12 +65,25 @@ pub(super) fn transition_points(
     // The threshold of a pair, relative to how fast its motion changes (`pace.rs`).
     let limit = |a: usize, b: usize| threshold * pace.scale(a, b);
     let relative = |m: &LocalMinimum| m.d as f64 / pace.scale(m.a as usize, m.b as usize);
-    let mut minima: Vec<_> = found
-        .minima
+    let best = all_minima
         .iter()
-        .filter(|m| relative(m) <= threshold + slack)
-        .copied()
-        .collect();
+        .map(|m| m.d as f64)
+        .fold(f64::INFINITY, f64::min);
+    // One pass sorts the minima into candidates and possible bridges; the rest (most of them
+    // on large databases) are dropped before anything else is allocated.
+    let bridge_cap = params
+        .bridge_cap
+        .filter(|f| f.is_finite() && *f > 1.0)
+        .map(|f| threshold * f);
+    let (mut minima, mut above): (Vec<_>, Vec<_>) = (Vec::new(), Vec::new());
+    for m in all_minima {
+        let r = relative(&m);
+        if r <= threshold + slack {
+            minima.push(m);
+        } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
+            above.push(m);
+        }
+    }
     // Strict f32 minima first, best first (relative to their own threshold); then the cells
     // that only rounding keeps from being minima, which matter only where the strict ones
     // left room.
@@ -78,11 +92,6 @@ pub(super) fn transition_points(
             .cmp(&x.strict)
             .then(relative(x).total_cmp(&relative(y)))
     });
-    let best = found
-        .minima
-        .iter()
-        .map(|m| m.d as f64)
-        .fold(f64::INFINITY, f64::min);
     report.candidates = 2 * minima.len();
     let spacing = params.min_node.unwrap_or(k / 4);
     let mut cuts = Cuts::new(starts, spacing);
@@ -151,14 +160,7 @@ pub(super) fn transition_points(
         return Err(GraphError::NoTransitions { threshold, best });
     }
     report.pruned_close = report.candidates - kept.len();
-    if let Some(factor) = params.bridge_cap.filter(|f| f.is_finite() && *f > 1.0) {
-        let cap = threshold * factor;
-        let mut above: Vec<_> = found
-            .minima
-            .iter()
-            .filter(|m| relative(m) > threshold + slack && relative(m) <= cap * 1.01)
-            .copied()
-            .collect();
+    if let Some(cap) = bridge_cap {
         above.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
         report.bridges = bridges::add_bridges(
             &above,
