@@ -2,7 +2,7 @@
 //! (red) and bridges between otherwise separate parts of the graph (green).
 
 use super::features::Features;
-use super::stream::stream;
+use super::stream::{SAMPLE, Screen, stream};
 use super::{EdgeKind, GraphParams, MotionGraph};
 use crate::database::Database;
 use crate::stats::quantile;
@@ -57,7 +57,10 @@ pub fn write_heatmap(
         &features,
         params.metric,
         &layout,
-        0.0,
+        Screen {
+            cap: 0.0,
+            sample_every: SAMPLE,
+        },
         1,
         &mut |_| {},
         Some(&mut sink),

@@ -129,7 +129,28 @@ pub struct GraphParams {
     /// threshold.
     #[serde(default)]
     pub pace_threshold: bool,
+    /// Transition mode: the frame rate the distance matrix is searched at (coarse-to-fine,
+    /// Kovar et al. compare at 30 fps) on databases of more than
+    /// [`GraphParams::coarse_above`] frames: a database at least twice as fast is searched on
+    /// every `⌊fps / coarse_rate⌋`-th frame of each clip, and each minimum found there is
+    /// refined at full rate. `Some(30.0)` by default (CMU's 120 fps is searched at 30, a 30 fps
+    /// database at full rate); `None` searches every frame. What it loses against the
+    /// full-rate search is measured in `docs/graph.md`.
+    #[serde(default)]
+    pub coarse_rate: Option<f64>,
+    /// Transition mode: databases of at most this many frames are searched at full rate
+    /// whatever [`GraphParams::coarse_rate`] says. 30,000 by default: on CMU 16 (17,691 frames)
+    /// the coarse search keeps 73.4 % of the frames instead of 75.8 % (`docs/graph.md`), and the
+    /// full-rate search costs under a second there; it grows as the frames squared.
+    #[serde(default)]
+    pub coarse_above: usize,
 }
+
+/// The default [`GraphParams::coarse_rate`] (fps).
+pub const COARSE_RATE: f64 = 30.0;
+
+/// The default [`GraphParams::coarse_above`] (frames).
+pub const COARSE_ABOVE: usize = 30_000;
 
 /// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
 /// below that a blend is a handful of poses and the window compares too little motion to tell
@@ -158,11 +179,30 @@ impl Default for GraphParams {
             exhaustive: false,
             bridge_cap: Some(BRIDGE_CAP),
             pace_threshold: true,
+            coarse_rate: Some(COARSE_RATE),
+            coarse_above: COARSE_ABOVE,
         }
     }
 }
 
 impl GraphParams {
+    /// Every how many frames the transition search compares, on a database of `frames` frames
+    /// playing at `fps` ([`GraphParams::coarse_rate`], [`GraphParams::coarse_above`]); 1 for
+    /// every frame.
+    pub fn coarse_step(&self, fps: f64, frames: usize) -> usize {
+        match self.coarse_rate {
+            Some(rate)
+                if rate > 0.0
+                    && fps.is_finite()
+                    && fps >= 2.0 * rate
+                    && frames > self.coarse_above =>
+            {
+                (fps / rate).floor() as usize
+            }
+            _ => 1,
+        }
+    }
+
     /// These parameters in frames of a database playing at `fps`: the frame counts scaled
     /// from [`GraphParams::frame_rate`] (rounded; windows at least [`MIN_SCALED_WINDOW`]
     /// frames, or the unscaled window if shorter), `frame_rate` then `None`. What a built

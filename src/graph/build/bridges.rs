@@ -311,9 +311,8 @@ pub(super) fn add_bridges(
         for &i in &chosen {
             let c = candidates[i];
             let m = &minima[c.minimum];
-            let (a, b) = (m.a as usize, m.b as usize);
-            let (d, al) = refiner.exact(a, b);
-            let side = usize::from(c.t.source != a);
+            let side = usize::from(c.t.source != m.a as usize);
+            let (a, b, d, al) = refiner.settle(layout, m);
             let t = pair(a, b, k, d, al)[side];
             if d <= cap(a, b) && cuts.fits(&t) {
                 cuts.insert(&t);

@@ -6,6 +6,7 @@
 
 mod bridges;
 mod candidate;
+mod coarse;
 mod cuts;
 mod edges;
 mod pace;
@@ -77,6 +78,7 @@ pub fn build_graph_threaded(
                 &layout,
                 params,
                 &starts,
+                params.coarse_step(db.fps(), db.frame_count()),
                 threads.max(1),
                 &mut report,
                 progress,
@@ -210,6 +212,14 @@ fn validate(db: &Database, p: &GraphParams) -> Result<(), GraphError> {
             );
         }
         _ => {}
+    }
+    if let Some(r) = p.coarse_rate
+        && !(r.is_finite() && r > 0.0)
+    {
+        return bad(
+            "coarse_rate",
+            format!("the coarse search rate must be a positive number of fps, got {r}"),
+        );
     }
     if let Some(s) = p.sigma
         && !(s.is_finite() && s > 0.0)

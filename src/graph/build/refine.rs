@@ -37,6 +37,20 @@ impl<'a> Refiner<'a> {
             .or_insert_with(|| f.exact(metric, a, b))
     }
 
+    /// The exact value of a streamed minimum `m`: at its own cell, or, where it was found on a
+    /// subsampled copy ([`LocalMinimum::approximate`]), at the full-rate minimum a descent
+    /// finds from it (its own cell where the descent leaves the compared region).
+    pub(super) fn settle(&mut self, layout: &WindowLayout, m: &LocalMinimum) -> Refined {
+        let (a, b) = (m.a as usize, m.b as usize);
+        if m.approximate
+            && let Some(found) = descend(self.f, self.metric, layout, m)
+        {
+            return found;
+        }
+        let (d, al) = self.exact(a, b);
+        (a, b, d, al)
+    }
+
     /// Whether `m` lies within three cells of a minimum already found: tolerant candidates
     /// cluster around each true minimum, and its basin has been searched.
     pub(super) fn near_found(&self, m: &LocalMinimum) -> bool {
@@ -101,11 +115,13 @@ fn slide(
             }
             let (na, nb) = (a as isize + step, b as isize + step);
             if na < 0 {
-                return None;
+                continue;
             }
             let (na, nb) = (na as usize, nb as usize);
             if !layout.comparable(na, nb) {
-                return None;
+                // The valley runs into the edge of the compared region this way: the
+                // neighbour test below decides whether the cell reached is a minimum.
+                continue;
             }
             let mut next = sums;
             if step == 1 {
@@ -257,7 +273,7 @@ mod tests {
     use crate::clip::Clip;
     use crate::database::Database;
     use crate::graph::metric::default_joint_weights;
-    use crate::graph::stream::stream;
+    use crate::graph::stream::{Screen, stream};
 
     /// ~1,500 frames of the sample: the first 500 frames of three clips.
     fn small_db() -> Database {
@@ -361,7 +377,10 @@ mod tests {
             &features,
             Metric::PointCloud,
             &layout,
-            f32::INFINITY,
+            Screen {
+                cap: f32::INFINITY,
+                sample_every: crate::graph::stream::SAMPLE,
+            },
             1,
             &mut |_| {},
             Some(&mut sink),

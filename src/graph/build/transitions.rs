@@ -5,10 +5,11 @@
 use super::super::features::Features;
 use super::super::layout::WindowLayout;
 use super::super::metric::Metric;
-use super::super::stream::stream;
+use super::super::stream::{Screen, sample_every, stream};
 use super::super::{BuildReport, GraphError, GraphParams, Threshold};
 use super::bridges;
 use super::candidate::{TransitionCandidate, pair};
+use super::coarse::Coarse;
 use super::cuts::Cuts;
 use super::pace::Pace;
 use super::refine::{Refiner, descend, descend_all};
@@ -16,6 +17,10 @@ use crate::graph::stream::LocalMinimum;
 use crate::ground::Alignment;
 use crate::stats::quantile;
 use std::collections::BTreeSet;
+
+/// How far above the threshold (as a share of it) a coarse minimum's estimate may lie and
+/// still be refined at full rate.
+const COARSE_SLACK: f64 = 0.2;
 
 /// Minima whose descents run at once (a few milliseconds of work on each thread).
 const DESCENT_BATCH: usize = 4096;
@@ -26,6 +31,7 @@ pub(super) fn transition_points(
     layout: &WindowLayout,
     params: &GraphParams,
     starts: &[usize],
+    coarse_step: usize,
     threads: usize,
     report: &mut BuildReport,
     progress: &mut dyn FnMut(f32),
@@ -35,28 +41,51 @@ pub(super) fn transition_points(
     // The builder takes strict f32 minima (each refined to the true minimum of its
     // basin); the rounding-tolerant screen that also catches the few minima f32 noise
     // hides (`exhaustive`) costs more refinement than its extra transitions are worth.
+    // Coarse-to-fine (`coarse.rs`): the stream runs on every `coarse_step`-th frame and its
+    // minima are carried back to full rate, where the descents find the true minima.
+    let coarse = (coarse_step > 1).then(|| Coarse::new(features, layout, coarse_step));
+    let (search, search_layout) = match &coarse {
+        Some(c) => (&c.features, &c.layout),
+        None => (features, layout),
+    };
     let cap = if params.exhaustive {
-        screen_cap(features, params.metric, layout, params.threshold)
+        screen_cap(search, params.metric, search_layout, params.threshold)
     } else {
         f32::NEG_INFINITY
     };
-    let found = stream(
-        features,
-        params.metric,
-        layout,
+    // The distance sample reads as many cells per second of motion as a full-rate stream
+    // would, so the quantile threshold is estimated as finely.
+    let screen = Screen {
         cap,
+        sample_every: (sample_every(layout.n) / coarse_step).max(1),
+    };
+    let found = stream(
+        search,
+        params.metric,
+        search_layout,
+        screen,
         threads,
         &mut inner,
         None,
     );
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
-    let all_minima = found.minima;
+    let all_minima: Vec<LocalMinimum> = match &coarse {
+        Some(c) => found
+            .minima
+            .iter()
+            .filter_map(|m| c.to_full(m, layout))
+            .collect(),
+        None => found.minima,
+    };
+    let coarse = coarse.is_some();
     let threshold = threshold_value(params.threshold, found.samples)?;
     report.threshold = threshold;
     // Best first by the f32 value; a minimum is refined in f64 only when one of its
     // two transitions could still be placed (most are near-duplicates of better ones).
-    let slack = threshold * 0.01;
+    // A coarse minimum's value is a Riemann estimate at a cell near the true minimum: a wider
+    // margin lets the descent decide.
+    let slack = threshold * if coarse { COARSE_SLACK } else { 0.01 };
     let pace = if params.pace_threshold {
         Pace::new(features)
     } else {
@@ -78,11 +107,15 @@ pub(super) fn transition_points(
     let (mut minima, mut above): (Vec<_>, Vec<_>) = (Vec::new(), Vec::new());
     for m in all_minima {
         let r = relative(&m);
+
         if r <= threshold + slack {
             minima.push(m);
         } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
             above.push(m);
         }
+    }
+    if coarse {
+        minima = settle_coarse(features, params.metric, layout, &minima, threads);
     }
     // Strict f32 minima first, best first (relative to their own threshold); then the cells
     // that only rounding keeps from being minima, which matter only where the strict ones
@@ -129,6 +162,7 @@ pub(super) fn transition_points(
             let Some((a, b, d, al)) = refiner.accept(found, limit(a, b)) else {
                 continue;
             };
+
             for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
                 if cuts.fits(&t) {
                     cuts.insert(&t);
@@ -217,4 +251,43 @@ fn screen_cap(f: &Features, metric: Metric, layout: &WindowLayout, t: Threshold)
     // A generous upper estimate: the quantile a few grid samples higher, doubled.
     let i = (((values.len() - 1) as f64 * q).ceil() as usize + 3).min(values.len() - 1);
     (2.0 * values[i] + 1e-5) as f32
+}
+
+/// The full-rate minima of coarse candidates, found by descent on every thread, each once,
+/// with exact costs: they are then placed best first by their true costs, as the full-rate
+/// search places its own (by the coarse estimates, a worse transition would often take the
+/// cut a better one needs).
+fn settle_coarse(
+    features: &Features,
+    metric: Metric,
+    layout: &WindowLayout,
+    minima: &[LocalMinimum],
+    threads: usize,
+) -> Vec<LocalMinimum> {
+    let settle = |m: &LocalMinimum| {
+        descend(features, metric, layout, m).map(|(a, b, d, _)| LocalMinimum {
+            a: a as u32,
+            b: b as u32,
+            d: d as f32,
+            // Exact now: no further descent.
+            margin: f32::INFINITY,
+            approximate: false,
+            ..*m
+        })
+    };
+    let threads = threads.clamp(1, minima.len().div_ceil(64).max(1));
+    let per = minima.len().div_ceil(threads).max(1);
+    let mut settled: Vec<LocalMinimum> = std::thread::scope(|scope| {
+        let parts: Vec<_> = minima
+            .chunks(per)
+            .map(|part| scope.spawn(move || part.iter().filter_map(settle).collect::<Vec<_>>()))
+            .collect();
+        parts
+            .into_iter()
+            .flat_map(|p| p.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    settled.sort_unstable_by_key(|m| (m.a, m.b));
+    settled.dedup_by_key(|m| (m.a, m.b));
+    settled
 }

@@ -3,7 +3,7 @@
 
 use super::gemm::GemmOperands;
 use super::minima::find_minima;
-use super::{BLOCK, REPORT_EVERY, RowSink, SAMPLE, StreamResult};
+use super::{BLOCK, REPORT_EVERY, RowSink, Screen, StreamResult};
 use crate::graph::features::Features;
 use crate::graph::layout::WindowLayout;
 use crate::graph::metric::Metric;
@@ -91,7 +91,7 @@ pub(super) struct Shared<'a> {
     features: &'a Features,
     metric: Metric,
     layout: &'a WindowLayout,
-    screen_cap: f32,
+    screen: Screen,
     stats: Option<PointCloudStats>,
     operands: Option<GemmOperands>,
     col_ok: Vec<bool>,
@@ -104,7 +104,7 @@ impl<'a> Shared<'a> {
         features: &'a Features,
         metric: Metric,
         layout: &'a WindowLayout,
-        screen_cap: f32,
+        screen: Screen,
     ) -> Self {
         let n = layout.n;
         let stats = (metric == Metric::PointCloud).then(|| point_cloud_stats(features));
@@ -121,7 +121,7 @@ impl<'a> Shared<'a> {
             features,
             metric,
             layout,
-            screen_cap,
+            screen,
             stats,
             operands,
             col_ok,
@@ -316,16 +316,17 @@ impl<'a> Shared<'a> {
                     let valid_cols = ok_prefix[last + 1] - ok_prefix[lo];
                     let banned = ok_prefix[band_end.max(lo)] - ok_prefix[lo];
                     result.cells += (valid_cols - banned) as u64;
-                    if a % SAMPLE == 0 {
+                    let every = self.screen.sample_every.max(1);
+                    if a % every == 0 {
                         // Cells no further from 0 than rounding (a held pose against itself)
                         // are left out: in a long stand they would be most of the sample and
                         // pull a quantile threshold down to noise.
                         let mag = stats.as_ref().map(|s| &s.mag);
                         let noise = |b: usize| mag.map_or(0.0, |m| (m[a] + m[b]) * rounding);
-                        let first = lo.div_ceil(SAMPLE) * SAMPLE;
+                        let first = lo.div_ceil(every) * every;
                         result.samples.extend(
                             (first..=last)
-                                .step_by(SAMPLE)
+                                .step_by(every)
                                 .filter(|&b| row_d[b].is_finite() && row_d[b] > noise(b))
                                 .map(|b| row_d[b]),
                         );
@@ -345,7 +346,7 @@ impl<'a> Shared<'a> {
                     mag,
                     self.mag_max,
                     rounding,
-                    self.screen_cap,
+                    self.screen.cap,
                     &mut result.minima,
                 );
             }

@@ -104,6 +104,7 @@ pub(super) fn find_minima(
                     d,
                     margin: (next - d) / scale,
                     strict: next >= d,
+                    approximate: false,
                 });
             }
         }

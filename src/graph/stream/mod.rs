@@ -30,8 +30,29 @@ pub(crate) type RowSink<'a> = &'a mut dyn FnMut(usize, &[f32]);
 
 /// Rows per GEMM block.
 pub(super) const BLOCK: usize = 64;
-/// Every `SAMPLE`-th row and column contributes to the distance sample.
+/// Every `SAMPLE`-th row and column contributes to the distance sample (on databases of up to
+/// `SAMPLE × MAX_SAMPLE_SIDE` frames; see [`sample_every`]).
 pub(crate) const SAMPLE: usize = 16;
+
+/// The most rows (and columns) of the matrix the distance sample reads: the sample stays at
+/// most `MAX_SAMPLE_SIDE² / 2` cells (4.2 million, 17 MB) however large the database (at
+/// every 16th row and column, 500,000 frames would sample 490 million).
+const MAX_SAMPLE_SIDE: usize = 2896;
+
+/// Every how many rows and columns of an `n`-frame matrix the distance sample reads.
+pub(crate) fn sample_every(n: usize) -> usize {
+    SAMPLE.max(n.div_ceil(MAX_SAMPLE_SIDE))
+}
+
+/// What the stream keeps besides strict local minima.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Screen {
+    /// Below this f32 value, cells within the rounding bound of their neighbours are kept
+    /// too (so no true minimum under the threshold is lost to f32 noise).
+    pub cap: f32,
+    /// Every this many rows and columns, a cell joins the distance sample.
+    pub sample_every: usize,
+}
 
 /// A local minimum of the streamed matrix.
 #[derive(Debug, Clone, Copy)]
@@ -45,6 +66,9 @@ pub(crate) struct LocalMinimum {
     pub margin: f32,
     /// A strict f32 minimum (else within the rounding bound of a lower neighbour).
     pub strict: bool,
+    /// Found on a subsampled copy of the database (coarse-to-fine search): its frames lie
+    /// only near the full-rate minimum, which a descent finds.
+    pub approximate: bool,
 }
 
 /// What the stream found.
@@ -56,7 +80,7 @@ pub(crate) struct StreamResult {
 }
 
 /// Streams the windowed distance matrix of `features` and returns its local minima: strict
-/// ones everywhere, and, below `screen_cap`, cells within the f32 rounding bound of their
+/// ones everywhere, and, below `screen.cap`, cells within the f32 rounding bound of their
 /// neighbours (so no true minimum under the threshold is lost to f32 noise).
 ///
 /// The rows are streamed in chunks of [`CHUNK`] rows on up to `threads` threads; each chunk
@@ -67,7 +91,7 @@ pub(crate) fn stream(
     features: &Features,
     metric: Metric,
     layout: &WindowLayout,
-    screen_cap: f32,
+    screen: Screen,
     threads: usize,
     progress: &mut dyn FnMut(f32),
     mut row_sink: Option<RowSink<'_>>,
@@ -77,7 +101,7 @@ pub(crate) fn stream(
     if n < k + 2 {
         return StreamResult::default();
     }
-    let shared = Shared::new(features, metric, layout, screen_cap);
+    let shared = Shared::new(features, metric, layout, screen);
     let chunks: Vec<std::ops::Range<usize>> = (0..=n - k)
         .step_by(CHUNK)
         .map(|a0| a0..(a0 + CHUNK).min(n - k + 1))
