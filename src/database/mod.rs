@@ -1,9 +1,12 @@
 //! A motion database: one skeleton and the clips captured with it, from Acclaim files or
-//! from BVH files ([`Database::from_bvh`]).
+//! from BVH files ([`Database::from_bvh`]), or the clips of several subjects of one rig played
+//! on one skeleton ([`Database::load_subjects`]).
 
 mod bvh;
+mod subjects;
 
 pub use bvh::BvhDatabaseError;
+pub use subjects::{carry_clip, leg_length, same_rig};
 
 use crate::clip::Clip;
 use crate::formats::bvh::BvhMapping;
@@ -69,7 +72,8 @@ impl Database {
     }
 
     /// Loads every `.amc` in `dir` (sorted by name) against `skeleton`, or against the only `.asf`
-    /// in `dir` when `skeleton` is `None`. Any unreadable clip is an error.
+    /// in `dir` when `skeleton` is `None` (with several, as [`Database::load_subjects`]). Any
+    /// unreadable clip is an error.
     ///
     /// A folder of `.bvh` files without `.amc` ones (and no `skeleton` named) loads as
     /// [`Database::load_bvh_dir`] with the unit guessed; BVH files state their own rate, so
@@ -77,6 +81,10 @@ impl Database {
     pub fn load_dir(dir: &Path, skeleton: Option<&Path>, fps: f64) -> Result<Self, ReadError> {
         if skeleton.is_none() && is_bvh_folder(dir) {
             return Self::load_bvh_dir(dir, None);
+        }
+        // Several skeletons: several subjects, each clip with its own ([`Self::load_subjects`]).
+        if skeleton.is_none() && files_with_extension(dir, "asf").is_ok_and(|f| f.len() > 1) {
+            return Self::load_subjects(&[dir.to_path_buf()], None, fps);
         }
         let (db, skipped) = Self::load_dir_lenient(dir, skeleton, fps)?;
         match skipped.into_iter().next() {

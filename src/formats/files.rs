@@ -36,6 +36,15 @@ pub enum ReadError {
         /// Why.
         cause: String,
     },
+    /// A subject's skeleton in a database of several subjects is not the same rig as the one
+    /// the clips are played on (other bone names, parents or dofs).
+    #[error("{}:0: {cause}", path.display())]
+    OtherRig {
+        /// The subject's skeleton file.
+        path: PathBuf,
+        /// The first difference.
+        cause: String,
+    },
     /// A folder yields no clip: it has no `.amc` files, or none of them reads.
     #[error("{}:0: {cause}", path.display())]
     NoClips {

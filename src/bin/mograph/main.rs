@@ -164,10 +164,12 @@ struct SynthArgs {
 
 #[derive(clap::Args)]
 struct GraphArgs {
-    /// Folder with one .asf and the .amc clips (for `synth --graph`, the folder the graph was
-    /// built from by default).
+    /// Folder with one .asf and the .amc clips, or a .bvh folder (for `synth --graph`, the
+    /// folder the graph was built from by default). Given several times, or naming a folder of
+    /// several .asf files (SUBJECT.asf with SUBJECT_NN.amc), the clips of every subject play
+    /// on one skeleton: --skeleton, else the first folder's.
     #[arg(long)]
-    db: Option<PathBuf>,
+    db: Vec<PathBuf>,
     /// The skeleton (default: the only .asf in --db).
     #[arg(long)]
     skeleton: Option<PathBuf>,
@@ -202,6 +204,14 @@ struct GraphArgs {
     /// fast each pair's poses change.
     #[arg(long)]
     plain_threshold: bool,
+    /// Search the distance matrix at this frame rate, then refine each transition at full rate
+    /// (coarse-to-fine), whatever the database's size. By default databases over 30,000 frames
+    /// are searched at 30 fps (a 120 fps one on every 4th frame, a 30 fps one on every frame).
+    #[arg(long, conflicts_with = "full_rate")]
+    coarse_fps: Option<f64>,
+    /// Search the distance matrix on every frame (the exhaustive, slower search).
+    #[arg(long)]
+    full_rate: bool,
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
@@ -256,18 +266,48 @@ impl GraphArgs {
                 None => defaults.bridge_cap,
             },
             pace_threshold: !self.plain_threshold,
+            coarse_rate: if self.full_rate {
+                None
+            } else {
+                self.coarse_fps.or(defaults.coarse_rate)
+            },
+            coarse_above: if self.coarse_fps.is_some() {
+                0
+            } else {
+                defaults.coarse_above
+            },
             ..defaults
         }
     }
 
+    /// The first `--db` folder.
     fn db(&self) -> Result<&Path, Failure> {
-        self.db.as_deref().ok_or_else(|| {
+        self.db.first().map(PathBuf::as_path).ok_or_else(|| {
             Failure("--db DIR is required (the folder with the .asf and .amc files)".into())
         })
     }
 
     fn load(&self) -> Result<Database, Failure> {
-        self.load_from(self.db()?)
+        if self.db.len() < 2 {
+            return self.load_from(self.db()?);
+        }
+        check_fps(self.fps)?;
+        for dir in &self.db {
+            if !dir.is_dir() {
+                return Err(Failure(format!("{}: no such folder", dir.display())));
+            }
+        }
+        if self.scale.is_some() {
+            return Err(Failure(
+                "--scale is for one folder of .bvh files; several --db folders are Acclaim subjects"
+                    .into(),
+            ));
+        }
+        Ok(Database::load_subjects(
+            &self.db,
+            self.skeleton.as_deref(),
+            self.fps,
+        )?)
     }
 
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {

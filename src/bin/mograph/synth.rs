@@ -43,7 +43,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
                 CacheError::Io { .. } => Failure(e.to_string()),
                 _ => Failure(format!("{}: {e}", file.display())),
             })?;
-            let dir = match (&args.db, &g.source) {
+            let dir = match (args.db.first(), &g.source) {
                 (Some(d), _) => d.clone(),
                 (None, Some(s)) => s.clone(),
                 (None, None) => {
@@ -53,7 +53,11 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
                     )));
                 }
             };
-            let db = args.load_from(&dir)?;
+            let db = if args.db.is_empty() {
+                args.load_from(&dir)?
+            } else {
+                args.load()?
+            };
             if let Err(e) = g.check_database(&db) {
                 return Err(Failure(format!(
                     "{}: the graph does not fit {}: {e}; rebuild it",
