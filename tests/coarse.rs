@@ -8,8 +8,11 @@ mod common;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{EdgeKind, GraphParams, MotionGraph, build_graph};
 
-/// The threshold transitions of `g` (bridges left out): source and target frame, cost.
-fn transitions(g: &MotionGraph) -> Vec<((u32, u32), (u32, u32), f64)> {
+/// A transition: source `(clip, frame)`, target `(clip, frame)`, cost.
+type Transition = ((u32, u32), (u32, u32), f64);
+
+/// The threshold transitions of `g` (bridges left out).
+fn transitions(g: &MotionGraph) -> Vec<Transition> {
     g.edges
         .iter()
         .filter(|e| e.kind == EdgeKind::Transition && !e.bridge)
@@ -26,11 +29,7 @@ fn transitions(g: &MotionGraph) -> Vec<((u32, u32), (u32, u32), f64)> {
 /// For each transition of `reference`, the cost of the closest transition of `other` leaving
 /// the same clip within `tolerance` frames of it and entering the same clip within
 /// `tolerance` frames of its target (`None`: not found).
-fn matches(
-    reference: &[((u32, u32), (u32, u32), f64)],
-    other: &[((u32, u32), (u32, u32), f64)],
-    tolerance: u32,
-) -> Vec<Option<f64>> {
+fn matches(reference: &[Transition], other: &[Transition], tolerance: u32) -> Vec<Option<f64>> {
     reference
         .iter()
         .map(|(s, t, _)| {
@@ -125,7 +124,7 @@ fn coarse_search_finds_what_the_full_rate_search_finds_on_cmu_16() {
         100.0 * within_window
     );
     assert!(median.abs() <= 0.01, "median cost difference {median}");
-    let mean_cost = |t: &[((u32, u32), (u32, u32), f64)], g: &MotionGraph| {
+    let mean_cost = |t: &[Transition], g: &MotionGraph| {
         t.iter().map(|x| x.2).sum::<f64>() / t.len() as f64 / g.report.threshold
     };
     let (mc, mf) = (mean_cost(&tc, &coarse), mean_cost(&tf, &full));
