@@ -60,6 +60,7 @@ pub fn write_heatmap(
         Screen {
             cap: 0.0,
             sample_every: SAMPLE,
+            cancel: None,
         },
         1,
         &mut |_| {},

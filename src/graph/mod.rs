@@ -41,7 +41,10 @@ pub mod metric;
 mod stream;
 
 pub use crate::ground::{Alignment, facing_angle};
-pub use build::{available_threads, build_graph, build_graph_threaded, build_graph_with_progress};
+pub use build::{
+    available_threads, build_graph, build_graph_cancellable, build_graph_threaded,
+    build_graph_with_progress,
+};
 pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;
 #[cfg(feature = "heatmap")]
@@ -503,4 +506,8 @@ pub enum GraphError {
         /// Transitions before pruning.
         transitions: usize,
     },
+    /// The build was stopped through its cancellation flag
+    /// ([`build_graph_cancellable`]).
+    #[error("the graph build was cancelled")]
+    Cancelled,
 }

@@ -8,8 +8,8 @@ use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, ReadyGraph};
 use crate::clip::Clip;
-use crate::database::Database;
-use crate::graph::{MotionGraph, build_graph_with_progress};
+use crate::database::{Database, carry_clip, same_rig};
+use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
 use crate::synthesis::PoseTable;
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedAssetId, UntypedHandle};
 use bevy::ecs::system::SystemParam;
@@ -17,7 +17,7 @@ use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, poll_once};
 use std::collections::HashMap;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 /// The asset server and the three asset collections a database is assembled from.
 #[derive(SystemParam)]
@@ -53,10 +53,30 @@ pub(crate) struct DatabaseLoad {
     prebuilt: Option<Handle<MotionGraphAsset>>,
     task: Option<Task<Result<Built, BuildError>>>,
     progress: Arc<AtomicU32>,
+    /// Set to stop the running build: when the database changes under it, or goes away
+    /// (`Drop`: the entity despawned or the component removed).
+    cancel: Arc<AtomicBool>,
     /// Clip and skeleton asset ids of the folder, to notice changes on disk.
     ids: Vec<UntypedAssetId>,
     dirty: bool,
     generation: u64,
+}
+
+impl DatabaseLoad {
+    /// Stops the running build, if any; the next one gets a fresh flag.
+    fn cancel_build(&mut self) {
+        if self.task.take().is_some() {
+            self.cancel.store(true, Ordering::Relaxed);
+            self.cancel = Arc::new(AtomicBool::new(false));
+        }
+    }
+}
+
+impl Drop for DatabaseLoad {
+    fn drop(&mut self) {
+        // The database is gone: its build's threads stop at their next check.
+        self.cancel.store(true, Ordering::Relaxed);
+    }
 }
 
 struct Built {
@@ -89,6 +109,7 @@ pub(crate) fn drive_databases(
                 prebuilt: db.prebuilt.as_ref().map(|p| server.load(p.clone())),
                 task: None,
                 progress: Arc::new(AtomicU32::new(0)),
+                cancel: Arc::new(AtomicBool::new(false)),
                 ids: Vec::new(),
                 dirty: true,
                 generation: 0,
@@ -101,6 +122,8 @@ pub(crate) fn drive_databases(
             load.dirty = true;
             load.files = list_folder(server, &db.folder);
             *status = GraphStatus::Loading;
+            // A build of the old parameters or folder is no longer wanted.
+            load.cancel_build();
         }
         let p = f32::from_bits(load.progress.load(Ordering::Relaxed));
         if let Some(task) = load.task.as_mut() {
@@ -133,6 +156,7 @@ pub(crate) fn drive_databases(
                             });
                             graphs.graphs.insert(db.name.clone(), Arc::new(g));
                         }
+                        Err(BuildError::Graph(GraphError::Cancelled)) => {}
                         Err(error) => {
                             error!("{}: {error}", db.name);
                             messages.fail(entity, &mut status, error);
@@ -205,14 +229,19 @@ pub(crate) fn drive_databases(
             });
         let progress = load.progress.clone();
         progress.store(0f32.to_bits(), Ordering::Relaxed);
+        let cancel = load.cancel.clone();
         *status = GraphStatus::Building { progress: 0.0 };
         load.task = Some(AsyncComputeTaskPool::get().spawn(async move {
             let t = std::time::Instant::now();
             let graph = match pre {
                 Some(g) => g,
-                None => build_graph_with_progress(&database, &params, &mut |p| {
-                    progress.store(p.to_bits(), Ordering::Relaxed)
-                })?,
+                None => build_graph_cancellable(
+                    &database,
+                    &params,
+                    available_threads(),
+                    &mut |p| progress.store(p.to_bits(), Ordering::Relaxed),
+                    &cancel,
+                )?,
             };
             let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);
             Ok(Built {
@@ -304,11 +333,23 @@ fn database_from_folder(
     for (c, s) in loaded {
         if s == skeleton_id && c.clip.fits(&skeleton) {
             chosen.push(c.clip.clone());
-        } else {
-            skipped.push(format!(
-                "{}: another skeleton than {}",
+            continue;
+        }
+        // A clip of another subject of the same rig (every CMU subject) plays on the chosen
+        // skeleton, as `Database::load_subjects` carries it.
+        let own = skeletons.get(s).map(|o| &o.0).filter(|_| s != skeleton_id);
+        match own.map(|o| (o, same_rig(o, &skeleton))) {
+            Some((own, Ok(()))) if c.clip.fits(own) => {
+                chosen.push(carry_clip(&c.clip, own, &skeleton));
+            }
+            Some((own, Err(cause))) => skipped.push(format!(
+                "{}: {} is another rig than {} ({cause})",
+                c.clip.name, own.name, skeleton.name
+            )),
+            _ => skipped.push(format!(
+                "{}: does not fit the skeleton {}",
                 c.clip.name, skeleton.name
-            ));
+            )),
         }
     }
     chosen.sort_by(|a, b| a.name.cmp(&b.name));

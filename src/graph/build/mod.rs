@@ -7,6 +7,7 @@
 mod bridges;
 mod candidate;
 mod coarse;
+mod control;
 mod cuts;
 mod edges;
 mod pace;
@@ -21,6 +22,8 @@ use super::{
 };
 use crate::database::Database;
 use crate::motion::NodeMotion;
+use control::Control;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Builds the graph of `db` (see the module docs for how edges are drawn and weighted).
@@ -51,6 +54,21 @@ pub fn build_graph_threaded(
     threads: usize,
     progress: &mut dyn FnMut(f32),
 ) -> Result<MotionGraph, GraphError> {
+    build_graph_cancellable(db, params, threads, progress, &AtomicBool::new(false))
+}
+
+/// [`build_graph_threaded`] that another thread can stop: once `cancel` is set, the build
+/// returns [`GraphError::Cancelled`] at its next check (between stages, between the stream's
+/// chunks of 2,048 rows and between batches of descents: well under a second on CMU-sized
+/// databases). The runtime sets it when a database's build is no longer wanted.
+pub fn build_graph_cancellable(
+    db: &Database,
+    params: &GraphParams,
+    threads: usize,
+    progress: &mut dyn FnMut(f32),
+    cancel: &AtomicBool,
+) -> Result<MotionGraph, GraphError> {
+    let mut control = Control::new(threads, progress, cancel);
     let params = &params.at_rate(db.fps());
     validate(db, params)?;
     let t0 = Instant::now();
@@ -62,7 +80,8 @@ pub fn build_graph_threaded(
     let frame_motion = crate::motion::frame_motion_of(db, &poses, &positions);
     drop((poses, positions));
     seconds.fk = t0.elapsed().as_secs_f64();
-    progress(0.05);
+    control.stage(0.05, 0.95);
+    control.check()?;
 
     let starts = db.clip_starts();
     let mut report = BuildReport {
@@ -79,16 +98,17 @@ pub fn build_graph_threaded(
                 params,
                 &starts,
                 params.coarse_step(db.fps(), db.frame_count()),
-                threads.max(1),
                 &mut report,
-                progress,
+                &mut control,
             )?;
             seconds.distance = t1.elapsed().as_secs_f64();
             r
         }
         GraphMode::Segments => {
             let (cuts, candidates, threshold, pruned) =
-                segments::segment_candidates(&features, params, &starts, progress)?;
+                segments::segment_candidates(&features, params, &starts, &mut |p| {
+                    control.report(p)
+                })?;
             report.threshold = threshold;
             report.candidates = candidates.len() + pruned;
             report.pruned_close = pruned;
@@ -97,7 +117,8 @@ pub fn build_graph_threaded(
             (cuts, candidates)
         }
     };
-    progress(0.96);
+    control.check()?;
+    control.report(0.96);
 
     let t3 = Instant::now();
     let (nodes, edges) = edges::nodes_and_edges(
@@ -142,7 +163,7 @@ pub fn build_graph_threaded(
     seconds.prune = t4.elapsed().as_secs_f64();
     seconds.total = t0.elapsed().as_secs_f64();
     report.seconds = seconds;
-    progress(1.0);
+    control.report(1.0);
     Ok(MotionGraph {
         params: params.clone(),
         database_hash: db.content_hash(),

@@ -10,6 +10,7 @@ use super::super::{BuildReport, GraphError, GraphParams, Threshold};
 use super::bridges;
 use super::candidate::{TransitionCandidate, pair};
 use super::coarse::Coarse;
+use super::control::Control;
 use super::cuts::Cuts;
 use super::pace::Pace;
 use super::refine::{Refiner, descend, descend_all};
@@ -32,12 +33,15 @@ pub(super) fn transition_points(
     params: &GraphParams,
     starts: &[usize],
     coarse_step: usize,
-    threads: usize,
     report: &mut BuildReport,
-    progress: &mut dyn FnMut(f32),
+    control: &mut Control,
 ) -> Result<(Vec<BTreeSet<usize>>, Vec<TransitionCandidate>), GraphError> {
     let k = params.window;
-    let mut inner = |p: f32| progress(0.05 + 0.9 * p);
+    let threads = control.threads;
+    // The stream is most of the work on CMU-sized databases; on large ones placing the
+    // minima takes a good share too, and each stage reports its own progress.
+    let (build_from, build_len) = (0.05, 0.9);
+    let at = |share: f32| build_from + build_len * share;
     // The builder takes strict f32 minima (each refined to the true minimum of its
     // basin); the rounding-tolerant screen that also catches the few minima f32 noise
     // hides (`exhaustive`) costs more refinement than its extra transitions are worth.
@@ -58,16 +62,19 @@ pub(super) fn transition_points(
     let screen = Screen {
         cap,
         sample_every: (sample_every(layout.n) / coarse_step).max(1),
+        cancel: Some(control.cancel_flag()),
     };
+    control.stage(at(0.0), at(0.7));
     let found = stream(
         search,
         params.metric,
         search_layout,
         screen,
         threads,
-        &mut inner,
+        &mut |p| control.within(p),
         None,
     );
+    control.check()?;
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
     let all_minima: Vec<LocalMinimum> = match &coarse {
@@ -115,8 +122,11 @@ pub(super) fn transition_points(
         }
     }
     if coarse {
+        control.stage(at(0.7), at(0.75));
         minima = settle_coarse(features, params.metric, layout, &minima, threads);
+        control.check()?;
     }
+    control.stage(at(0.75), at(0.95));
     // Strict f32 minima first, best first (relative to their own threshold); then the cells
     // that only rounding keeps from being minima, which matter only where the strict ones
     // left room.
@@ -137,7 +147,10 @@ pub(super) fn transition_points(
     };
     // In batches: the descents of a batch's minima that could still be placed run on every
     // thread at once; placing them stays in order, best first.
-    for batch in minima.chunks(DESCENT_BATCH) {
+    let batches = minima.len().div_ceil(DESCENT_BATCH).max(1);
+    for (i, batch) in minima.chunks(DESCENT_BATCH).enumerate() {
+        control.within(i as f32 / batches as f32);
+        control.check()?;
         let todo: Vec<LocalMinimum> = batch
             .iter()
             .filter(|m| could_place(&cuts, m) && !refiner.near_found(m))
@@ -194,6 +207,7 @@ pub(super) fn transition_points(
         return Err(GraphError::NoTransitions { threshold, best });
     }
     report.pruned_close = report.candidates - kept.len();
+    control.stage(at(0.95), at(1.0));
     if let Some(cap) = bridge_cap {
         above.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
         report.bridges = bridges::add_bridges(

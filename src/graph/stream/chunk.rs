@@ -91,7 +91,7 @@ pub(super) struct Shared<'a> {
     features: &'a Features,
     metric: Metric,
     layout: &'a WindowLayout,
-    screen: Screen,
+    screen: Screen<'a>,
     stats: Option<PointCloudStats>,
     operands: Option<GemmOperands>,
     col_ok: Vec<bool>,
@@ -104,7 +104,7 @@ impl<'a> Shared<'a> {
         features: &'a Features,
         metric: Metric,
         layout: &'a WindowLayout,
-        screen: Screen,
+        screen: Screen<'a>,
     ) -> Self {
         let n = layout.n;
         let stats = (metric == Metric::PointCloud).then(|| point_cloud_stats(features));

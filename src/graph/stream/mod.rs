@@ -24,6 +24,7 @@ use super::features::Features;
 use super::layout::WindowLayout;
 use super::metric::Metric;
 use chunk::{Buffers, Shared};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Sees every streamed row `a` of the distance matrix (`+inf` where not compared).
 pub(crate) type RowSink<'a> = &'a mut dyn FnMut(usize, &[f32]);
@@ -46,12 +47,21 @@ pub(crate) fn sample_every(n: usize) -> usize {
 
 /// What the stream keeps besides strict local minima.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Screen {
+pub(crate) struct Screen<'a> {
     /// Below this f32 value, cells within the rounding bound of their neighbours are kept
     /// too (so no true minimum under the threshold is lost to f32 noise).
     pub cap: f32,
     /// Every this many rows and columns, a cell joins the distance sample.
     pub sample_every: usize,
+    /// Once set, no further chunk is streamed (the build was cancelled; what was found is
+    /// returned, and the caller discards it).
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Screen<'_> {
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
 }
 
 /// A local minimum of the streamed matrix.
@@ -91,7 +101,7 @@ pub(crate) fn stream(
     features: &Features,
     metric: Metric,
     layout: &WindowLayout,
-    screen: Screen,
+    screen: Screen<'_>,
     threads: usize,
     progress: &mut dyn FnMut(f32),
     mut row_sink: Option<RowSink<'_>>,
@@ -116,6 +126,9 @@ pub(crate) fn stream(
         let mut parts = Vec::with_capacity(chunks.len());
         let mut buffers = Buffers::new(&shared);
         for rows in &chunks {
+            if screen.cancelled() {
+                break;
+            }
             let mut report = |a: usize| progress(a as f32 / n as f32);
             let sink = row_sink
                 .as_mut()
@@ -135,6 +148,9 @@ pub(crate) fn stream(
                         use std::sync::atomic::Ordering::Relaxed;
                         let mut buffers = Buffers::new(&shared);
                         loop {
+                            if screen.cancelled() {
+                                break;
+                            }
                             let i = next.fetch_add(1, Relaxed);
                             let Some(rows) = chunks.get(i) else { break };
                             let mut report = |_: usize| {

@@ -1,0 +1,174 @@
+//! A build's progress and its cancellation (the large-database issue): progress runs from 0 to
+//! 1 without going back through every stage, and a build whose flag
+//! is set stops with `GraphError::Cancelled`, in the runtime too (a database changed while its
+//! graph is built publishes only the new graph).
+
+mod common;
+
+use bevy::prelude::*;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::graph::{
+    GraphError, GraphParams, Threshold, build_graph_cancellable, build_graph_threaded,
+};
+use bevy_motion_graph::prelude::*;
+use common::app::{headless_app, wait_ready};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn sample() -> Database {
+    Database::load_dir(&common::sample_dir(), None, 120.0).unwrap()
+}
+
+#[test]
+fn progress_rises_through_every_stage_to_one() {
+    let db = sample();
+    for threads in [1, 2] {
+        let mut seen = Vec::new();
+        build_graph_threaded(&db, &GraphParams::default(), threads, &mut |p| seen.push(p)).unwrap();
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+        assert_eq!(seen.last(), Some(&1.0));
+        assert!(seen.iter().all(|p| (0.0..=1.0).contains(p)));
+    }
+}
+
+#[test]
+fn a_cancelled_build_stops_with_an_error() {
+    let db = sample();
+    for threads in [1, 2] {
+        let cancel = AtomicBool::new(false);
+        let mut last = 0.0f32;
+        let result = build_graph_cancellable(
+            &db,
+            &GraphParams::default(),
+            threads,
+            &mut |p| {
+                last = p;
+                if p > 0.1 {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            },
+            &cancel,
+        );
+        assert!(matches!(result, Err(GraphError::Cancelled)), "{result:?}");
+        assert!(last < 1.0, "it ran to the end: {last}");
+        // Set before the start: nothing is streamed.
+        let result =
+            build_graph_cancellable(&db, &GraphParams::default(), threads, &mut |_| {}, &cancel);
+        assert!(matches!(result, Err(GraphError::Cancelled)));
+    }
+}
+
+#[derive(Resource, Default)]
+struct Readies(Vec<u64>);
+
+fn count_ready(mut r: MessageReader<GraphReady>, mut n: ResMut<Readies>) {
+    n.0.extend(r.read().map(|m| m.generation));
+}
+
+#[test]
+fn a_database_changed_during_its_build_publishes_only_the_new_graph() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = headless_app(&assets, MotionGraphPlugin::default());
+    app.init_resource::<Readies>()
+        .add_systems(Last, count_ready);
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    let mut building = false;
+    for _ in 0..10_000 {
+        app.update();
+        if matches!(
+            app.world().get::<GraphStatus>(db),
+            Some(GraphStatus::Building { .. })
+        ) {
+            building = true;
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert!(building, "never saw the build start");
+    let new = Threshold::Quantile(0.03);
+    app.world_mut()
+        .get_mut::<MotionDatabase>(db)
+        .unwrap()
+        .params
+        .threshold = new;
+    let status = wait_ready(&mut app, db);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    for _ in 0..5 {
+        app.update();
+    }
+    assert_eq!(app.world().resource::<Readies>().0, vec![1]);
+    let graphs = app.world().resource::<MotionGraphs>();
+    assert_eq!(graphs.get("sample").unwrap().graph.params.threshold, new);
+}
+
+/// One folder holding two skeletons of the same rig (the sample's and one a quarter taller):
+/// the runtime plays the taller one's clip on the sample skeleton, its travel scaled by the leg
+/// ratio, instead of leaving it out.
+#[test]
+fn a_folder_of_two_subjects_builds_one_graph_of_both() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("mocap/two");
+    std::fs::create_dir_all(&dir).unwrap();
+    let sample = common::sample_dir();
+    for e in std::fs::read_dir(&sample).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    let asf = std::fs::read_to_string(sample.join("sample.asf")).unwrap();
+    let mut in_bones = false;
+    let tall: Vec<String> = asf
+        .lines()
+        .map(|l| {
+            in_bones |= l.starts_with(":bonedata");
+            match l.trim_start().strip_prefix("length ") {
+                Some(v) if in_bones => {
+                    format!("length {}", v.trim().parse::<f64>().unwrap() * 1.25)
+                }
+                _ if l.starts_with(":name") => ":name tall".to_string(),
+                _ => l.to_string(),
+            }
+        })
+        .collect();
+    std::fs::write(dir.join("tall.asf"), tall.join("\n") + "\n").unwrap();
+    std::fs::copy(
+        sample.join("sample_walk_01.amc"),
+        dir.join("tall_walk_01.amc"),
+    )
+    .unwrap();
+
+    let mut app = headless_app(root.path(), MotionGraphPlugin::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("two", "mocap/two"))
+        .id();
+    let status = wait_ready(&mut app, db);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let graphs = app.world().resource::<MotionGraphs>();
+    let g = graphs.get("two").unwrap();
+    assert!(g.skipped.is_empty(), "{:?}", g.skipped);
+    assert_ne!(g.database.skeleton.name, "tall");
+    let clip = |name: &str| {
+        g.database
+            .clips
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("no clip {name}"))
+    };
+    let (own, carried) = (clip("sample_walk_01"), clip("tall_walk_01"));
+    let s = &g.database.skeleton;
+    let travel = |c: &bevy_motion_graph::clip::Clip| {
+        let last = c.frame_count() - 1;
+        let (a, b) = (
+            c.pose(s, 0).root_translation,
+            c.pose(s, last).root_translation,
+        );
+        Vec2::new(b.x - a.x, b.z - a.z).length()
+    };
+    // The tall subject's steps are the same clip's, so its carried travel is the sample's
+    // divided by the leg ratio (1.25: the sample skeleton's legs are the shorter).
+    let ratio = travel(own) / travel(carried);
+    assert!((ratio - 1.25).abs() < 0.01, "travel ratio {ratio}");
+}
