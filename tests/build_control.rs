@@ -8,7 +8,7 @@ mod common;
 use bevy::prelude::*;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    GraphError, GraphParams, Threshold, build_graph_cancellable, build_graph_threaded,
+    GraphError, GraphParams, Threshold, build_graph, build_graph_cancellable, build_graph_threaded,
 };
 use bevy_motion_graph::prelude::*;
 use common::app::{headless_app, wait_ready};
@@ -56,6 +56,51 @@ fn a_cancelled_build_stops_with_an_error() {
             build_graph_cancellable(&db, &GraphParams::default(), threads, &mut |_| {}, &cancel);
         assert!(matches!(result, Err(GraphError::Cancelled)));
     }
+}
+
+/// The per-row bound on minima (`GraphParams::minima_per_row`) leaves the sample's graph as it
+/// is at the default and bounds the minima by rows × bound when tight.
+#[test]
+fn the_row_bound_keeps_the_graph_and_bounds_the_minima() {
+    let db = sample();
+    let all = GraphParams {
+        minima_per_row: None,
+        ..Default::default()
+    };
+    let free = build_graph(&db, &all).unwrap();
+    let bounded = build_graph(&db, &GraphParams::default()).unwrap();
+    assert_eq!(free.nodes, bounded.nodes);
+    assert_eq!(free.edges.len(), bounded.edges.len());
+    let tight = GraphParams {
+        minima_per_row: Some(2),
+        ..Default::default()
+    };
+    let g = build_graph(&db, &tight).unwrap();
+    let rows = db.frame_count();
+    assert!(
+        g.report.local_minima <= 2 * rows,
+        "{}",
+        g.report.local_minima
+    );
+    assert!(
+        g.report.local_minima < free.report.local_minima,
+        "{} of {}",
+        g.report.local_minima,
+        free.report.local_minima
+    );
+    assert!(matches!(
+        build_graph(
+            &db,
+            &GraphParams {
+                minima_per_row: Some(0),
+                ..Default::default()
+            }
+        ),
+        Err(GraphError::InvalidParams {
+            param: "minima_per_row",
+            ..
+        })
+    ));
 }
 
 #[derive(Resource, Default)]

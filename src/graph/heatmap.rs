@@ -60,6 +60,7 @@ pub fn write_heatmap(
         Screen {
             cap: 0.0,
             sample_every: SAMPLE,
+            row_cap: usize::MAX,
             cancel: None,
         },
         1,

@@ -26,8 +26,9 @@
 //!   when the node also has transitions (all of it otherwise); the transitions share the rest in
 //!   proportion to `exp(−cost/σ)`, σ the median transition cost unless set. Each node's
 //!   outgoing probabilities sum to 1.
-//! - **Pruning**: everything outside the largest strongly connected component (petgraph's
-//!   `tarjan_scc`) is removed, so no walk can dead-end; probabilities are recomputed after.
+//! - **Pruning**: everything outside the largest strongly connected component (Tarjan's
+//!   algorithm, iterative: `build/scc.rs`) is removed, so no walk can dead-end; probabilities
+//!   are recomputed after.
 
 mod build;
 mod cache;
@@ -147,6 +148,14 @@ pub struct GraphParams {
     /// full-rate search costs under a second there; it grows as the frames squared.
     #[serde(default)]
     pub coarse_above: usize,
+    /// Transition mode: the most local minima one row of the distance matrix keeps (the
+    /// cheapest; `None`: all). A quantile threshold is a share of all cells, so on
+    /// self-similar motion the minima under it grow as the frames squared and placing them,
+    /// not the stream, becomes the build's cost; a per-row bound makes them grow with the
+    /// frames. `Some(64)` by default: CMU 16's rows hold 2.6 minima on average, and its graph
+    /// is the same with or without the bound (`docs/measurements.md`).
+    #[serde(default)]
+    pub minima_per_row: Option<usize>,
 }
 
 /// The default [`GraphParams::coarse_rate`] (fps).
@@ -154,6 +163,9 @@ pub const COARSE_RATE: f64 = 30.0;
 
 /// The default [`GraphParams::coarse_above`] (frames).
 pub const COARSE_ABOVE: usize = 30_000;
+
+/// The default [`GraphParams::minima_per_row`].
+pub const MINIMA_PER_ROW: usize = 64;
 
 /// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
 /// below that a blend is a handful of poses and the window compares too little motion to tell
@@ -184,6 +196,7 @@ impl Default for GraphParams {
             pace_threshold: true,
             coarse_rate: Some(COARSE_RATE),
             coarse_above: COARSE_ABOVE,
+            minima_per_row: Some(MINIMA_PER_ROW),
         }
     }
 }

@@ -212,6 +212,10 @@ struct GraphArgs {
     /// Search the distance matrix on every frame (the exhaustive, slower search).
     #[arg(long)]
     full_rate: bool,
+    /// The most local minima one row of the distance matrix keeps, its cheapest (default 64;
+    /// 0 keeps all).
+    #[arg(long)]
+    minima_per_row: Option<usize>,
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
@@ -275,6 +279,11 @@ impl GraphArgs {
                 0
             } else {
                 defaults.coarse_above
+            },
+            minima_per_row: match self.minima_per_row {
+                Some(0) => None,
+                Some(n) => Some(n),
+                None => defaults.minima_per_row,
             },
             ..defaults
         }

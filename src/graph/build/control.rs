@@ -68,16 +68,17 @@ mod tests {
     fn stages_map_into_their_span() {
         let mut seen = Vec::new();
         let cancel = AtomicBool::new(false);
-        let mut report = |p: f32| seen.push(p);
-        let mut c = Control::new(0, &mut report, &cancel);
-        assert_eq!(c.threads, 1);
-        c.stage(0.5, 0.7);
-        c.within(0.5);
-        c.within(2.0);
-        assert!(c.check().is_ok());
-        cancel.store(true, Ordering::Relaxed);
-        assert!(matches!(c.check(), Err(GraphError::Cancelled)));
-        drop(c);
+        {
+            let mut report = |p: f32| seen.push(p);
+            let mut c = Control::new(0, &mut report, &cancel);
+            assert_eq!(c.threads, 1);
+            c.stage(0.5, 0.7);
+            c.within(0.5);
+            c.within(2.0);
+            assert!(c.check().is_ok());
+            cancel.store(true, Ordering::Relaxed);
+            assert!(matches!(c.check(), Err(GraphError::Cancelled)));
+        }
         assert_eq!(seen.len(), 3);
         assert!((seen[0] - 0.5).abs() < 1e-6 && (seen[1] - 0.6).abs() < 1e-6);
         assert!((seen[2] - 0.7).abs() < 1e-6);

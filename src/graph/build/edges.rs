@@ -5,10 +5,10 @@
 use super::super::{Edge, EdgeKind, FrameRef, GraphParams, Node};
 use super::candidate::TransitionCandidate;
 use super::clip_of;
+use super::scc::strong_components;
 use crate::ground::Alignment;
 use crate::stats::quantile;
 use bevy::platform::collections::HashMap;
-use petgraph::graph::{DiGraph, NodeIndex};
 use std::collections::BTreeSet;
 
 /// Nodes from cuts, continuation edges along clips, transition edges between nodes.
@@ -102,18 +102,25 @@ pub(super) fn nodes_and_edges(
 /// Keeps the largest strongly connected component; returns its nodes (renumbered), edges, and
 /// how many edges were removed.
 pub(super) fn largest_scc(nodes: Vec<Node>, edges: Vec<Edge>) -> (Vec<Node>, Vec<Edge>, usize) {
-    let components = components(nodes.len(), &edges);
-    let Some(largest) = components.iter().max_by_key(|c| c.len()) else {
+    let pairs: Vec<(u32, u32)> = edges.iter().map(|e| (e.from, e.to)).collect();
+    let comp = strong_components(nodes.len(), &pairs);
+    let mut size = vec![0usize; comp.iter().map(|&c| c as usize + 1).max().unwrap_or(0)];
+    for &c in &comp {
+        size[c as usize] += 1;
+    }
+    // The largest; among equal ones the last to complete, as petgraph's order gave before.
+    let Some(largest) = (0..size.len()).max_by_key(|&c| size[c]) else {
         return (Vec::new(), Vec::new(), edges.len());
     };
-    let mut keep: Vec<usize> = largest.iter().map(|i| i.index()).collect();
-    keep.sort_unstable();
     let mut new_id = vec![u32::MAX; nodes.len()];
-    for (i, &old) in keep.iter().enumerate() {
-        new_id[old] = i as u32;
+    let mut kept_nodes = Vec::with_capacity(size[largest]);
+    for (i, node) in nodes.iter().enumerate() {
+        if comp[i] as usize == largest {
+            new_id[i] = kept_nodes.len() as u32;
+            kept_nodes.push(*node);
+        }
     }
     let total = edges.len();
-    let kept_nodes = keep.iter().map(|&i| nodes[i]).collect();
     let kept_edges: Vec<Edge> = edges
         .into_iter()
         .filter(|e| new_id[e.from as usize] != u32::MAX && new_id[e.to as usize] != u32::MAX)
@@ -125,23 +132,6 @@ pub(super) fn largest_scc(nodes: Vec<Node>, edges: Vec<Edge>) -> (Vec<Node>, Vec
         .collect();
     let removed = total - kept_edges.len();
     (kept_nodes, kept_edges, removed)
-}
-
-/// The strongly connected components of `nodes` nodes joined by `edges` (petgraph's
-/// `tarjan_scc`: in reverse topological order).
-pub(super) fn components(nodes: usize, edges: &[Edge]) -> Vec<Vec<NodeIndex>> {
-    let mut g = DiGraph::<(), ()>::with_capacity(nodes, edges.len());
-    for _ in 0..nodes {
-        g.add_node(());
-    }
-    for e in edges {
-        g.add_edge(
-            NodeIndex::new(e.from as usize),
-            NodeIndex::new(e.to as usize),
-            (),
-        );
-    }
-    petgraph::algo::tarjan_scc(&g)
 }
 
 /// Continuation share, transitions by `exp(−cost/σ)`; each node's edges sum to 1.

@@ -12,6 +12,7 @@ mod cuts;
 mod edges;
 mod pace;
 mod refine;
+mod scc;
 mod segments;
 mod transitions;
 
@@ -240,6 +241,12 @@ fn validate(db: &Database, p: &GraphParams) -> Result<(), GraphError> {
         return bad(
             "coarse_rate",
             format!("the coarse search rate must be a positive number of fps, got {r}"),
+        );
+    }
+    if p.minima_per_row == Some(0) {
+        return bad(
+            "minima_per_row",
+            "a row must keep at least one minimum (None keeps all)".into(),
         );
     }
     if let Some(s) = p.sigma

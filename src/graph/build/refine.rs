@@ -380,6 +380,7 @@ mod tests {
             Screen {
                 cap: f32::INFINITY,
                 sample_every: crate::graph::stream::SAMPLE,
+                row_cap: usize::MAX,
                 cancel: None,
             },
             1,

@@ -62,6 +62,7 @@ pub(super) fn transition_points(
     let screen = Screen {
         cap,
         sample_every: (sample_every(layout.n) / coarse_step).max(1),
+        row_cap: params.minima_per_row.unwrap_or(usize::MAX).max(1),
         cancel: Some(control.cancel_flag()),
     };
     control.stage(at(0.0), at(0.7));

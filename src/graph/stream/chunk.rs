@@ -338,6 +338,7 @@ impl<'a> Shared<'a> {
             }
             if a >= 2 && rows.contains(&(a - 1)) {
                 let mag = stats.as_ref().map(|s| &s.mag);
+                let before = result.minima.len();
                 find_minima(
                     d_rows,
                     n,
@@ -349,6 +350,17 @@ impl<'a> Shared<'a> {
                     self.screen.cap,
                     &mut result.minima,
                 );
+                // The row's cheapest minima only (`GraphParams::minima_per_row`), in column
+                // order as found, so the result does not depend on the selection's order.
+                let cap = self.screen.row_cap;
+                let row = &mut result.minima[before..];
+                if row.len() > cap {
+                    row.select_nth_unstable_by(cap - 1, |x, y| {
+                        x.d.total_cmp(&y.d).then(x.b.cmp(&y.b))
+                    });
+                    row[..cap].sort_unstable_by_key(|m| m.b);
+                    result.minima.truncate(before + cap);
+                }
             }
             std::mem::swap(e_prev, e_cur);
         }

@@ -53,6 +53,8 @@ pub(crate) struct Screen<'a> {
     pub cap: f32,
     /// Every this many rows and columns, a cell joins the distance sample.
     pub sample_every: usize,
+    /// The most minima a row keeps (its cheapest); `usize::MAX` for all.
+    pub row_cap: usize,
     /// Once set, no further chunk is streamed (the build was cancelled; what was found is
     /// returned, and the caller discards it).
     pub cancel: Option<&'a AtomicBool>,
