@@ -79,10 +79,12 @@ pub(super) fn transition_points(
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
     let all_minima: Vec<LocalMinimum> = match &coarse {
+        // Consumed, so the coarse minima are freed once mapped (on large databases they are
+        // the largest vector of the build).
         Some(c) => found
             .minima
-            .iter()
-            .filter_map(|m| c.to_full(m, layout))
+            .into_iter()
+            .filter_map(|m| c.to_full(&m, layout))
             .collect(),
         None => found.minima,
     };
