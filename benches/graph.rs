@@ -1,11 +1,11 @@
 //! Motion graph construction over CMU subject 16 (17,691 frames) and over subjects 16, 09 and
-//! 02 together (33,966 frames), default parameters (point cloud, window 40, transition points):
+//! 02 as one database of three skeletons (33,966 frames; coarse-to-fine by default, and at full
+//! rate), default parameters (point cloud, transition points):
 //! parse, FK, distances, minima, graph and SCC; and over Bandai's BVH locomotion (21,791 frames
 //! at 30 fps, `$MOCAP_ROOT/bandai/locomotion-normal`, default `../shared/mocap`), whose window is
 //! the same 1/3 s (10 frames). Falls back to the bundled sample when the CMU folder
 //! (`$MOCAP_DIR`, default `../shared/mocap/cmu`) is absent.
 
-use bevy_motion_graph::clip::Clip;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{GraphParams, build_graph, build_graph_threaded};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -40,20 +40,31 @@ fn benches(c: &mut Criterion) {
                     .len()
             })
         });
-        // The three subjects have different skeletons: retarget their clips' channels onto
-        // subject 16's skeleton (same topology and channel layout) to build one graph.
-        let base = Database::load_dir(&dir, None, 120.0).unwrap();
-        let mut clips: Vec<Clip> = base.clips.clone();
-        for s in ["09", "02"] {
-            if let Ok(other) = Database::load_dir(&root.join(s), None, 120.0) {
-                clips.extend(other.clips.into_iter().filter(|c| c.fits(&base.skeleton)));
-            }
+        // Three subjects, each on its own skeleton, played on 16's (`Database::load_subjects`):
+        // parse, carry and build, coarse-to-fine by default at this size; and the same database
+        // searched at full rate.
+        let dirs: Vec<PathBuf> = ["16", "09", "02"].iter().map(|s| root.join(s)).collect();
+        if dirs.iter().all(|d| d.is_dir()) {
+            let all = Database::load_subjects(&dirs, None, 120.0).unwrap();
+            let frames = all.frame_count();
+            g.bench_function(
+                format!("CMU 16+09+02 subjects ({frames} frames): parse + carry + build"),
+                |b| {
+                    b.iter(|| {
+                        let db = Database::load_subjects(&dirs, None, 120.0).unwrap();
+                        build_graph(&db, &params).unwrap().nodes.len()
+                    })
+                },
+            );
+            let full = GraphParams {
+                coarse_rate: None,
+                ..params.clone()
+            };
+            g.bench_function(
+                format!("CMU 16+09+02 subjects ({frames} frames): build, full rate"),
+                |b| b.iter(|| build_graph(&all, &full).unwrap().nodes.len()),
+            );
         }
-        let all = Database::new(base.skeleton.clone(), clips).unwrap();
-        let frames = all.frame_count();
-        g.bench_function(format!("CMU 16+09+02 ({frames} frames): build"), |b| {
-            b.iter(|| build_graph(&all, &params).unwrap().nodes.len())
-        });
         let bandai = std::env::var_os("MOCAP_ROOT")
             .map(PathBuf::from)
             .unwrap_or_else(|| root.join(".."))
