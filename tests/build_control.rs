@@ -149,14 +149,11 @@ fn a_database_changed_during_its_build_publishes_only_the_new_graph() {
     assert_eq!(graphs.get("sample").unwrap().graph.params.threshold, new);
 }
 
-/// One folder holding two skeletons of the same rig (the sample's and one a quarter taller):
-/// the runtime plays the taller one's clip on the sample skeleton, its travel scaled by the leg
-/// ratio, instead of leaving it out.
-#[test]
-fn a_folder_of_two_subjects_builds_one_graph_of_both() {
-    let root = tempfile::tempdir().unwrap();
-    let dir = root.path().join("mocap/two");
-    std::fs::create_dir_all(&dir).unwrap();
+/// The sample's clips in `dir`, and in `tall` (the same folder or another) a skeleton a quarter
+/// taller (every bone length × 1.25) with one clip, the sample's `sample_walk_01` channels.
+fn two_subjects(dir: &Path, tall: &Path) {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::create_dir_all(tall).unwrap();
     let sample = common::sample_dir();
     for e in std::fs::read_dir(&sample).unwrap() {
         let p = e.unwrap().path();
@@ -164,7 +161,7 @@ fn a_folder_of_two_subjects_builds_one_graph_of_both() {
     }
     let asf = std::fs::read_to_string(sample.join("sample.asf")).unwrap();
     let mut in_bones = false;
-    let tall: Vec<String> = asf
+    let lines: Vec<String> = asf
         .lines()
         .map(|l| {
             in_bones |= l.starts_with(":bonedata");
@@ -177,24 +174,27 @@ fn a_folder_of_two_subjects_builds_one_graph_of_both() {
             }
         })
         .collect();
-    std::fs::write(dir.join("tall.asf"), tall.join("\n") + "\n").unwrap();
+    std::fs::write(tall.join("tall.asf"), lines.join("\n") + "\n").unwrap();
     std::fs::copy(
         sample.join("sample_walk_01.amc"),
-        dir.join("tall_walk_01.amc"),
+        tall.join("tall_walk_01.amc"),
     )
     .unwrap();
+}
 
-    let mut app = headless_app(root.path(), MotionGraphPlugin::default());
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("two", "mocap/two"))
-        .id();
+/// Builds `db` under `root` and checks that the tall subject's clip plays on the sample
+/// skeleton, its travel scaled by the leg ratio, instead of being left out.
+fn check_two_subjects(root: &Path, db: MotionDatabase) {
+    let name = db.name.clone();
+    let mut app = headless_app(root, MotionGraphPlugin::default());
+    let db = app.world_mut().spawn(db).id();
     let status = wait_ready(&mut app, db);
     assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
     let graphs = app.world().resource::<MotionGraphs>();
-    let g = graphs.get("two").unwrap();
+    let g = graphs.get(&name).unwrap();
     assert!(g.skipped.is_empty(), "{:?}", g.skipped);
     assert_ne!(g.database.skeleton.name, "tall");
+    assert_eq!(g.database.clips.len(), 10);
     let clip = |name: &str| {
         g.database
             .clips
@@ -216,4 +216,25 @@ fn a_folder_of_two_subjects_builds_one_graph_of_both() {
     // divided by the leg ratio (1.25: the sample skeleton's legs are the shorter).
     let ratio = travel(own) / travel(carried);
     assert!((ratio - 1.25).abs() < 0.01, "travel ratio {ratio}");
+}
+
+/// One folder holding two skeletons of the same rig: one graph of both subjects.
+#[test]
+fn a_folder_of_two_subjects_builds_one_graph_of_both() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("mocap/two");
+    two_subjects(&dir, &dir);
+    check_two_subjects(root.path(), MotionDatabase::new("two", "mocap/two"));
+}
+
+/// Two folders, one subject each: one graph of both.
+#[test]
+fn two_folders_of_one_subject_each_build_one_graph() {
+    let root = tempfile::tempdir().unwrap();
+    let mocap = root.path().join("mocap");
+    two_subjects(&mocap.join("sample"), &mocap.join("tall"));
+    check_two_subjects(
+        root.path(),
+        MotionDatabase::new("both", "mocap/sample").and_folder("mocap/tall"),
+    );
 }

@@ -6,8 +6,12 @@ use crate::synthesis::TakenEdge;
 use bevy::prelude::*;
 
 /// A motion database to load and build a graph from: a folder of one `.asf` and its `.amc`
-/// clips (an asset path), under a name characters refer to. Spawn it as an entity; its
-/// [`GraphStatus`] tells how loading and building go. Changing `params` rebuilds the graph.
+/// clips, or of `.bvh` files (an asset path), under a name characters refer to; more folders
+/// (`more_folders`, [`MotionDatabase::and_folder`]) and folders holding several skeletons make
+/// one database of several subjects, every clip played on the skeleton most clips use (clips of
+/// other skeletons of the same rig carried onto it: [`crate::database::carry_clip`]). Spawn it
+/// as an entity; its [`GraphStatus`] tells how loading and building go. Changing it rebuilds
+/// the graph.
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component)]
 #[require(GraphStatus)]
@@ -16,6 +20,8 @@ pub struct MotionDatabase {
     pub name: String,
     /// Asset folder with the skeleton and clips (e.g. `"mocap/sample"`).
     pub folder: String,
+    /// Further asset folders whose clips join the same database (other subjects).
+    pub more_folders: Vec<String>,
     /// Graph parameters.
     #[reflect(ignore)]
     pub params: GraphParams,
@@ -30,9 +36,21 @@ impl MotionDatabase {
         Self {
             name: name.into(),
             folder: folder.into(),
+            more_folders: Vec::new(),
             params: GraphParams::default(),
             prebuilt: None,
         }
+    }
+
+    /// The same database with the clips of `folder` too.
+    pub fn and_folder(mut self, folder: impl Into<String>) -> Self {
+        self.more_folders.push(folder.into());
+        self
+    }
+
+    /// Every folder of the database, the first one first.
+    pub fn folders(&self) -> impl Iterator<Item = &str> {
+        std::iter::once(self.folder.as_str()).chain(self.more_folders.iter().map(String::as_str))
     }
 }
 

@@ -46,10 +46,10 @@ impl BuildMessages<'_> {
 /// Loading state of one database entity.
 #[derive(Component)]
 pub(crate) struct DatabaseLoad {
-    /// The folder's `.asf`, `.amc` and `.bvh` files, each loaded on its own (one bad clip
-    /// fails only itself), or why the folder could not be listed; while the listing runs on
-    /// the IO task pool, its task.
-    files: FolderFiles,
+    /// Each folder's `.asf`, `.amc` and `.bvh` files (the database's folders in order), each
+    /// loaded on its own (one bad clip fails only itself), or why the folder could not be
+    /// listed; while the listing runs on the IO task pool, its task.
+    files: Vec<FolderFiles>,
     prebuilt: Option<Handle<MotionGraphAsset>>,
     task: Option<Task<Result<Built, BuildError>>>,
     progress: Arc<AtomicU32>,
@@ -60,6 +60,29 @@ pub(crate) struct DatabaseLoad {
     ids: Vec<UntypedAssetId>,
     dirty: bool,
     generation: u64,
+}
+
+/// Starts listing every folder of `db`.
+fn list_folders(server: &AssetServer, db: &MotionDatabase) -> Vec<FolderFiles> {
+    db.folders().map(|f| list_folder(server, f)).collect()
+}
+
+/// The files of every folder once all are listed (`None` before), or the first folder's error.
+fn all_files(
+    server: &AssetServer,
+    listings: &mut [FolderFiles],
+    folders: &[&str],
+) -> Option<Result<Vec<UntypedHandle>, BuildError>> {
+    let mut all = Vec::new();
+    let mut pending = false;
+    for (listing, folder) in listings.iter_mut().zip(folders) {
+        match listing.poll(server, folder) {
+            None => pending = true,
+            Some(Err(e)) => return Some(Err(e.clone())),
+            Some(Ok(files)) => all.extend(files.iter().cloned()),
+        }
+    }
+    (!pending).then_some(Ok(all))
 }
 
 impl DatabaseLoad {
@@ -105,7 +128,7 @@ pub(crate) fn drive_databases(
     for (entity, db, mut status, load) in &mut dbs {
         let Some(mut load) = load else {
             commands.entity(entity).insert(DatabaseLoad {
-                files: list_folder(server, &db.folder),
+                files: list_folders(server, &db),
                 prebuilt: db.prebuilt.as_ref().map(|p| server.load(p.clone())),
                 task: None,
                 progress: Arc::new(AtomicU32::new(0)),
@@ -120,7 +143,7 @@ pub(crate) fn drive_databases(
             // New parameters or another folder: list the folder again (files added since are
             // picked up) and rebuild.
             load.dirty = true;
-            load.files = list_folder(server, &db.folder);
+            load.files = list_folders(server, &db);
             *status = GraphStatus::Loading;
             // A build of the old parameters or folder is no longer wanted.
             load.cancel_build();
@@ -166,22 +189,25 @@ pub(crate) fn drive_databases(
             }
             continue;
         }
-        if load.files.added_files(server, &db.folder) {
-            // Hot reload: a file joined the folder.
+        let folders: Vec<&str> = db.folders().collect();
+        let mut added = false;
+        for (files, folder) in load.files.iter_mut().zip(&folders) {
+            added |= files.added_files(server, folder);
+        }
+        if added {
+            // Hot reload: a file joined a folder.
             load.dirty = true;
         }
         if !load.dirty {
             continue;
         }
-        // Wait until every file of the folder has settled (loaded or failed).
+        // Wait until every file of every folder has settled (loaded or failed).
         let load = &mut *load;
-        let Some(files) = load.files.poll(server, &db.folder) else {
-            continue;
-        };
-        let files = match files {
-            Ok(files) => files,
-            Err(error) => {
-                messages.fail(entity, &mut status, error.clone());
+        let files = match all_files(server, &mut load.files, &folders) {
+            None => continue,
+            Some(Ok(files)) => files,
+            Some(Err(error)) => {
+                messages.fail(entity, &mut status, error);
                 load.dirty = false;
                 continue;
             }
@@ -203,7 +229,7 @@ pub(crate) fn drive_databases(
             continue;
         }
         load.dirty = false;
-        let folder = match database_from_folder(&assets, &db.folder, files) {
+        let folder = match database_from_folder(&assets, &db.folder, &files) {
             Ok(x) => x,
             Err(error) => {
                 messages.fail(entity, &mut status, error);
