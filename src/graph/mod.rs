@@ -152,8 +152,9 @@ pub struct GraphParams {
     /// cheapest; `None`: all). A quantile threshold is a share of all cells, so on
     /// self-similar motion the minima under it grow as the frames squared and placing them,
     /// not the stream, becomes the build's cost; a per-row bound makes them grow with the
-    /// frames. `Some(64)` by default: CMU 16's rows hold 2.6 minima on average, and its graph
-    /// is the same with or without the bound (`docs/measurements.md`).
+    /// frames. `Some(32)` by default: CMU 16's rows hold 2.6 minima on average; its graph, CMU
+    /// 16 + 09 + 02's and Bandai's keep the same nodes and frames with or without the bound
+    /// (Bandai 6 % fewer transitions; `docs/graph.md`).
     #[serde(default)]
     pub minima_per_row: Option<usize>,
 }
@@ -165,7 +166,7 @@ pub const COARSE_RATE: f64 = 30.0;
 pub const COARSE_ABOVE: usize = 30_000;
 
 /// The default [`GraphParams::minima_per_row`].
-pub const MINIMA_PER_ROW: usize = 64;
+pub const MINIMA_PER_ROW: usize = 32;
 
 /// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
 /// below that a blend is a handful of poses and the window compares too little motion to tell

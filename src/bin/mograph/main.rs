@@ -212,7 +212,7 @@ struct GraphArgs {
     /// Search the distance matrix on every frame (the exhaustive, slower search).
     #[arg(long)]
     full_rate: bool,
-    /// The most local minima one row of the distance matrix keeps, its cheapest (default 64;
+    /// The most local minima one row of the distance matrix keeps, its cheapest (default 32;
     /// 0 keeps all).
     #[arg(long)]
     minima_per_row: Option<usize>,
