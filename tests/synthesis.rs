@@ -185,6 +185,19 @@ fn cmu_16_follows_a_path() {
     follows_a_path(&cmu_16(), "cmu 16");
 }
 
+/// The same bars on CMU subjects 16, 09 and 02 as one database (09's and 02's clips carried
+/// onto 16's skeleton, coarse-to-fine search at this size): carried motion blends as the
+/// subject's own does.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn cmu_three_subjects_meet_the_quality_bars() {
+    let root = common::mocap_dir("synthesis three subjects");
+    let dirs: Vec<_> = ["16", "09", "02"].iter().map(|s| root.join(s)).collect();
+    let db = Database::load_subjects(&dirs, None, 120.0).unwrap();
+    assert_eq!(db.frame_count(), 33_966);
+    quality_bars(&db, "cmu 16+09+02");
+}
+
 fn bandai() -> Database {
     let dir = common::mocap_root("synthesis bandai").join("bandai/locomotion-normal");
     Database::load_dir(&dir, None, 120.0).unwrap()
