@@ -108,7 +108,7 @@ pub(super) fn largest_scc(nodes: Vec<Node>, edges: Vec<Edge>) -> (Vec<Node>, Vec
     for &c in &comp {
         size[c as usize] += 1;
     }
-    // The largest; among equal ones the last to complete, as petgraph's order gave before.
+    // The largest (among equal ones, the last to complete).
     let Some(largest) = (0..size.len()).max_by_key(|&c| size[c]) else {
         return (Vec::new(), Vec::new(), edges.len());
     };

@@ -117,7 +117,6 @@ pub(super) fn transition_points(
     let (mut minima, mut above): (Vec<_>, Vec<_>) = (Vec::new(), Vec::new());
     for m in all_minima {
         let r = relative(&m);
-
         if r <= threshold + slack {
             minima.push(m);
         } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
@@ -126,8 +125,7 @@ pub(super) fn transition_points(
     }
     if coarse {
         control.stage(at(0.7), at(0.75));
-        minima = settle_coarse(features, params.metric, layout, &minima, threads);
-        control.check()?;
+        minima = settle_coarse(features, params.metric, layout, &minima, control)?;
     }
     control.stage(at(0.75), at(0.95));
     // Strict f32 minima first, best first (relative to their own threshold); then the cells
@@ -178,7 +176,6 @@ pub(super) fn transition_points(
             let Some((a, b, d, al)) = refiner.accept(found, limit(a, b)) else {
                 continue;
             };
-
             for (side, t) in pair(a, b, k, d, al).into_iter().enumerate() {
                 if cuts.fits(&t) {
                     cuts.insert(&t);
@@ -273,38 +270,35 @@ fn screen_cap(f: &Features, metric: Metric, layout: &WindowLayout, t: Threshold)
 /// The full-rate minima of coarse candidates, found by descent on every thread, each once,
 /// with exact costs: they are then placed best first by their true costs, as the full-rate
 /// search places its own (by the coarse estimates, a worse transition would often take the
-/// cut a better one needs).
+/// cut a better one needs). In batches, so progress and cancellation reach inside the stage
+/// and only a batch's descents are held at once.
 fn settle_coarse(
     features: &Features,
     metric: Metric,
     layout: &WindowLayout,
     minima: &[LocalMinimum],
-    threads: usize,
-) -> Vec<LocalMinimum> {
-    let settle = |m: &LocalMinimum| {
-        descend(features, metric, layout, m).map(|(a, b, d, _)| LocalMinimum {
-            a: a as u32,
-            b: b as u32,
-            d: d as f32,
-            // Exact now: no further descent.
-            margin: f32::INFINITY,
-            approximate: false,
-            ..*m
-        })
-    };
-    let threads = threads.clamp(1, minima.len().div_ceil(64).max(1));
-    let per = minima.len().div_ceil(threads).max(1);
-    let mut settled: Vec<LocalMinimum> = std::thread::scope(|scope| {
-        let parts: Vec<_> = minima
-            .chunks(per)
-            .map(|part| scope.spawn(move || part.iter().filter_map(settle).collect::<Vec<_>>()))
-            .collect();
-        parts
-            .into_iter()
-            .flat_map(|p| p.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    });
+    control: &mut Control,
+) -> Result<Vec<LocalMinimum>, GraphError> {
+    let mut settled = Vec::with_capacity(minima.len());
+    let batches = minima.len().div_ceil(DESCENT_BATCH).max(1);
+    for (i, batch) in minima.chunks(DESCENT_BATCH).enumerate() {
+        control.within(i as f32 / batches as f32);
+        control.check()?;
+        let found = descend_all(features, metric, layout, batch, control.threads);
+        settled.extend(batch.iter().zip(found).filter_map(|(m, found)| {
+            let (a, b, d, _) = found?;
+            Some(LocalMinimum {
+                a: a as u32,
+                b: b as u32,
+                d: d as f32,
+                // Exact now: no further descent.
+                margin: f32::INFINITY,
+                approximate: false,
+                ..*m
+            })
+        }));
+    }
     settled.sort_unstable_by_key(|m| (m.a, m.b));
     settled.dedup_by_key(|m| (m.a, m.b));
-    settled
+    Ok(settled)
 }
