@@ -10,6 +10,7 @@ use super::resources::{MotionGraphs, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip, same_rig};
 use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
+use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedAssetId, UntypedHandle};
 use bevy::ecs::system::SystemParam;
@@ -237,7 +238,7 @@ pub(crate) fn drive_databases(
             }
         };
         let LoadedFolder {
-            database,
+            assemble,
             skipped,
             ids,
         } = folder;
@@ -247,18 +248,19 @@ pub(crate) fn drive_databases(
             .prebuilt
             .as_ref()
             .and_then(|h| assets.prebuilt.get(h))
-            .map(|g| g.0.clone())
-            .filter(|g| {
-                g.database_hash == database.content_hash()
-                    && g.params == params.at_rate(database.fps())
-                    && g.check_database(&database).is_ok()
-            });
+            .map(|g| g.0.clone());
         let progress = load.progress.clone();
         progress.store(0f32.to_bits(), Ordering::Relaxed);
         let cancel = load.cancel.clone();
         *status = GraphStatus::Building { progress: 0.0 };
         load.task = Some(AsyncComputeTaskPool::get().spawn(async move {
             let t = std::time::Instant::now();
+            let database = assemble()?;
+            let pre = pre.filter(|g| {
+                g.database_hash == database.content_hash()
+                    && g.params == params.at_rate(database.fps())
+                    && g.check_database(&database).is_ok()
+            });
             let graph = match pre {
                 Some(g) => g,
                 None => build_graph_cancellable(
@@ -281,15 +283,17 @@ pub(crate) fn drive_databases(
     }
 }
 
-/// A database assembled from a folder, the clips left out, and every asset id it came from.
+/// How to assemble a database from a loaded folder (run in the build task: carrying other
+/// subjects' clips, BVH conversion and checking the clips are work for the task pool, not the
+/// frame), the clips left out, and every asset id it came from.
 struct LoadedFolder {
-    database: Database,
+    assemble: Box<dyn FnOnce() -> Result<Database, BuildError> + Send>,
     skipped: Vec<String>,
     ids: Vec<UntypedAssetId>,
 }
 
 /// A database from a loaded folder: the skeleton most clips use, every clip that loaded and
-/// fits it (sorted by name); the others are reported.
+/// fits it or is carried onto it (sorted by name); the others are reported.
 fn database_from_folder(
     assets: &MocapAssets,
     folder: &str,
@@ -356,6 +360,7 @@ fn database_from_folder(
         .0
         .clone();
     let mut chosen: Vec<Clip> = Vec::new();
+    let mut to_carry: Vec<(Clip, Skeleton)> = Vec::new();
     for (c, s) in loaded {
         if s == skeleton_id && c.clip.fits(&skeleton) {
             chosen.push(c.clip.clone());
@@ -366,7 +371,7 @@ fn database_from_folder(
         let own = skeletons.get(s).map(|o| &o.0).filter(|_| s != skeleton_id);
         match own.map(|o| (o, same_rig(o, &skeleton))) {
             Some((own, Ok(()))) if c.clip.fits(own) => {
-                chosen.push(carry_clip(&c.clip, own, &skeleton));
+                to_carry.push((c.clip.clone(), own.clone()));
             }
             Some((own, Err(cause))) => skipped.push(format!(
                 "{}: {} is another rig than {} ({cause})",
@@ -378,13 +383,18 @@ fn database_from_folder(
             )),
         }
     }
-    chosen.sort_by(|a, b| a.name.cmp(&b.name));
-    let database = Database::new(skeleton, chosen).map_err(|source| BuildError::Database {
-        folder: folder.to_string(),
-        source,
-    })?;
+    let folder = folder.to_string();
+    let assemble = move || {
+        chosen.extend(
+            to_carry
+                .iter()
+                .map(|(clip, own)| carry_clip(clip, own, &skeleton)),
+        );
+        chosen.sort_by(|a, b| a.name.cmp(&b.name));
+        Database::new(skeleton, chosen).map_err(|source| BuildError::Database { folder, source })
+    };
     Ok(LoadedFolder {
-        database,
+        assemble: Box::new(assemble),
         skipped,
         ids,
     })
@@ -401,12 +411,12 @@ fn bvh_database(
     files.sort_by(|a, b| a.0.cmp(&b.0));
     let scale = files[0].1.metres_per_unit;
     let motions = files.into_iter().map(|(n, b)| (n, b.bvh.clone())).collect();
-    let database = Database::from_bvh(motions, scale).map_err(|source| BuildError::Bvh {
-        folder: folder.to_string(),
-        source,
-    })?;
+    let folder = folder.to_string();
+    let assemble = move || {
+        Database::from_bvh(motions, scale).map_err(|source| BuildError::Bvh { folder, source })
+    };
     Ok(LoadedFolder {
-        database,
+        assemble: Box::new(assemble),
         skipped,
         ids,
     })
