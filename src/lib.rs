@@ -46,6 +46,7 @@ pub mod graph;
 pub mod ground;
 pub mod motion;
 pub mod plugin;
+pub mod retarget;
 pub mod sample;
 pub mod skeleton;
 pub mod stats;

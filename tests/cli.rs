@@ -2,22 +2,11 @@
 
 mod common;
 
+use common::cli::mograph;
+
 use bevy_motion_graph::formats::{read_amc, read_asf};
 use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn mograph(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mograph"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
 
 fn check_fk_json(asf: &Path, amc: &Path, frame: usize) {
     let (code, out, err) = mograph(&[

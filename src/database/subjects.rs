@@ -157,9 +157,21 @@ pub fn same_rig(a: &Skeleton, b: &Skeleton) -> Result<(), String> {
     Ok(())
 }
 
-/// The height of the root above the lowest joint in the rest pose (metres): the leg length
-/// the root's translation is scaled by, whatever the bones are called.
+/// A skeleton's leg length (metres): the mean over its legs of thigh plus shin (hip to ankle
+/// along the bones, whatever the rest pose), or, without legs [`crate::skeleton::Foot::find`]
+/// knows, the height of the root above the lowest joint at rest. The root's translation is
+/// scaled by the ratio of two skeletons' leg lengths.
 pub fn leg_length(skeleton: &Skeleton) -> f64 {
+    let feet = crate::skeleton::Foot::find(skeleton);
+    if !feet.is_empty() {
+        let sum: f32 = feet
+            .iter()
+            .map(|f| {
+                skeleton.bone_offset(f.femur).length() + skeleton.bone_offset(f.tibia).length()
+            })
+            .sum();
+        return (sum / feet.len() as f32) as f64;
+    }
     let mut fk = JointTransforms::with_joints(skeleton.joint_count());
     forward_kinematics(skeleton, &Pose::rest(skeleton), &mut fk);
     let lowest = fk

@@ -31,9 +31,22 @@ pub fn clean_foot_skate(
     poses: &mut [Pose],
     contacts: &[bool],
 ) -> usize {
+    clean_foot_skate_raised(skeleton, feet, poses, contacts, &vec![0.0; feet.len()])
+}
+
+/// [`clean_foot_skate`], each planted toe also raised by `raise[foot]` metres (lowered where
+/// negative), easing in and out with the lock: how a retargeted foot whose rig stands it a
+/// little high or low is put back on the floor ([`crate::retarget`]).
+pub fn clean_foot_skate_raised(
+    skeleton: &Skeleton,
+    feet: &[Foot],
+    poses: &mut [Pose],
+    contacts: &[bool],
+    raise: &[f32],
+) -> usize {
     let nf = feet.len();
     let n = poses.len();
-    if nf == 0 || n == 0 || contacts.len() != n * nf {
+    if nf == 0 || n == 0 || contacts.len() != n * nf || raise.len() != nf {
         return 0;
     }
     // One FK per frame: toe positions, and each hip's world position and rotation (the legs'
@@ -51,7 +64,7 @@ pub fn clean_foot_skate(
     }
     let mut corrected = 0;
     for (k, foot) in feet.iter().enumerate() {
-        let delta = lock_offsets(&toes, contacts, n, nf, k);
+        let delta = lock_offsets(&toes, contacts, n, nf, k, raise[k]);
         for t in 0..n {
             let d = delta[t];
             if d == Vec3::ZERO {
@@ -65,8 +78,15 @@ pub fn clean_foot_skate(
     corrected
 }
 
-/// Horizontal toe corrections of foot `k` per frame.
-fn lock_offsets(toes: &[Vec3], contacts: &[bool], n: usize, nf: usize, k: usize) -> Vec<Vec3> {
+/// Toe corrections of foot `k` per frame: horizontal locks, and `raise` up while planted.
+fn lock_offsets(
+    toes: &[Vec3],
+    contacts: &[bool],
+    n: usize,
+    nf: usize,
+    k: usize,
+    raise: f32,
+) -> Vec<Vec3> {
     let mut delta = vec![Vec3::ZERO; n];
     let mut planted = vec![false; n];
     let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
@@ -75,7 +95,7 @@ fn lock_offsets(toes: &[Vec3], contacts: &[bool], n: usize, nf: usize, k: usize)
     for &(s, e) in &runs {
         let mean = (s..=e).map(|i| horizontal(toes[i * nf + k])).sum::<Vec3>() / (e - s + 1) as f32;
         for i in s..=e {
-            delta[i] = mean - horizontal(toes[i * nf + k]);
+            delta[i] = mean - horizontal(toes[i * nf + k]) + Vec3::Y * raise;
             planted[i] = true;
         }
     }

@@ -26,7 +26,7 @@ pub use blend::{
     BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
     blend_weight_at,
 };
-pub use cleanup::{CLEANUP_RAMP, clean_foot_skate};
+pub use cleanup::{CLEANUP_RAMP, clean_foot_skate, clean_foot_skate_raised};
 pub use controller::{Action, ActionOutcome, Control, Controller, RECENT_NODES, RECENT_WEIGHT};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use export::poses_to_clip;

@@ -2,7 +2,10 @@
 #![allow(dead_code)]
 
 pub mod app;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod malformed;
+pub mod mixamo;
 pub mod mutate;
 
 use std::path::PathBuf;

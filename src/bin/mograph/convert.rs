@@ -1,7 +1,7 @@
 //! `mograph convert`: a clip in another format, with the same world joint positions.
 
-use crate::Failure;
 use crate::write::{extension, write_motion};
+use crate::{Failure, OntoArgs};
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::read_bvh;
 use std::path::Path;
@@ -11,9 +11,13 @@ pub(crate) fn convert(
     motion: &Path,
     scale: Option<f64>,
     out: &Path,
+    onto: &OntoArgs,
 ) -> Result<String, Failure> {
     let from = extension(motion);
     let to = extension(out);
+    if let Some(rig) = &onto.onto {
+        return convert_onto(skeleton, motion, scale, out, rig, onto);
+    }
     if !matches!(
         (from.as_str(), to.as_str()),
         ("amc", "bvh") | ("bvh", "amc")
@@ -47,5 +51,44 @@ pub(crate) fn convert(
         "wrote {written}: {} frames at {:.3} fps\n",
         clip.frame_count(),
         clip.fps
+    ))
+}
+
+/// `convert --onto RIG`: one clip retargeted onto another skeleton, written in `out`'s format.
+fn convert_onto(
+    skeleton: Option<&Path>,
+    motion: &Path,
+    scale: Option<f64>,
+    out: &Path,
+    rig: &Path,
+    onto: &OntoArgs,
+) -> Result<String, Failure> {
+    crate::write::check_out(out)?;
+    let pairs = crate::onto::parse_pairs(&onto.map)?;
+    let rig = crate::onto::read_rig(rig, crate::checked_scale(onto.onto_scale)?)?;
+    let scale = crate::checked_scale(scale)?;
+    let name = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let (source, clip) = if extension(motion) == "bvh" {
+        let db = Database::from_bvh(vec![(name.clone(), read_bvh(motion)?)], scale)
+            .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
+        (db.skeleton, db.clips.into_iter().next())
+    } else {
+        let (s, c) = crate::read_acclaim_motion(skeleton, motion, scale)?;
+        (s, Some(c))
+    };
+    let clip = clip.ok_or_else(|| Failure(format!("{}: no frames", motion.display())))?;
+    let poses: Vec<_> = (0..clip.frame_count())
+        .map(|f| clip.pose(&source, f))
+        .collect();
+    let (retargeted, said) =
+        crate::onto::onto(&source, &poses, clip.fps, &rig, &pairs, false, &name)?;
+    let written = crate::onto::write_onto(&rig, &retargeted, out)?;
+    Ok(format!(
+        "wrote {written}: {} frames at {:.3} fps, {said}\n",
+        retargeted.frame_count(),
+        retargeted.fps
     ))
 }

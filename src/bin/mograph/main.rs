@@ -3,6 +3,7 @@
 mod build;
 mod convert;
 mod inspect;
+mod onto;
 mod synth;
 mod write;
 
@@ -75,6 +76,8 @@ enum Command {
         /// The file to write; its extension names the format.
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        onto: OntoArgs,
     },
     /// Build a motion graph from a folder of clips.
     Build {
@@ -160,6 +163,24 @@ struct SynthArgs {
     /// Also write the transitions taken as JSON.
     #[arg(long)]
     log: Option<PathBuf>,
+    #[command(flatten)]
+    onto: OntoArgs,
+}
+
+/// Retargeting the written motion onto another skeleton.
+#[derive(clap::Args)]
+struct OntoArgs {
+    /// Write the motion for this skeleton instead (.asf or .bvh: its bone names, proportions,
+    /// rest pose and units), bones paired by body part, feet planted on its legs.
+    #[arg(long)]
+    onto: Option<PathBuf>,
+    /// Metres per unit of a .bvh --onto skeleton (default: guessed from its standing height).
+    #[arg(long, requires = "onto")]
+    onto_scale: Option<f64>,
+    /// Pair a source bone with an --onto bone by name, SOURCE=TARGET, over the pairs found by
+    /// body part (`=TARGET` leaves that bone at rest); repeatable.
+    #[arg(long = "map", requires = "onto")]
+    map: Vec<String>,
 }
 
 #[derive(clap::Args)]
@@ -415,7 +436,8 @@ fn main() -> ExitCode {
             motion,
             scale,
             out,
-        } => convert::convert(skeleton.as_deref(), &motion, scale, &out),
+            onto,
+        } => convert::convert(skeleton.as_deref(), &motion, scale, &out, &onto),
         Command::GenerateSample {
             dir,
             seed,

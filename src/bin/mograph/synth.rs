@@ -31,6 +31,14 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
         return Err(Failure("--blend must be at least 1 frame".into()));
     }
     crate::write::check_out(&opts.out)?;
+    let pairs = crate::onto::parse_pairs(&opts.onto.map)?;
+    let rig = match &opts.onto.onto {
+        Some(file) => Some(crate::onto::read_rig(
+            file,
+            crate::checked_scale(opts.onto.onto_scale)?,
+        )?),
+        None => None,
+    };
     let path = match &opts.path {
         Some(file) => Some(read_path(file)?),
         None => None,
@@ -120,19 +128,38 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut clip = poses_to_clip(&db.skeleton, &motion.poses, fps, &name);
-    clip.comments.push(format!(
-        " synthesized by bevy_motion_graph from {}",
-        dir.display()
-    ));
-    let written = crate::write::write_motion(&db, &clip, &opts.out, Some(6))?;
+    let comment = format!(" synthesized by bevy_motion_graph from {}", dir.display());
+    let (written, onto) = match &rig {
+        Some(rig) => {
+            let (mut clip, said) = crate::onto::onto(
+                &db.skeleton,
+                &motion.poses,
+                fps,
+                rig,
+                &pairs,
+                opts.no_cleanup,
+                &name,
+            )?;
+            clip.comments.push(comment);
+            (
+                crate::onto::write_onto(rig, &clip, &opts.out)?,
+                format!(", {said}"),
+            )
+        }
+        None => {
+            let mut clip = poses_to_clip(&db.skeleton, &motion.poses, fps, &name);
+            clip.comments.push(comment);
+            let w = crate::write::write_motion(&db, &clip, &opts.out, Some(6))?;
+            (w, String::new())
+        }
+    };
     if let Some(log) = &opts.log {
         let json = serde_json::to_string_pretty(&motion.transitions).unwrap_or_default();
         std::fs::write(log, json)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", log.display())))?;
     }
     Ok(format!(
-        "wrote {} ({} frames, {:.1} s, {} transitions) in {:.3} s (graph ready in {:.3} s)\n",
+        "wrote {} ({} frames, {:.1} s, {} transitions{onto}) in {:.3} s (graph ready in {:.3} s)\n",
         written,
         motion.poses.len(),
         motion.poses.len() as f64 / fps,

@@ -1,0 +1,178 @@
+//! A test rig in Mixamo's style: `mixamorig:` names, an A-pose rest (arms 45° down), every
+//! bone's local frame turned (its `axis`), proportions unlike CMU's (longer spine, shorter
+//! legs). It stands for a game character a user brings.
+
+use bevy_motion_graph::skeleton::{Bone, Dof, Root, RotationOrder, Skeleton, Units};
+
+/// `(name, parent, direction, length in m)`; a parent of `""` is the root (the hips).
+const BONES: [(&str, &str, [f64; 3], f64); 23] = {
+    let a = std::f64::consts::FRAC_1_SQRT_2;
+    [
+        ("Hips>LeftUpLeg", "", [1.0, -0.3, 0.0], 0.10),
+        (
+            "mixamorig:LeftUpLeg",
+            "Hips>LeftUpLeg",
+            [0.0, -1.0, 0.0],
+            0.40,
+        ),
+        (
+            "mixamorig:LeftLeg",
+            "mixamorig:LeftUpLeg",
+            [0.0, -1.0, 0.0],
+            0.39,
+        ),
+        (
+            "mixamorig:LeftFoot",
+            "mixamorig:LeftLeg",
+            [0.0, -0.6, 0.8],
+            0.14,
+        ),
+        (
+            "mixamorig:LeftToeBase",
+            "mixamorig:LeftFoot",
+            [0.0, 0.0, 1.0],
+            0.07,
+        ),
+        ("Hips>RightUpLeg", "", [-1.0, -0.3, 0.0], 0.10),
+        (
+            "mixamorig:RightUpLeg",
+            "Hips>RightUpLeg",
+            [0.0, -1.0, 0.0],
+            0.40,
+        ),
+        (
+            "mixamorig:RightLeg",
+            "mixamorig:RightUpLeg",
+            [0.0, -1.0, 0.0],
+            0.39,
+        ),
+        (
+            "mixamorig:RightFoot",
+            "mixamorig:RightLeg",
+            [0.0, -0.6, 0.8],
+            0.14,
+        ),
+        (
+            "mixamorig:RightToeBase",
+            "mixamorig:RightFoot",
+            [0.0, 0.0, 1.0],
+            0.07,
+        ),
+        ("mixamorig:Spine", "", [0.0, 1.0, 0.0], 0.12),
+        ("mixamorig:Spine1", "mixamorig:Spine", [0.0, 1.0, 0.0], 0.14),
+        (
+            "mixamorig:Spine2",
+            "mixamorig:Spine1",
+            [0.0, 1.0, 0.0],
+            0.16,
+        ),
+        ("mixamorig:Neck", "mixamorig:Spine2", [0.0, 1.0, 0.1], 0.10),
+        ("mixamorig:Head", "mixamorig:Neck", [0.0, 1.0, 0.0], 0.20),
+        (
+            "mixamorig:LeftShoulder",
+            "mixamorig:Spine2",
+            [1.0, 0.1, 0.0],
+            0.13,
+        ),
+        (
+            "mixamorig:LeftArm",
+            "mixamorig:LeftShoulder",
+            [a, -a, 0.0],
+            0.31,
+        ),
+        (
+            "mixamorig:LeftForeArm",
+            "mixamorig:LeftArm",
+            [a, -a, 0.0],
+            0.28,
+        ),
+        (
+            "mixamorig:LeftHand",
+            "mixamorig:LeftForeArm",
+            [a, -a, 0.0],
+            0.10,
+        ),
+        (
+            "mixamorig:RightShoulder",
+            "mixamorig:Spine2",
+            [-1.0, 0.1, 0.0],
+            0.13,
+        ),
+        (
+            "mixamorig:RightArm",
+            "mixamorig:RightShoulder",
+            [-a, -a, 0.0],
+            0.31,
+        ),
+        (
+            "mixamorig:RightForeArm",
+            "mixamorig:RightArm",
+            [-a, -a, 0.0],
+            0.28,
+        ),
+        (
+            "mixamorig:RightHand",
+            "mixamorig:RightForeArm",
+            [-a, -a, 0.0],
+            0.10,
+        ),
+    ]
+};
+
+/// The rig (metres: `scale` 1).
+pub fn mixamo_rig() -> Skeleton {
+    let index = |name: &str| BONES.iter().position(|b| b.0 == name);
+    let bones: Vec<Bone> = BONES
+        .iter()
+        .enumerate()
+        .map(|(i, &(name, _, d, length))| {
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let link = name.contains('>');
+            Bone {
+                id: Some(i as i64 + 1),
+                name: name.to_string(),
+                direction: d.map(|v| v / n),
+                length,
+                // Every bone's local frame turned some other way.
+                axis: [
+                    (17 * i % 90) as f64 - 45.0,
+                    (31 * i % 120) as f64 - 60.0,
+                    (53 * i % 70) as f64 - 35.0,
+                ],
+                axis_order: RotationOrder::XYZ,
+                dof: if link {
+                    Vec::new()
+                } else {
+                    vec![Dof::Rx, Dof::Ry, Dof::Rz]
+                },
+                limits: Vec::new(),
+                parent: None,
+                extra: Vec::new(),
+            }
+        })
+        .collect();
+    let mut hierarchy: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
+    for (i, &(_, parent, _, _)) in BONES.iter().enumerate() {
+        let p = index(parent);
+        match hierarchy.iter_mut().find(|(q, _)| *q == p) {
+            Some((_, c)) => c.push(i),
+            None => hierarchy.push((p, vec![i])),
+        }
+    }
+    let mut s = Skeleton::new(
+        "1.10".into(),
+        "mixamo-style".into(),
+        Units {
+            mass: 1.0,
+            length: 0.0254,
+            angle: Default::default(),
+        },
+        String::new(),
+        Root::default(),
+        bones,
+        hierarchy,
+    )
+    .expect("the test rig is a skeleton");
+    s.set_scale(1.0);
+    s
+}
