@@ -44,6 +44,7 @@ pub mod database;
 pub mod formats;
 pub mod graph;
 pub mod ground;
+pub mod mannequin;
 pub mod motion;
 pub mod plugin;
 pub mod retarget;

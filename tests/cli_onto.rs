@@ -164,3 +164,54 @@ fn convert_onto_moves_clips_between_cmu_and_bandai() {
     );
     assert!(written.frame_count() > 100);
 }
+
+/// `--out X.glb` from synthesis (the sample), from a Bandai clip and retargeted onto the Bandai
+/// rig: the Khronos glTF-Validator (tools/gltf-validator/validate.sh, from npm) finds no error
+/// and no warning in any of them.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_ROOT) and node with npm's registry (the validator)"]
+fn written_glb_files_pass_the_khronos_validator() {
+    let root = common::mocap_root("written_glb_files_pass_the_khronos_validator");
+    let tmp = tempfile::tempdir().unwrap();
+    let db = common::sample_dir();
+    let bandai = root.join("bandai/locomotion-normal/dataset-2_run_normal_001.bvh");
+    let walk = root.join("bandai/locomotion-normal/dataset-2_walk_normal_001.bvh");
+    let files: Vec<_> = ["synth.glb", "convert.glb", "onto.glb"]
+        .iter()
+        .map(|f| tmp.path().join(f))
+        .collect();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let synth = |out: &Path| {
+        let mut a = ["synth", "--db", &s(&db), "--seconds", "4", "--seed", "2"]
+            .map(String::from)
+            .to_vec();
+        a.extend(["--out".to_string(), s(out)]);
+        a
+    };
+    let mut onto = synth(&files[2]);
+    onto.extend(["--onto".to_string(), s(&walk)]);
+    let convert = ["convert", "--motion", &s(&bandai), "--out", &s(&files[1])].map(String::from);
+    for args in [synth(&files[0]), convert.to_vec(), onto] {
+        let args: Vec<&str> = args.iter().map(|a| a.as_ref()).collect();
+        let (code, out, err) = mograph(&args);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("glTF"), "{out}");
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/gltf-validator/validate.sh");
+    let out = std::process::Command::new("bash")
+        .arg(script)
+        .args(&files)
+        .output()
+        .expect("bash runs the validator");
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{report}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        report.matches(": 0 errors, 0 warnings").count(),
+        3,
+        "{report}"
+    );
+}

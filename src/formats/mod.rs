@@ -1,5 +1,5 @@
 //! File formats: the Acclaim skeleton (`.asf`) and motion (`.amc`) files, read and written;
-//! Biovision Hierarchy (`.bvh`) files, read and written.
+//! Biovision Hierarchy (`.bvh`) files, read and written; glTF 2.0 (`.glb`) written.
 //!
 //! Parsers are pure functions from text (or bytes) to values; errors carry the line and cause,
 //! and [`ParseError::with_file`] adds the file.
@@ -8,6 +8,7 @@ mod amc;
 mod asf;
 pub mod bvh;
 mod error;
+pub mod gltf;
 pub(crate) mod text;
 
 pub use amc::{AmcOptions, parse_amc, parse_amc_bytes, write_amc, write_amc_with};

@@ -1,4 +1,5 @@
-//! `mograph convert`: a clip in another format, with the same world joint positions.
+//! `mograph convert`: a clip in another format (`.amc`, `.bvh`, `.glb`), with the same world
+//! joint positions, or onto another skeleton (`--onto`).
 
 use crate::write::{extension, write_motion};
 use crate::{Failure, OntoArgs};
@@ -20,10 +21,10 @@ pub(crate) fn convert(
     }
     if !matches!(
         (from.as_str(), to.as_str()),
-        ("amc", "bvh") | ("bvh", "amc")
+        ("amc", "bvh") | ("bvh", "amc") | ("amc" | "bvh", "glb")
     ) {
         return Err(Failure(format!(
-            "{}: cannot convert .{from} to .{to} (.amc to .bvh, or .bvh to .amc)",
+            "{}: cannot convert .{from} to .{to} (.amc to .bvh or .glb, or .bvh to .amc or .glb)",
             out.display()
         )));
     }

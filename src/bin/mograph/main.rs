@@ -62,7 +62,8 @@ enum Command {
         json: bool,
     },
     /// Convert a clip between formats with the same world joint positions: Acclaim .amc to .bvh
-    /// (lengths in centimetres), or .bvh to .amc (the .asf is written beside it).
+    /// (lengths in centimetres), .bvh to .amc (the .asf is written beside it), either to .glb
+    /// (glTF: skeleton, skinned mannequin, animation); or onto another skeleton (--onto).
     Convert {
         /// The skeleton (.asf) of an .amc motion; found by the CMU naming rule when left out.
         #[arg(long)]
@@ -157,7 +158,8 @@ struct SynthArgs {
     /// Skip the foot-skate cleanup.
     #[arg(long)]
     no_cleanup: bool,
-    /// The AMC file to write (for the database's skeleton).
+    /// The file to write; its extension names the format: .amc (for the database's skeleton),
+    /// .bvh, or .glb (glTF 2.0: skeleton, skinned mannequin, one key per frame).
     #[arg(long)]
     out: PathBuf,
     /// Also write the transitions taken as JSON.

@@ -1,6 +1,7 @@
 //! Writing motion in the format its file name asks for, whatever format the database was read
 //! from: `.amc` (with the `.asf` beside it when the skeleton came from BVH) or `.bvh` (in a BVH
-//! database's own hierarchy and units; an Acclaim skeleton's in centimetres).
+//! database's own hierarchy and units; an Acclaim skeleton's in centimetres) or `.glb` (the
+//! skeleton, a skinned mannequin and the motion as glTF 2.0).
 
 use crate::Failure;
 use bevy_motion_graph::clip::Clip;
@@ -10,7 +11,7 @@ use bevy_motion_graph::formats::{write_amc_with, write_asf, write_bvh};
 use std::path::Path;
 
 /// The formats `--out` may name.
-pub(crate) const FORMATS: &str = ".amc or .bvh";
+pub(crate) const FORMATS: &str = ".amc, .bvh or .glb";
 
 /// The lower-cased extension of `path`.
 pub(crate) fn extension(path: &Path) -> String {
@@ -22,7 +23,7 @@ pub(crate) fn extension(path: &Path) -> String {
 /// Refuses an `--out` whose extension names no format written, before any work is done.
 pub(crate) fn check_out(out: &Path) -> Result<(), Failure> {
     match extension(out).as_str() {
-        "amc" | "bvh" => Ok(()),
+        "amc" | "bvh" | "glb" => Ok(()),
         other => Err(Failure(format!(
             "{}: cannot write .{other} motion (the extension names the format: {FORMATS})",
             out.display()
@@ -43,6 +44,21 @@ pub(crate) fn write_motion(
         std::fs::write(path, text)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", path.display())))
     };
+    if extension(out) == "glb" {
+        let poses: Vec<_> = (0..clip.frame_count())
+            .map(|f| clip.pose(&db.skeleton, f))
+            .collect();
+        let bytes =
+            bevy_motion_graph::formats::gltf::write_glb(&db.skeleton, &poses, clip.fps, &clip.name);
+        std::fs::write(out, bytes)
+            .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
+        return Ok(format!(
+            "{} (glTF: {} joints, skinned mannequin, {} keys)",
+            out.display(),
+            db.skeleton.joint_count(),
+            poses.len()
+        ));
+    }
     if extension(out) == "bvh" {
         let (bvh, unit) = match &db.bvh {
             Some(b) => (
