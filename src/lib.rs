@@ -79,11 +79,11 @@ pub mod prelude {
     };
     pub use crate::graph::{GraphMode, GraphParams, Metric, MotionGraph, Threshold};
     pub use crate::plugin::{
-        ActionStarted, BuildError, CharacterArrived, CharacterMotion, CharacterPose, ClipAsset,
-        DesiredSpeed, FollowPath, GraphFailed, GraphReady, GraphStatus, Joint, MocapAssetPlugin,
-        MotionCharacter, MotionDatabase, MotionGraphAsset, MotionGraphPlugin, MotionGraphSystems,
-        MotionGraphs, Paused, PlaybackConfig, RequestAction, SkeletonAsset, SteerHeading,
-        SteerTarget, TransformWrites, TransitionTaken,
+        ActionStarted, BuildError, CharacterArrived, CharacterMotion, CharacterPose, CharacterRig,
+        ClipAsset, DesiredSpeed, FollowPath, GraphFailed, GraphReady, GraphStatus, Joint,
+        MocapAssetPlugin, MotionCharacter, MotionDatabase, MotionGraphAsset, MotionGraphPlugin,
+        MotionGraphSystems, MotionGraphs, Paused, PlaybackConfig, RequestAction, SkeletonAsset,
+        SteerHeading, SteerTarget, TransformWrites, TransitionTaken,
     };
     #[cfg(feature = "debug-gizmos")]
     pub use crate::plugin::{MotionGraphDebugPlugin, MotionGraphGizmos};

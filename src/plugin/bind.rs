@@ -3,9 +3,10 @@
 
 use super::components::{Joint, MotionCharacter, MotionDatabase};
 use super::motion::{CharacterMotion, CharacterPose, JointOut};
-use super::playback::sample_into;
+use super::playback::{SampleBuffers, sample_into};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use super::resume::{nearest_in, resume_in};
+use super::rig::{CharacterRig, RigBinding, read_rig};
 use crate::graph::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
@@ -23,6 +24,7 @@ pub(crate) struct RigQueries<'w, 's> {
     children: Query<'w, 's, &'static Children>,
     names: Query<'w, 's, &'static Name>,
     parents: Query<'w, 's, &'static ChildOf>,
+    transforms: Query<'w, 's, &'static Transform>,
 }
 
 /// A character as binding sees it: its request, where it stands, and its playback if bound.
@@ -33,6 +35,7 @@ pub(crate) struct Bindable {
     character: Ref<'static, MotionCharacter>,
     transform: &'static Transform,
     motion: Option<(&'static mut CharacterMotion, &'static CharacterPose)>,
+    own_rig: Option<Ref<'static, CharacterRig>>,
 }
 
 /// Binds new characters (and characters whose graph was rebuilt) to their graph: spawns or
@@ -53,9 +56,11 @@ pub(crate) fn bind_characters(
         character,
         transform,
         motion,
+        own_rig,
     } in &mut chars
     {
-        if motion.is_some() && !republished && !character.is_changed() {
+        let rig_changed = own_rig.as_ref().is_some_and(|r| r.is_changed());
+        if motion.is_some() && !republished && !character.is_changed() && !rig_changed {
             continue;
         }
         let Some(graph) = graphs.get(&character.database) else {
@@ -70,8 +75,8 @@ pub(crate) fn bind_characters(
             continue;
         };
         let old = match motion {
-            Some((m, _)) if Arc::ptr_eq(&m.graph, graph) => continue,
-            Some((mut m, pose)) if rebuilt_same_rig(&m.graph, graph) => {
+            Some((m, _)) if Arc::ptr_eq(&m.graph, graph) && !rig_changed => continue,
+            Some((mut m, pose)) if !rig_changed && rebuilt_same_rig(&m.graph, graph) => {
                 // The graph was rebuilt: carry on from where the root is now.
                 let root = pose.root_translation;
                 let origin = Alignment {
@@ -110,6 +115,29 @@ pub(crate) fn bind_characters(
             Some((m, _)) => Some((m.joints.clone(), m.spawned.clone())),
             None => None,
         };
+        if let Some(own) = &own_rig {
+            // A rig of the character's own: bound once its scene has spawned.
+            match bind_rig(entity, own, graph, &rig) {
+                Ok(Some(binding)) => {
+                    warned.remove(&entity);
+                    let start = Start {
+                        entity,
+                        character: &character,
+                        transform,
+                        graph,
+                        config: &config,
+                    };
+                    start_on_rig(&mut commands, start, binding, old);
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    if warned.insert(entity) {
+                        warn!("{entity}: CharacterRig not bound: {e}");
+                    }
+                }
+            }
+            continue;
+        }
         bind_afresh(
             &mut commands,
             entity,
@@ -248,6 +276,7 @@ fn bind_afresh(
         spawned,
         recent: VecDeque::new(),
         fade: None,
+        rig: None,
     };
     let mut pose = CharacterPose {
         root_translation: rest.root_translation,
@@ -263,6 +292,126 @@ fn bind_afresh(
         propagate_attachments: false,
     };
     let ground = transform.translation.y;
-    sample_into(&m, &mut pose, ground, true, &mut (rest.clone(), rest));
+    sample_into(&m, &mut pose, ground, true, &mut SampleBuffers::default());
+    commands.entity(entity).insert((m, pose));
+}
+
+/// The rig under `entity` bound to `graph`'s skeleton: `None` while its scene has not spawned
+/// (no two thighs yet).
+fn bind_rig(
+    entity: Entity,
+    own: &CharacterRig,
+    graph: &ReadyGraph,
+    rig: &RigQueries,
+) -> Result<Option<RigBinding>, String> {
+    let mut descendants = Vec::new();
+    let mut stack = vec![entity];
+    while let Some(e) = stack.pop() {
+        if let Ok(kids) = rig.children.get(e) {
+            for &k in kids {
+                let name = rig
+                    .names
+                    .get(k)
+                    .map_or(String::new(), |n| n.as_str().to_string());
+                let t = rig.transforms.get(k).copied().unwrap_or_default();
+                descendants.push((k, name, e, t));
+                stack.push(k);
+            }
+        }
+    }
+    let Some(nodes) = read_rig(entity, &descendants) else {
+        return Ok(None);
+    };
+    let db = &graph.database;
+    let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| {
+        (0..c.frame_count())
+            .map(|f| c.pose(&db.skeleton, f))
+            .collect()
+    });
+    RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs).map(Some)
+}
+
+/// What starting a character's playback needs.
+struct Start<'a> {
+    entity: Entity,
+    character: &'a MotionCharacter,
+    transform: &'a Transform,
+    graph: &'a Arc<ReadyGraph>,
+    config: &'a PlaybackConfig,
+}
+
+/// Starts `start.entity` on its own rig: the rig's entities are its joints; joints the
+/// runtime spawned for an earlier binding are despawned.
+fn start_on_rig(
+    commands: &mut Commands,
+    start: Start,
+    binding: RigBinding,
+    old: Option<(Vec<Entity>, Vec<bool>)>,
+) {
+    let Start {
+        entity,
+        character,
+        transform,
+        graph,
+        config,
+    } = start;
+    let (old_joints, old_spawned) = old.unwrap_or_default();
+    for (&e, &own) in old_joints.iter().zip(&old_spawned) {
+        if own {
+            commands.entity(e).despawn();
+        } else if !binding.entities.contains(&e) {
+            commands.entity(e).remove::<Joint>();
+        }
+    }
+    for (k, &e) in binding.entities.iter().enumerate() {
+        commands.entity(e).insert(Joint {
+            character: entity,
+            index: k as u16,
+        });
+    }
+    let n = binding.entities.len();
+    let origin = Alignment {
+        angle: facing_angle(transform.rotation),
+        translation: [
+            transform.translation.x as f64,
+            transform.translation.z as f64,
+        ],
+    };
+    let mut controller = Controller::new(character.seed);
+    let player = Player::new(
+        &graph.graph,
+        &graph.table,
+        &mut controller,
+        None,
+        origin,
+        PlayerConfig {
+            curve: config.curve,
+            blend: config.blend,
+        },
+    );
+    let m = CharacterMotion {
+        graph: graph.clone(),
+        player,
+        controller,
+        pending: 0.0,
+        joints: binding.entities.clone(),
+        spawned: vec![false; n],
+        recent: VecDeque::new(),
+        fade: None,
+        rig: Some((Arc::new(binding), transform.translation)),
+    };
+    let rest = Pose::rest(&graph.database.skeleton);
+    let mut pose = CharacterPose {
+        root_translation: rest.root_translation,
+        root_rotation: rest.rotations[0],
+        out: vec![JointOut::default(); n],
+        body: *transform,
+        direct: false,
+        joint_children: vec![0; n + 1],
+        plain: true,
+        ..Default::default()
+    };
+    let ground = transform.translation.y;
+    sample_into(&m, &mut pose, ground, true, &mut SampleBuffers::default());
     commands.entity(entity).insert((m, pose));
 }

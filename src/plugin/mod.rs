@@ -16,6 +16,7 @@ mod motion;
 mod playback;
 mod resources;
 mod resume;
+mod rig;
 mod write;
 
 pub use components::{
@@ -28,6 +29,7 @@ pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos, RootTrail};
 pub use error::BuildError;
 pub use motion::{CharacterMotion, CharacterPose};
 pub use resources::{MotionGraphs, PlaybackConfig, ReadyGraph, TransformWrites};
+pub use rig::CharacterRig;
 
 pub use loaders::{
     BvhAsset, BvhLoader, BvhLoaderError, BvhLoaderSettings, ClipAsset, ClipLoader, ClipLoaderError,
@@ -142,6 +144,7 @@ impl Plugin for MotionGraphPlugin {
         app.register_type::<MotionDatabase>()
             .register_type::<GraphStatus>()
             .register_type::<MotionCharacter>()
+            .register_type::<CharacterRig>()
             .register_type::<SteerTarget>()
             .register_type::<SteerHeading>()
             .register_type::<FollowPath>()

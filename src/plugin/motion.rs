@@ -31,6 +31,9 @@ pub struct CharacterMotion {
     pub(crate) recent: VecDeque<TakenEdge>,
     /// Fading from the pose shown when the graph was rebuilt under the character.
     pub(crate) fade: Option<super::resume::Fade>,
+    /// The character's own rig ([`super::CharacterRig`]) and where it was bound (its travel is
+    /// scaled about there).
+    pub(crate) rig: Option<(Arc<super::rig::RigBinding>, Vec3)>,
 }
 
 impl CharacterMotion {
@@ -59,7 +62,8 @@ impl CharacterMotion {
         self.recent.iter()
     }
 
-    /// The joint entities (index as [`super::Joint::index`]).
+    /// The joint entities (index as [`super::Joint::index`]): the database skeleton's, or a
+    /// [`super::CharacterRig`]'s, hips first.
     pub fn joints(&self) -> &[Entity] {
         &self.joints
     }
@@ -105,7 +109,8 @@ pub struct CharacterPose {
 
 impl CharacterPose {
     /// The current pose of a character on `skeleton` (its graph's), in world coordinates (the
-    /// Acclaim convention of [`Pose`], as `forward_kinematics` takes it).
+    /// Acclaim convention of [`Pose`], as `forward_kinematics` takes it). Not for a character
+    /// with a [`super::CharacterRig`], whose joints are its rig's.
     pub fn pose(&self, skeleton: &Skeleton) -> Pose {
         let mut rotations = vec![self.root_rotation];
         rotations.extend(self.out.iter().skip(1).enumerate().map(|(i, o)| {

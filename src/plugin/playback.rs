@@ -55,7 +55,17 @@ pub(crate) fn play(
             speed,
             action,
         } = goals;
-        let speed = speed.map(|s| s.0).filter(|v| v.is_finite() && *v >= 0.0);
+        // A character on its own rig travels `k` times the database's metres: its goals are
+        // in its own, so they are taken back to the database's about where it was bound.
+        let (k, origin) = m
+            .rig
+            .as_ref()
+            .map_or((1.0, Vec3::ZERO), |(r, o)| (r.retarget.scale, *o));
+        let to_source = |p: Vec3| origin + (p - origin) / k;
+        let speed = speed
+            .map(|s| s.0)
+            .filter(|v| v.is_finite() && *v >= 0.0)
+            .map(|v| v / k);
         m.controller.speed = speed.map(f64::from);
         // The component is the request: removing it cancels one not yet started.
         m.controller.action = action.map(|a| match a {
@@ -81,7 +91,11 @@ pub(crate) fn play(
         if changed || present != current {
             let wanted = match (&path, &target, &heading) {
                 (Some(p), _, _) => {
-                    let pts: Vec<[f64; 2]> = p.0.iter().map(|v| [v.x as f64, v.z as f64]).collect();
+                    let pts: Vec<[f64; 2]> =
+                        p.0.iter()
+                            .map(|&v| to_source(v))
+                            .map(|v| [v.x as f64, v.z as f64])
+                            .collect();
                     match GroundPath::new(&pts) {
                         Ok(g) => Control::Path(g),
                         Err(e) => {
@@ -92,7 +106,8 @@ pub(crate) fn play(
                     }
                 }
                 (None, Some(t), _) if t.0.is_finite() => {
-                    Control::Toward([t.0.x as f64, t.0.z as f64])
+                    let t = to_source(t.0);
+                    Control::Toward([t.x as f64, t.z as f64])
                 }
                 (None, Some(t), _) => {
                     warn!("{entity}: SteerTarget {} ignored: not finite", t.0);
@@ -164,20 +179,34 @@ pub(crate) fn sample(
     // When Bevy propagates, the body-relative transforms are not needed.
     let relative = config.transform_writes == TransformWrites::Direct;
     // The sampled poses go through one pair of buffers per task, which stays in cache.
-    chars.par_iter_mut().for_each_init(
-        || (empty_pose(), empty_pose()),
-        |buffers, (t, m, mut pose)| {
+    chars
+        .par_iter_mut()
+        .for_each_init(SampleBuffers::default, |buffers, (t, m, mut pose)| {
             let ground = t.translation.y;
             sample_into(m, &mut pose, ground, relative, buffers);
-        },
-    );
+        });
 }
 
-fn empty_pose() -> Pose {
-    Pose {
-        root_translation: Vec3::ZERO,
-        rotations: Vec::new(),
-        offsets: Vec::new(),
+/// What [`sample_into`] reuses from character to character: the pose, a blend's second pose,
+/// and a rig's scratch.
+pub(crate) struct SampleBuffers {
+    pub(crate) pose: Pose,
+    pub(crate) scratch: Pose,
+    pub(crate) rig: super::rig::RigScratch,
+}
+
+impl Default for SampleBuffers {
+    fn default() -> Self {
+        let empty = || Pose {
+            root_translation: Vec3::ZERO,
+            rotations: Vec::new(),
+            offsets: Vec::new(),
+        };
+        SampleBuffers {
+            pose: empty(),
+            scratch: empty(),
+            rig: Default::default(),
+        }
     }
 }
 
@@ -188,7 +217,7 @@ pub(crate) fn sample_into(
     p: &mut CharacterPose,
     ground: f32,
     relative: bool,
-    buffers: &mut (Pose, Pose),
+    buffers: &mut SampleBuffers,
 ) {
     let CharacterMotion { graph, player, .. } = m;
     let CharacterPose {
@@ -200,13 +229,21 @@ pub(crate) fn sample_into(
         ..
     } = p;
     *posed = true;
-    let (pose, scratch) = buffers;
+    let SampleBuffers {
+        pose,
+        scratch,
+        rig: rig_scratch,
+    } = buffers;
     player.sample_local(&graph.table, pose, scratch);
     if let Some(fade) = &m.fade {
         fade.apply(player.config.curve, pose);
     }
     *root_translation = pose.root_translation;
     *root_rotation = pose.rotations[0];
+    if let Some((rig, origin)) = &m.rig {
+        rig.pose_into(pose, *origin, ground, rig_scratch, body, out);
+        return;
+    }
     let sk = &graph.database.skeleton;
     // Root motion: the character entity follows the root on the ground, turned to its facing.
     let root = pose.root_translation;

@@ -142,10 +142,11 @@ pub(crate) fn write_joints(
             let Some(o) = p.out.get(j.index as usize) else {
                 return;
             };
+            // A rig's own joints may be scaled (glTF armatures); the runtime's are not.
             let l = &Transform {
                 translation: o.translation,
                 rotation: o.rotation,
-                scale: Vec3::ONE,
+                scale: t.scale,
             };
             if p.plain {
                 if propagate {

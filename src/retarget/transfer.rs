@@ -136,6 +136,24 @@ impl Retarget {
         }
     }
 
+    /// The target's world rotations (`world[j]` for target joint `j`) for the source's world
+    /// rotations `source` (as [`forward_kinematics`] gives them).
+    pub fn world_rotations(&self, source: &[Quat], world: &mut Vec<Quat>) {
+        let t = &self.target;
+        world.resize(t.joint_count(), Quat::IDENTITY);
+        world[0] = match self.map.source_of[0] {
+            Some(s) => (source[s] * self.offsets[0]).normalize(),
+            None => t.root_orientation(),
+        };
+        for &i in t.topological_order() {
+            let parent = t.bones[i].parent.map_or(0, |p| p + 1);
+            world[i + 1] = match self.map.source_of[i + 1] {
+                Some(s) => (source[s] * self.offsets[i + 1]).normalize(),
+                None => world[parent] * self.held[i + 1],
+            };
+        }
+    }
+
     /// The target's pose for a source pose whose joint transforms are `fk` (the source's
     /// forward kinematics of `pose`), written into `out`; `world` is scratch storage (the
     /// target's world rotations, which it holds afterwards).
@@ -147,25 +165,16 @@ impl Retarget {
         out: &mut Pose,
     ) {
         let t = &self.target;
-        let n = t.joint_count();
-        out.rotations.resize(n, Quat::IDENTITY);
-        world.resize(n, Quat::IDENTITY);
+        self.world_rotations(&fk.rotations, world);
+        out.rotations.resize(t.joint_count(), Quat::IDENTITY);
         out.offsets.clear();
         out.root_translation = pose.root_translation * self.scale;
-        world[0] = match self.map.source_of[0] {
-            Some(s) => (fk.rotations[s] * self.offsets[0]).normalize(),
-            None => t.root_orientation(),
-        };
         out.rotations[0] = world[0];
         for &i in t.topological_order() {
             let parent = t.bones[i].parent.map_or(0, |p| p + 1);
-            let m = match self.map.source_of[i + 1] {
-                Some(s) => (fk.rotations[s] * self.offsets[i + 1]).normalize(),
-                None => world[parent] * self.held[i + 1],
-            };
-            world[i + 1] = m;
             let c = t.bone_axis_rotation(i);
-            out.rotations[i + 1] = (c.inverse() * world[parent].inverse() * m * c).normalize();
+            out.rotations[i + 1] =
+                (c.inverse() * world[parent].inverse() * world[i + 1] * c).normalize();
         }
     }
 

@@ -1,0 +1,343 @@
+//! Characters with their own rig: a glTF scene (or any hierarchy of named entities) under the
+//! character entity, driven through a joint map instead of joints spawned on the database's
+//! skeleton ([`crate::retarget`]).
+//!
+//! At binding, the rig's joints are read off the hierarchy: the hips are the deepest entity
+//! above both thighs, and every entity under them is a joint, its rest pose the `Transform`s it
+//! was spawned with. They become a skeleton (one bone per joint, from the joint to its first
+//! child, in the character's frame; further children hang from link bones, as BVH joints do),
+//! which the database's skeleton is retargeted onto. Each frame the sampled pose's world
+//! rotations are carried across and written to the rig's entities as local `Transform`s; the
+//! root's travel is scaled by the leg-length ratio about where the character was bound, and
+//! the goals a game gives (speeds, targets, paths) are in the character's own metres.
+
+use crate::retarget::{JointMap, Retarget, reference_pose};
+use crate::skeleton::{Bone, Dof, Pose, Root, RotationOrder, Skeleton, Units, is_thigh};
+use bevy::prelude::*;
+use glam::{Affine3A, Quat, Vec3};
+
+/// Put on a [`super::MotionCharacter`] whose descendants are its own rig (a glTF scene): the
+/// runtime drives those joints through a joint map instead of spawning the database's. It
+/// binds once the hierarchy holds two thighs (a scene spawns a few frames after the entity).
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct CharacterRig {
+    /// `(database bone, rig joint)` name pairs over those found by body part (an empty
+    /// database bone leaves the rig joint at rest).
+    pub pairs: Vec<(String, String)>,
+}
+
+/// How one character's rig is driven (made at binding, shared by its frames).
+#[derive(Debug)]
+pub(crate) struct RigBinding {
+    /// The database skeleton onto the rig's skeleton.
+    pub(crate) retarget: Retarget,
+    /// The rig's entities, hips first, parents before children.
+    pub(crate) entities: Vec<Entity>,
+    /// For each entity: its parent's index in `entities` (`None` for the hips), the target
+    /// joint that carries its rotation, its rest world rotation (character frame) and its rest
+    /// local translation.
+    pub(crate) parent: Vec<Option<usize>>,
+    pub(crate) joint: Vec<usize>,
+    pub(crate) rest_world: Vec<Quat>,
+    pub(crate) rest_translation: Vec<Vec3>,
+    /// The rest transform from the character entity to the hips' parent (scene and armature
+    /// nodes), inverted.
+    pub(crate) above_hips_inverse: Affine3A,
+}
+
+/// A rig read off the hierarchy: each entity with its name, parent (index) and rest local
+/// transform, hips first.
+pub(crate) struct RigNodes {
+    pub(crate) entities: Vec<Entity>,
+    pub(crate) names: Vec<String>,
+    pub(crate) parent: Vec<Option<usize>>,
+    pub(crate) local: Vec<Transform>,
+    /// Rest transform from the character entity to the hips' parent.
+    pub(crate) above_hips: Affine3A,
+}
+
+/// The rig under `character`: descendants as `(entity, name, parent entity, transform)`.
+/// `None` until two thighs are among them.
+pub(crate) fn read_rig(
+    character: Entity,
+    descendants: &[(Entity, String, Entity, Transform)],
+) -> Option<RigNodes> {
+    let parent_of = |e: Entity| descendants.iter().find(|d| d.0 == e).map(|d| d.2);
+    let chain = |mut e: Entity| {
+        let mut up = vec![e];
+        while let Some(p) = parent_of(e) {
+            up.push(p);
+            e = p;
+        }
+        up
+    };
+    let thighs: Vec<Entity> = descendants
+        .iter()
+        .filter(|d| is_thigh(&d.1))
+        .map(|d| d.0)
+        .collect();
+    let [a, b, ..] = thighs.as_slice() else {
+        return None;
+    };
+    // The deepest entity above both thighs.
+    let (ca, cb) = (chain(*a), chain(*b));
+    let hips = *ca.iter().skip(1).find(|e| cb.contains(e))?;
+    if hips == character {
+        return None;
+    }
+    let mut entities = vec![hips];
+    let mut parent = vec![None];
+    let mut at = 0;
+    while at < entities.len() {
+        let e = entities[at];
+        for d in descendants.iter().filter(|d| d.2 == e) {
+            entities.push(d.0);
+            parent.push(Some(at));
+        }
+        at += 1;
+    }
+    let find = |e: Entity| descendants.iter().find(|d| d.0 == e);
+    let names = entities
+        .iter()
+        .map(|&e| find(e).map(|d| d.1.clone()).unwrap_or_default())
+        .collect();
+    let local = entities
+        .iter()
+        .map(|&e| find(e).map(|d| d.3).unwrap_or_default())
+        .collect();
+    let mut above_hips = Affine3A::IDENTITY;
+    for e in chain(hips).iter().skip(1).rev() {
+        if *e != character
+            && let Some(d) = find(*e)
+        {
+            above_hips *= d.3.compute_affine();
+        }
+    }
+    Some(RigNodes {
+        entities,
+        names,
+        parent,
+        local,
+        above_hips,
+    })
+}
+
+/// The skeleton of a rig (see the module documentation), in metres of the character's frame,
+/// and for each node the joint that carries its rotation.
+fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
+    let n = nodes.entities.len();
+    // Rest world position, rotation and (uniform) scale of each node, in the character's frame.
+    let mut world = vec![(Vec3::ZERO, Quat::IDENTITY, 1.0f32); n];
+    for k in 0..n {
+        let l = &nodes.local[k];
+        world[k] = match nodes.parent[k] {
+            None => {
+                let (scale, rot, pos) =
+                    (nodes.above_hips * l.compute_affine()).to_scale_rotation_translation();
+                (pos, rot, scale.x)
+            }
+            Some(p) => {
+                let (pp, pr, ps) = world[p];
+                (
+                    pp + pr * (l.translation * ps),
+                    pr * l.rotation,
+                    ps * l.scale.x,
+                )
+            }
+        };
+    }
+    let first_child = |k: usize| (0..n).find(|&c| nodes.parent[c] == Some(k));
+    let mut bones: Vec<Bone> = Vec::new();
+    let mut bone_of = vec![usize::MAX; n];
+    let mut parent_bone: Vec<Option<usize>> = Vec::new();
+    let bone = |name: String, v: Vec3, dof: Vec<Dof>| {
+        let length = v.length();
+        let d = if length > 0.0 { v / length } else { Vec3::Y };
+        Bone {
+            id: None,
+            name,
+            direction: [d.x as f64, d.y as f64, d.z as f64],
+            length: length as f64,
+            axis: [0.0; 3],
+            axis_order: RotationOrder::XYZ,
+            dof,
+            limits: Vec::new(),
+            parent: None,
+            extra: Vec::new(),
+        }
+    };
+    for k in 1..n {
+        let p = nodes.parent[k].unwrap_or(0);
+        // Where the parent's bone ends: its first child.
+        let p_end = if p == 0 {
+            world[0].0
+        } else {
+            first_child(p).map_or(world[p].0, |c| world[c].0)
+        };
+        let mut hang = if p == 0 { None } else { Some(bone_of[p]) };
+        let gap = world[k].0 - p_end;
+        if gap.length() > 1e-6 {
+            bones.push(bone(
+                format!("{}>{}", nodes.names[p], nodes.names[k]),
+                gap,
+                Vec::new(),
+            ));
+            parent_bone.push(hang);
+            hang = Some(bones.len() - 1);
+        }
+        let v = first_child(k).map_or(Vec3::ZERO, |c| world[c].0 - world[k].0);
+        if !v.is_finite() || !gap.is_finite() {
+            return Err(format!(
+                "joint `{}` is not at a finite place",
+                nodes.names[k]
+            ));
+        }
+        bones.push(bone(
+            nodes.names[k].clone(),
+            v,
+            vec![Dof::Rx, Dof::Ry, Dof::Rz],
+        ));
+        parent_bone.push(hang);
+        bone_of[k] = bones.len() - 1;
+    }
+    let mut hierarchy: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
+    for (b, p) in parent_bone.iter().enumerate() {
+        match hierarchy.iter_mut().find(|(q, _)| q == p) {
+            Some((_, c)) => c.push(b),
+            None => hierarchy.push((*p, vec![b])),
+        }
+    }
+    let root = Root {
+        position: world[0].0.as_dvec3().to_array(),
+        ..Root::default()
+    };
+    let units = Units {
+        mass: 1.0,
+        length: 0.0254,
+        angle: Default::default(),
+    };
+    let mut skeleton = Skeleton::new(
+        "1.10".into(),
+        nodes.names[0].clone(),
+        units,
+        String::new(),
+        root,
+        bones,
+        hierarchy,
+    )?;
+    skeleton.set_scale(1.0);
+    let joint = (0..n)
+        .map(|k| if k == 0 { 0 } else { bone_of[k] + 1 })
+        .collect();
+    Ok((skeleton, joint))
+}
+
+impl RigBinding {
+    /// Binds `nodes` to a database skeleton `source` whose first clip is `first` (for its
+    /// reference pose), with the user's name `pairs`.
+    pub(crate) fn new(
+        source: &Skeleton,
+        first: &[Pose],
+        nodes: &RigNodes,
+        pairs: &[(String, String)],
+    ) -> Result<RigBinding, String> {
+        let (target, joint) = rig_skeleton(nodes)?;
+        let map = JointMap::new(source, &target, pairs).map_err(|e| e.to_string())?;
+        let retarget = Retarget::with_references(
+            source,
+            &reference_pose(source, first),
+            &target,
+            &Pose::rest(&target),
+            map,
+        );
+        let n = nodes.entities.len();
+        let mut rest_world = vec![Quat::IDENTITY; n];
+        for k in 0..n {
+            let r = nodes.local[k].rotation;
+            rest_world[k] = match nodes.parent[k] {
+                None => nodes.above_hips.to_scale_rotation_translation().1 * r,
+                Some(p) => rest_world[p] * r,
+            };
+        }
+        Ok(RigBinding {
+            retarget,
+            entities: nodes.entities.clone(),
+            parent: nodes.parent.clone(),
+            joint,
+            rest_world,
+            rest_translation: nodes.local.iter().map(|t| t.translation).collect(),
+            above_hips_inverse: nodes.above_hips.inverse(),
+        })
+    }
+}
+
+/// Storage [`RigBinding::pose_into`] reuses.
+#[derive(Default)]
+pub(crate) struct RigScratch {
+    source: Vec<Quat>,
+    target: Vec<Quat>,
+    world: Vec<Quat>,
+}
+
+impl RigBinding {
+    /// The rig's local transforms for a sampled `pose` of the database skeleton (its rotations
+    /// local, as the player samples them; the root in the world), written into `out` (one per
+    /// entity); `body` receives the character entity's transform (on the ground at `ground`,
+    /// turned to the pose's facing). The root's travel is scaled about `origin`.
+    pub(crate) fn pose_into(
+        &self,
+        pose: &Pose,
+        origin: Vec3,
+        ground: f32,
+        scratch: &mut RigScratch,
+        body: &mut Transform,
+        out: &mut [super::motion::JointOut],
+    ) {
+        let source = &self.retarget.source;
+        let sw = &mut scratch.source;
+        sw.resize(source.joint_count(), Quat::IDENTITY);
+        sw[0] = pose.rotations[0];
+        for &i in source.topological_order() {
+            let parent = source.bones[i].parent.map_or(0, |p| p + 1);
+            sw[i + 1] = sw[parent] * pose.rotations[i + 1];
+        }
+        self.retarget.world_rotations(sw, &mut scratch.target);
+        let k = self.retarget.scale;
+        let r = pose.root_translation;
+        let travel = Vec3::new(
+            origin.x + (r.x - origin.x) * k,
+            r.y * k,
+            origin.z + (r.z - origin.z) * k,
+        );
+        let yaw = Quat::from_rotation_y(crate::ground::facing_angle(pose.rotations[0]) as f32);
+        body.translation = Vec3::new(travel.x, ground, travel.z);
+        body.rotation = yaw;
+        let inv = yaw.conjugate();
+        let world = &mut scratch.world;
+        world.resize(self.entities.len(), Quat::IDENTITY);
+        for e in 0..self.entities.len() {
+            let w = (scratch.target[self.joint[e]] * self.rest_world[e]).normalize();
+            world[e] = w;
+            let (rotation, translation) = match self.parent[e] {
+                None => {
+                    let rel =
+                        Affine3A::from_rotation_translation(inv * w, Vec3::new(0.0, travel.y, 0.0));
+                    let (_, rot, pos) =
+                        (self.above_hips_inverse * rel).to_scale_rotation_translation();
+                    (rot, pos)
+                }
+                Some(p) => (
+                    (world[p].conjugate() * w).normalize(),
+                    self.rest_translation[e],
+                ),
+            };
+            out[e] = super::motion::JointOut {
+                rotation,
+                rel_rotation: rotation,
+                translation,
+                rel_translation: translation,
+            };
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! A character driving its own rig: the Mixamo-style test rig (A-pose, other proportions,
+//! turned joint frames) built as a Bevy hierarchy under an armature node, as a glTF scene
+//! spawns it, keeps the world directions of the database character's bones.
+
+mod common;
+
+use bevy::prelude::*;
+use bevy_motion_graph::prelude::*;
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
+use common::app::wait_ready;
+use std::path::Path;
+
+/// The armature's scale: node translations are in centimetres, as many exported rigs have it.
+const ARMATURE_SCALE: f32 = 0.01;
+
+/// Spawns the test rig under `parent` as named entities: a node at each bone's start (the
+/// hips at the root), an `_End` node at the end of each bone without children, every node's
+/// rest frame turned some other way. Returns the hips entity.
+fn spawn_rig(app: &mut App, parent: Entity) -> Entity {
+    let sk = common::mixamo::mixamo_rig();
+    let mut fk = JointTransforms::default();
+    forward_kinematics(&sk, &Pose::rest(&sk), &mut fk);
+    let armature = app
+        .world_mut()
+        .spawn((
+            Name::new("Armature"),
+            Transform::from_scale(Vec3::splat(ARMATURE_SCALE)),
+            ChildOf(parent),
+        ))
+        .id();
+    // (node name, world position in metres, parent node index).
+    let mut nodes: Vec<(String, Vec3, Option<usize>)> =
+        vec![("mixamorig:Hips".into(), fk.positions[0], None)];
+    let mut node_of = vec![0usize; sk.bones.len()];
+    for &b in sk.topological_order() {
+        let bone = &sk.bones[b];
+        let up = bone.parent.map_or(0, |p| node_of[p]);
+        if bone.dof.is_empty() {
+            node_of[b] = up;
+            continue;
+        }
+        let start = fk.positions[sk.joint_parent(b + 1).unwrap()];
+        nodes.push((bone.name.clone(), start, Some(up)));
+        node_of[b] = nodes.len() - 1;
+        if !sk.bones.iter().any(|c| c.parent == Some(b)) {
+            nodes.push((
+                format!("{}_End", bone.name),
+                fk.positions[b + 1],
+                Some(nodes.len() - 1),
+            ));
+        }
+    }
+    let turn = |i: usize| Quat::from_euler(EulerRot::XYZ, 0.4 * i as f32, -0.7 * i as f32, 1.1);
+    let mut entities: Vec<Entity> = Vec::new();
+    for (i, (name, at, up)) in nodes.iter().enumerate() {
+        let (parent_at, parent_turn, parent_e) = match up {
+            Some(p) => (nodes[*p].1, turn(*p), entities[*p]),
+            None => (Vec3::ZERO, Quat::IDENTITY, armature),
+        };
+        let local = Transform {
+            translation: parent_turn.inverse() * (*at - parent_at) / ARMATURE_SCALE,
+            rotation: parent_turn.inverse() * turn(i),
+            scale: Vec3::ONE,
+        };
+        let e = app
+            .world_mut()
+            .spawn((Name::new(name.clone()), local, ChildOf(parent_e)))
+            .id();
+        entities.push(e);
+    }
+    entities[0]
+}
+
+fn named(app: &mut App, under: Entity, name: &str) -> Entity {
+    let mut q = app.world_mut().query::<(Entity, &Name, &ChildOf)>();
+    let all: Vec<(Entity, String, Entity)> = q
+        .iter(app.world())
+        .map(|(e, n, c)| (e, n.as_str().to_string(), c.parent()))
+        .collect();
+    let inside = |mut e: Entity| {
+        while let Some(p) = all.iter().find(|a| a.0 == e).map(|a| a.2) {
+            if p == under {
+                return true;
+            }
+            e = p;
+        }
+        false
+    };
+    all.iter()
+        .find(|a| a.1 == name && inside(a.0))
+        .unwrap_or_else(|| panic!("no {name}"))
+        .0
+}
+
+fn at(app: &App, e: Entity) -> Vec3 {
+    app.world().get::<GlobalTransform>(e).unwrap().translation()
+}
+
+#[test]
+fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = common::app::headless_app(&assets, MotionGraphPlugin::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    let plain = app
+        .world_mut()
+        .spawn(MotionCharacter::new("sample").with_seed(7))
+        .id();
+    let rigged = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("sample").with_seed(7),
+            CharacterRig::default(),
+        ))
+        .id();
+    let hips = spawn_rig(&mut app, rigged);
+    assert!(matches!(
+        wait_ready(&mut app, db),
+        GraphStatus::Ready { .. }
+    ));
+    app.update();
+    let joints = app
+        .world()
+        .get::<CharacterMotion>(rigged)
+        .expect("the rig is bound")
+        .joints()
+        .to_vec();
+    assert_eq!(joints[0], hips, "the hips lead the rig's joints");
+    // (database bone, rig node): the database bone's vector is its joint entity minus its
+    // parent's; the rig's is its node's first child minus the node.
+    let pairs = [
+        ("lfemur", "mixamorig:LeftUpLeg", "mixamorig:LeftLeg"),
+        ("rtibia", "mixamorig:RightLeg", "mixamorig:RightFoot"),
+        ("lfoot", "mixamorig:LeftFoot", "mixamorig:LeftToeBase"),
+        ("lhumerus", "mixamorig:LeftArm", "mixamorig:LeftForeArm"),
+        ("rradius", "mixamorig:RightForeArm", "mixamorig:RightHand"),
+        ("lclavicle", "mixamorig:LeftShoulder", "mixamorig:LeftArm"),
+        ("lowerback", "mixamorig:Spine", "mixamorig:Spine1"),
+        ("head", "mixamorig:Head", "mixamorig:Head_End"),
+    ];
+    let sample =
+        bevy_motion_graph::formats::read_asf(common::sample_dir().join("sample.asf")).unwrap();
+    let mut worst = 0.0f32;
+    let (plain_start, rig_start) = (at(&app, plain), at(&app, rigged));
+    for step in 0..240 {
+        app.update();
+        if step % 20 != 19 {
+            continue;
+        }
+        for (bone, node, child) in pairs {
+            let b = named(&mut app, plain, bone);
+            let parent = sample
+                .joint_parent(sample.bone_index(bone).unwrap() + 1)
+                .unwrap();
+            let p = named(&mut app, plain, sample.joint_name(parent));
+            let want = at(&app, b) - at(&app, p);
+            let (n, c) = (
+                named(&mut app, rigged, node),
+                named(&mut app, rigged, child),
+            );
+            let got = at(&app, c) - at(&app, n);
+            assert!(got.is_finite(), "{node} is not finite");
+            worst = worst.max(want.angle_between(got).to_degrees());
+        }
+    }
+    assert!(
+        worst <= 2.0,
+        "a rig bone is {worst:.3}° off its database bone"
+    );
+    // It walked the same walk, its travel scaled to its legs (thigh + shin).
+    let plain_travel = (at(&app, plain) - plain_start).with_y(0.0).length();
+    let rig_travel = (at(&app, rigged) - rig_start).with_y(0.0).length();
+    let k = (0.40 + 0.39) / bevy_motion_graph::database::leg_length(&sample) as f32;
+    assert!(plain_travel > 0.5, "the character moved {plain_travel} m");
+    assert!(
+        (rig_travel / plain_travel / k - 1.0).abs() < 0.02,
+        "the rig travelled {rig_travel} m, the database character {plain_travel} m, legs x{k}"
+    );
+    eprintln!(
+        "rig bone directions: worst {worst:.4}°; travel x{:.3} (legs x{k:.3})",
+        rig_travel / plain_travel
+    );
+}
