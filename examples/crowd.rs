@@ -1,4 +1,4 @@
-//! The example scene: a crowd of mannequins walking a motion graph.
+//! The example scene: a crowd of skinned mannequins walking a motion graph.
 //!
 //! `cargo run --release --example crowd --features viewer [-- --mocap DIR --characters N]`
 //!
@@ -23,12 +23,14 @@ use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::PrimaryWindow;
 use bevy_motion_graph::graph::{GraphMode, GraphParams, Threshold};
 use bevy_motion_graph::plugin::{
-    CharacterMotion, DesiredSpeed, GraphStatus, Joint, MotionCharacter, MotionDatabase,
+    CharacterMotion, DesiredSpeed, GraphStatus, MotionCharacter, MotionDatabase,
     MotionGraphDebugPlugin, MotionGraphPlugin, MotionGraphs, RequestAction, SteerTarget,
     TransitionTaken,
 };
 use std::path::PathBuf;
 
+#[path = "crowd_body/mod.rs"]
+mod body;
 #[path = "crowd_pace/mod.rs"]
 mod pace;
 
@@ -109,8 +111,6 @@ struct OrbitCamera {
 
 #[derive(Resource)]
 struct Meshes {
-    joint: Handle<Mesh>,
-    bone: Handle<Mesh>,
     body: Handle<StandardMaterial>,
     selected: Handle<StandardMaterial>,
 }
@@ -169,6 +169,7 @@ fn main() {
             bevy::time::TimeUpdateStrategy::Automatic
         })
         .add_plugins(pace::plugin)
+        .init_resource::<body::Mannequins>()
         .add_systems(Startup, setup)
         .add_systems(
             Update,
@@ -222,8 +223,6 @@ fn setup(
         log: Vec::new(),
     });
     commands.insert_resource(Meshes {
-        joint: meshes.add(Sphere::new(0.05)),
-        bone: meshes.add(Capsule3d::new(0.045, 1.0)),
         body: materials.add(StandardMaterial {
             base_color: Color::srgb(0.85, 0.82, 0.76),
             perceptual_roughness: 0.7,
@@ -471,8 +470,8 @@ fn click_to_steer(
     }
 }
 
-/// Gives each newly bound character a mannequin: a sphere on every joint and a capsule along
-/// every bone.
+/// Gives each newly bound character its skinned mannequin (`crowd_body/`), in the selected
+/// colour or the crowd's.
 #[allow(
     clippy::too_many_arguments,
     reason = "a Bevy system: each argument is a system parameter it reads or writes"
@@ -480,50 +479,35 @@ fn click_to_steer(
 fn dress_characters(
     mut commands: Commands,
     meshes: Res<Meshes>,
+    mut assets: (
+        ResMut<body::Mannequins>,
+        ResMut<Assets<Mesh>>,
+        ResMut<Assets<bevy::mesh::skinning::SkinnedMeshInverseBindposes>>,
+    ),
     new: Query<(Entity, &CharacterMotion), Added<CharacterMotion>>,
     scene: Res<Scene>,
     chars: Query<Entity, With<MotionCharacter>>,
     mut materials: Query<(&ChildOf, &mut MeshMaterial3d<StandardMaterial>), With<BonePart>>,
-    joints: Query<&Joint>,
     mut coloured: Local<Option<Option<Entity>>>,
 ) {
     let selected = selected_entity(&scene, &sorted(chars.iter()));
+    let (mannequins, mesh_assets, bindposes) = &mut assets;
     for (character, m) in &new {
-        let sk = &m.graph().database.skeleton;
         let material = if Some(character) == selected {
             meshes.selected.clone()
         } else {
             meshes.body.clone()
         };
-        for (j, &e) in m.joints().iter().enumerate() {
-            commands.entity(e).insert(Visibility::default());
-            commands.spawn((
-                Mesh3d(meshes.joint.clone()),
-                MeshMaterial3d(material.clone()),
-                Transform::default(),
-                ChildOf(e),
-                BonePart,
-            ));
-            if j == 0 {
-                continue;
-            }
-            let off = sk.bone_offset(j - 1);
-            let len = off.length();
-            if len < 1e-3 {
-                continue;
-            }
-            commands.spawn((
-                Mesh3d(meshes.bone.clone()),
-                MeshMaterial3d(material.clone()),
-                Transform {
-                    translation: -off / 2.0,
-                    rotation: Quat::from_rotation_arc(Vec3::Y, off / len),
-                    scale: Vec3::new(1.0, len / 1.09, 1.0),
-                },
-                ChildOf(e),
-                BonePart,
-            ));
-        }
+        let sk = &m.graph().database.skeleton;
+        let body = body::dress(
+            &mut commands,
+            mannequins,
+            mesh_assets,
+            bindposes,
+            (character, sk, m.joints()),
+            material,
+        );
+        commands.entity(body).insert(BonePart);
     }
     // New characters are dressed in their colour; recolour when the selection changes.
     if *coloured == Some(selected) {
@@ -531,10 +515,7 @@ fn dress_characters(
     }
     *coloured = Some(selected);
     for (parent, mut mat) in &mut materials {
-        let Ok(joint) = joints.get(parent.parent()) else {
-            continue;
-        };
-        let want = if Some(joint.character) == selected {
+        let want = if Some(parent.parent()) == selected {
             &meshes.selected
         } else {
             &meshes.body

@@ -3,7 +3,8 @@
 //! `AnimationPlayer`; prints one JSON line.
 //!
 //! `cargo run --release --example stress --features animation-compare -- --characters 2000 --frames 300`
-//! (`--no-compare` skips the AnimationPlayer run, for profiling; `--breakdown` prints the time
+//! (`--no-compare` skips the AnimationPlayer run, for profiling; `--retargeted` also times the
+//! same characters each driving its own rig through `CharacterRig`; `--breakdown` prints the time
 //! of each phase to stderr; `--change-ticks` turns on
 //! `TransformWrites::Propagate`; `--single-threaded` runs both apps' schedules with Bevy's
 //! `SingleThreadedExecutor`; `--mocap DIR` names the capture folder, else CMU 16 from
@@ -116,6 +117,39 @@ fn main() {
         "executor": if inline { "single-threaded" } else { "multi-threaded" },
         "threads": 1,
     });
+    if std::env::args().any(|a| a == "--retargeted") {
+        // The same characters, each driving its own rig (the database skeleton spawned as a
+        // glTF-shaped hierarchy) through the retargeting path.
+        let mut rigged = stress::retargeted_app(
+            &folder,
+            characters,
+            bevy_motion_graph::plugin::MotionGraphPlugin::default(),
+        );
+        if inline {
+            stress::single_threaded(&mut rigged);
+        }
+        if breakdown {
+            stress::add_breakdown(&mut rigged);
+            rigged.update();
+            rigged.insert_resource(stress::Breakdown::default());
+        }
+        let theirs = stress::time_frames(&mut rigged, characters, frames);
+        if breakdown {
+            let b = *rigged.world().resource::<stress::Breakdown>();
+            let per = |s: f64| (s * 1e6 / (characters * frames) as f64 * 1000.0).round() / 1000.0;
+            let phases: Vec<String> = stress::PHASES
+                .iter()
+                .zip(b.phases)
+                .map(|(n, s)| format!("{n} {}", per(s)))
+                .collect();
+            eprintln!(
+                "retargeted, us per character frame by phase: {}",
+                phases.join(", ")
+            );
+        }
+        out["retargeted_us_per_character_frame"] = ((theirs * 1000.0).round() / 1000.0).into();
+        out["retargeted_ratio"] = ((theirs / ours * 1000.0).round() / 1000.0).into();
+    }
     if !std::env::args().any(|a| a == "--no-compare") {
         let mut anim = stress::animation_player_app(&folder, characters);
         if inline {

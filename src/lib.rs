@@ -66,6 +66,8 @@ mod documentation {
     struct Graph;
     #[doc = include_str!("../docs/synthesis.md")]
     struct Synthesis;
+    #[doc = include_str!("../docs/retargeting.md")]
+    struct Retargeting;
 }
 pub use skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 

@@ -2,6 +2,7 @@
 //! renderer deforms with the joints (what the crowd example shows and `mograph synth --out
 //! X.glb` writes, so motion can be looked at on a body rather than on sticks).
 //!
+//! [`mannequin`] gives a [`SkinnedMesh`], which [`crate::formats::gltf::write_glb`] writes.
 //! Every bone longer than a centimetre gets a body segment: an ellipsoid from the bone's start
 //! to its end, as thick as the part it is (torso, head, thigh, forearm… from
 //! [`BodyParts`]). A segment's vertices near the bone's start are skinned partly to the parent
@@ -9,6 +10,7 @@
 //! of the skin is node `j` of the skeleton's joints in the glTF and Bevy conventions: the
 //! root, then bone `i` at `1 + i`, placed at the bone's start and turned by its world rotation.
 
+use crate::formats::gltf::SkinnedMesh;
 use crate::retarget::BodyParts;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::{Quat, Vec3};
@@ -16,21 +18,6 @@ use glam::{Quat, Vec3};
 /// Rings of a segment from end to end, and vertices around each ring.
 const RINGS: usize = 10;
 const SIDES: usize = 12;
-
-/// A triangle mesh skinned to a skeleton's joints, in the rest pose, metres.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MannequinMesh {
-    /// Vertex positions (rest pose, world).
-    pub positions: Vec<[f32; 3]>,
-    /// Unit normals.
-    pub normals: Vec<[f32; 3]>,
-    /// Up to four skin joints per vertex (0 = root, `1 + i` = bone `i`).
-    pub joints: Vec<[u16; 4]>,
-    /// Their weights, summing to 1.
-    pub weights: Vec<[f32; 4]>,
-    /// Triangles, counter-clockwise seen from outside.
-    pub indices: Vec<u32>,
-}
 
 /// How thick a bone's segment is (its radius across, metres), for a body whose legs are
 /// `leg` metres (thigh plus shin).
@@ -66,75 +53,73 @@ fn radius(skeleton: &Skeleton, parts: &BodyParts, bone: usize, leg: f32) -> f32 
     (r * k).min(length * 0.5).max(0.01)
 }
 
-impl MannequinMesh {
-    /// The mannequin of `skeleton` (see the module documentation).
-    pub fn new(skeleton: &Skeleton) -> MannequinMesh {
-        let parts = BodyParts::find(skeleton);
-        let leg = crate::database::leg_length(skeleton) as f32;
-        let mut rest = JointTransforms::with_joints(skeleton.joint_count());
-        forward_kinematics(skeleton, &Pose::rest(skeleton), &mut rest);
-        let mut mesh = MannequinMesh {
-            positions: Vec::new(),
-            normals: Vec::new(),
-            joints: Vec::new(),
-            weights: Vec::new(),
-            indices: Vec::new(),
-        };
-        for (b, bone) in skeleton.bones.iter().enumerate() {
-            let parent = bone.parent.map_or(0, |p| p + 1);
-            let (start, end) = (rest.positions[parent], rest.positions[b + 1]);
-            let axis = end - start;
-            if axis.length() < 0.01 {
-                continue;
-            }
-            let r = radius(skeleton, &parts, b, leg);
-            mesh.segment(start, axis, r, (b + 1) as u16, parent as u16);
+/// The mannequin of `skeleton` (see the module documentation).
+pub fn mannequin(skeleton: &Skeleton) -> SkinnedMesh {
+    let parts = BodyParts::find(skeleton);
+    let leg = crate::database::leg_length(skeleton) as f32;
+    let mut rest = JointTransforms::with_joints(skeleton.joint_count());
+    forward_kinematics(skeleton, &Pose::rest(skeleton), &mut rest);
+    let mut mesh = SkinnedMesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        joints: Vec::new(),
+        weights: Vec::new(),
+        indices: Vec::new(),
+    };
+    for (b, bone) in skeleton.bones.iter().enumerate() {
+        let parent = bone.parent.map_or(0, |p| p + 1);
+        let (start, end) = (rest.positions[parent], rest.positions[b + 1]);
+        let axis = end - start;
+        if axis.length() < 0.01 {
+            continue;
         }
-        mesh
+        let r = radius(skeleton, &parts, b, leg);
+        segment(&mut mesh, start, axis, r, (b + 1) as u16, parent as u16);
     }
+    mesh
+}
 
-    /// An ellipsoid from `start` along `axis` (its length the long diameter), radius `r`,
-    /// skinned to `joint` and, near its start, partly to `parent`.
-    fn segment(&mut self, start: Vec3, axis: Vec3, r: f32, joint: u16, parent: u16) {
-        let base = self.positions.len() as u32;
-        let length = axis.length();
-        let dir = axis / length;
-        let turn = Quat::from_rotation_arc(Vec3::Y, dir);
-        // The segment reaches a little past both joints, so neighbours overlap.
-        let (a, half) = (length * 0.5, length * 0.5 + r * 0.6);
-        let centre = start + dir * a;
-        for ring in 0..=RINGS {
-            let phi = std::f32::consts::PI * ring as f32 / RINGS as f32;
-            let (s, c) = phi.sin_cos();
-            for side in 0..SIDES {
-                let theta = std::f32::consts::TAU * side as f32 / SIDES as f32;
-                let (st, ct) = theta.sin_cos();
-                // Ellipsoid: radius r across, `half` along the bone (y from the end, -y start).
-                let local = Vec3::new(r * s * ct, -half * c, r * s * st);
-                let normal = Vec3::new(s * ct / r, -c / half, s * st / r).normalize_or_zero();
-                let p = centre + turn * local;
-                self.positions.push(p.to_array());
-                self.normals.push((turn * normal).to_array());
-                // Along the bone from its start (0) to its end (1).
-                let t = ((p - start).dot(dir) / length).clamp(0.0, 1.0);
-                let blend = if joint == parent {
-                    0.0
-                } else {
-                    0.5 * (1.0 - t / 0.3).max(0.0).powi(2)
-                };
-                // A joint without weight is named 0, as glTF validators expect.
-                self.joints
-                    .push([joint, if blend > 0.0 { parent } else { 0 }, 0, 0]);
-                self.weights.push([1.0 - blend, blend, 0.0, 0.0]);
-            }
+/// Adds an ellipsoid from `start` along `axis` (its length the long diameter), radius `r`,
+/// skinned to `joint` and, near its start, partly to `parent`.
+fn segment(mesh: &mut SkinnedMesh, start: Vec3, axis: Vec3, r: f32, joint: u16, parent: u16) {
+    let base = mesh.positions.len() as u32;
+    let length = axis.length();
+    let dir = axis / length;
+    let turn = Quat::from_rotation_arc(Vec3::Y, dir);
+    // The segment reaches a little past both joints, so neighbours overlap.
+    let (a, half) = (length * 0.5, length * 0.5 + r * 0.6);
+    let centre = start + dir * a;
+    for ring in 0..=RINGS {
+        let phi = std::f32::consts::PI * ring as f32 / RINGS as f32;
+        let (s, c) = phi.sin_cos();
+        for side in 0..SIDES {
+            let theta = std::f32::consts::TAU * side as f32 / SIDES as f32;
+            let (st, ct) = theta.sin_cos();
+            // Ellipsoid: radius r across, `half` along the bone (y from the end, -y start).
+            let local = Vec3::new(r * s * ct, -half * c, r * s * st);
+            let normal = Vec3::new(s * ct / r, -c / half, s * st / r).normalize_or_zero();
+            let p = centre + turn * local;
+            mesh.positions.push(p.to_array());
+            mesh.normals.push((turn * normal).to_array());
+            // Along the bone from its start (0) to its end (1).
+            let t = ((p - start).dot(dir) / length).clamp(0.0, 1.0);
+            let blend = if joint == parent {
+                0.0
+            } else {
+                0.5 * (1.0 - t / 0.3).max(0.0).powi(2)
+            };
+            // A joint without weight is named 0, as glTF validators expect.
+            mesh.joints
+                .push([joint, if blend > 0.0 { parent } else { 0 }, 0, 0]);
+            mesh.weights.push([1.0 - blend, blend, 0.0, 0.0]);
         }
-        for ring in 0..RINGS as u32 {
-            for side in 0..SIDES as u32 {
-                let next = (side + 1) % SIDES as u32;
-                let (a, b) = (base + ring * SIDES as u32, base + (ring + 1) * SIDES as u32);
-                self.indices
-                    .extend([a + side, b + side, a + next, a + next, b + side, b + next]);
-            }
+    }
+    for ring in 0..RINGS as u32 {
+        for side in 0..SIDES as u32 {
+            let next = (side + 1) % SIDES as u32;
+            let (a, b) = (base + ring * SIDES as u32, base + (ring + 1) * SIDES as u32);
+            mesh.indices
+                .extend([a + side, b + side, a + next, a + next, b + side, b + next]);
         }
     }
 }
@@ -147,7 +132,7 @@ mod tests {
     fn every_long_bone_gets_a_closed_weighted_segment() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
         let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
-        let m = MannequinMesh::new(&db.skeleton);
+        let m = mannequin(&db.skeleton);
         let long = (0..db.skeleton.bones.len())
             .filter(|&b| db.skeleton.bone_offset(b).length() >= 0.01)
             .count();

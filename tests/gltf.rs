@@ -56,7 +56,8 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
         },
     );
     let sk = &db.skeleton;
-    let glb = write_glb(sk, &motion.poses, db.fps(), "walk");
+    let mesh = bevy_motion_graph::mannequin::mannequin(sk);
+    let glb = write_glb(sk, &mesh, &motion.poses, db.fps(), "walk");
     let (json, bin) = chunks(&glb);
     let n = sk.joint_count();
     let nodes = json["nodes"].as_array().unwrap();

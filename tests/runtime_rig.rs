@@ -183,3 +183,67 @@ fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
         rig_travel / plain_travel
     );
 }
+
+/// `CharacterRig::skeleton`: an `.asf` asset spawned as the character's rig and driven like a
+/// glTF scene; here the database's own skeleton, so its joints land where the plain
+/// character's do.
+#[test]
+fn a_skeleton_asset_is_spawned_as_the_rig_and_driven() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = common::app::headless_app(&assets, MotionGraphPlugin::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("sample", "mocap/sample"))
+        .id();
+    let plain = app
+        .world_mut()
+        .spawn(MotionCharacter::new("sample").with_seed(3))
+        .id();
+    let handle = app
+        .world()
+        .resource::<AssetServer>()
+        .load("mocap/sample/sample.asf");
+    let rigged = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("sample").with_seed(3),
+            CharacterRig::skeleton(handle),
+        ))
+        .id();
+    assert!(matches!(
+        wait_ready(&mut app, db),
+        GraphStatus::Ready { .. }
+    ));
+    for _ in 0..120 {
+        app.update();
+    }
+    let sample =
+        bevy_motion_graph::formats::read_asf(common::sample_dir().join("sample.asf")).unwrap();
+    let mut worst = 0.0f32;
+    for bone in [
+        "ltibia",
+        "rfoot",
+        "lhumerus",
+        "rradius",
+        "upperback",
+        "head",
+    ] {
+        // The plain character's joint is the bone's end; the rig's node is the bone's start,
+        // its first child (or `_End`) the end.
+        let e = named(&mut app, plain, bone);
+        let end = at(&app, e);
+        let b = sample.bone_index(bone).unwrap();
+        let child = sample
+            .bones
+            .iter()
+            .position(|c| c.parent == Some(b))
+            .map_or(format!("{bone}_End"), |c| sample.bones[c].name.clone());
+        let e = named(&mut app, rigged, &child);
+        let rig_end = at(&app, e);
+        worst = worst.max((end - rig_end).length());
+    }
+    assert!(
+        worst < 1e-3,
+        "a rig joint is {worst} m from the database character's"
+    );
+}

@@ -16,6 +16,7 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy::transform::TransformSystems;
 use bevy_motion_graph::database::Database;
+use bevy_motion_graph::plugin::spawn_skeleton_rig;
 use bevy_motion_graph::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -62,6 +63,22 @@ pub fn motion_graph_app(folder: &Path, characters: usize) -> App {
 
 /// [`motion_graph_app`] with a plugin configuration.
 pub fn motion_graph_app_with(folder: &Path, characters: usize, plugin: MotionGraphPlugin) -> App {
+    characters_app(folder, characters, plugin, false)
+}
+
+/// [`motion_graph_app_with`], each character driving its own rig ([`CharacterRig`]): the
+/// database's skeleton spawned as a glTF-shaped hierarchy ([`spawn_skeleton_rig`]), so the
+/// retargeted path is timed on as many joints as the plain one.
+pub fn retargeted_app(folder: &Path, characters: usize, plugin: MotionGraphPlugin) -> App {
+    characters_app(folder, characters, plugin, true)
+}
+
+fn characters_app(
+    folder: &Path,
+    characters: usize,
+    plugin: MotionGraphPlugin,
+    rigged: bool,
+) -> App {
     let mut app = base_app(folder.parent().unwrap());
     app.add_plugins(plugin);
     app.finish();
@@ -79,10 +96,20 @@ pub fn motion_graph_app_with(folder: &Path, characters: usize, plugin: MotionGra
     let side = (characters as f32).sqrt().ceil() as usize;
     for i in 0..characters {
         let (x, z) = ((i % side) as f32 * 3.0, (i / side) as f32 * 3.0);
-        app.world_mut().spawn((
-            MotionCharacter::new("db").with_seed(i as u64),
-            Transform::from_xyz(x, 0.0, z),
-        ));
+        let c = app
+            .world_mut()
+            .spawn((
+                MotionCharacter::new("db").with_seed(i as u64),
+                Transform::from_xyz(x, 0.0, z),
+            ))
+            .id();
+        if rigged {
+            let skeleton = Database::load_dir(folder, None, 120.0).unwrap().skeleton;
+            let world = app.world_mut();
+            world.entity_mut(c).insert(CharacterRig::default());
+            spawn_skeleton_rig(&mut world.commands(), c, &skeleton);
+            world.flush();
+        }
     }
     for _ in 0..60 {
         app.update();

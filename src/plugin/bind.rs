@@ -47,8 +47,9 @@ pub(crate) fn bind_characters(
     rig: RigQueries,
     config: Res<PlaybackConfig>,
     databases: Query<&MotionDatabase>,
-    mut warned: Local<HashSet<Entity>>,
+    mut memory: Local<BindMemory>,
 ) {
+    let BindMemory { warned, shapes } = &mut *memory;
     // Bound characters need a look only when a graph was (re)published or they changed.
     let republished = graphs.is_changed();
     for BindableItem {
@@ -117,7 +118,7 @@ pub(crate) fn bind_characters(
         };
         if let Some(own) = &own_rig {
             // A rig of the character's own: bound once its scene has spawned.
-            match bind_rig(entity, own, graph, &rig) {
+            match bind_rig(entity, own, graph, &rig, shapes) {
                 Ok(Some(binding)) => {
                     warned.remove(&entity);
                     let start = Start {
@@ -150,6 +151,17 @@ pub(crate) fn bind_characters(
         );
     }
 }
+
+/// What binding remembers from frame to frame: characters warned about, and the rig bindings
+/// characters share (by rig shape and graph).
+#[derive(Default)]
+pub(crate) struct BindMemory {
+    warned: HashSet<Entity>,
+    shapes: Vec<(u64, Arc<RigBinding>)>,
+}
+
+/// A rig's binding and its entities, hips first.
+type BoundRig = (Arc<RigBinding>, Vec<Entity>);
 
 /// Whether `new` is `old`'s database rebuilt on the same skeleton (joint names and parents),
 /// so a character carries on with its joints and buffers.
@@ -296,14 +308,16 @@ fn bind_afresh(
     commands.entity(entity).insert((m, pose));
 }
 
-/// The rig under `entity` bound to `graph`'s skeleton: `None` while its scene has not spawned
-/// (no two thighs yet).
+/// The rig under `entity` bound to `graph`'s skeleton, with its entities: `None` while its
+/// scene has not spawned (no two thighs yet). A rig shaped as one bound before on the same
+/// graph shares that binding (`shapes`).
 fn bind_rig(
     entity: Entity,
     own: &CharacterRig,
-    graph: &ReadyGraph,
+    graph: &Arc<ReadyGraph>,
     rig: &RigQueries,
-) -> Result<Option<RigBinding>, String> {
+    shapes: &mut Vec<(u64, Arc<RigBinding>)>,
+) -> Result<Option<BoundRig>, String> {
     let mut descendants = Vec::new();
     let mut stack = vec![entity];
     while let Some(e) = stack.pop() {
@@ -322,13 +336,21 @@ fn bind_rig(
     let Some(nodes) = read_rig(entity, &descendants) else {
         return Ok(None);
     };
+    let key = nodes.shape_key(&own.pairs) ^ (Arc::as_ptr(graph) as usize as u64).rotate_left(17);
+    // Bindings no character holds any more are let go.
+    shapes.retain(|(_, b)| Arc::strong_count(b) > 1);
+    if let Some((_, b)) = shapes.iter().find(|(k, _)| *k == key) {
+        return Ok(Some((b.clone(), nodes.entities)));
+    }
     let db = &graph.database;
     let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| {
         (0..c.frame_count())
             .map(|f| c.pose(&db.skeleton, f))
             .collect()
     });
-    RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs).map(Some)
+    let binding = Arc::new(RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs)?);
+    shapes.push((key, binding.clone()));
+    Ok(Some((binding, nodes.entities)))
 }
 
 /// What starting a character's playback needs.
@@ -345,7 +367,7 @@ struct Start<'a> {
 fn start_on_rig(
     commands: &mut Commands,
     start: Start,
-    binding: RigBinding,
+    (binding, entities): BoundRig,
     old: Option<(Vec<Entity>, Vec<bool>)>,
 ) {
     let Start {
@@ -359,17 +381,18 @@ fn start_on_rig(
     for (&e, &own) in old_joints.iter().zip(&old_spawned) {
         if own {
             commands.entity(e).despawn();
-        } else if !binding.entities.contains(&e) {
+        } else if !entities.contains(&e) {
             commands.entity(e).remove::<Joint>();
         }
     }
-    for (k, &e) in binding.entities.iter().enumerate() {
+    for (k, &e) in entities.iter().enumerate() {
         commands.entity(e).insert(Joint {
             character: entity,
             index: k as u16,
         });
     }
-    let n = binding.entities.len();
+    let n = entities.len();
+    let joint_children = binding.children.clone();
     let origin = Alignment {
         angle: facing_angle(transform.rotation),
         translation: [
@@ -394,11 +417,11 @@ fn start_on_rig(
         player,
         controller,
         pending: 0.0,
-        joints: binding.entities.clone(),
+        joints: entities,
         spawned: vec![false; n],
         recent: VecDeque::new(),
         fade: None,
-        rig: Some((Arc::new(binding), transform.translation)),
+        rig: Some((binding, transform.translation)),
     };
     let rest = Pose::rest(&graph.database.skeleton);
     let mut pose = CharacterPose {
@@ -406,9 +429,11 @@ fn start_on_rig(
         root_rotation: rest.rotations[0],
         out: vec![JointOut::default(); n],
         body: *transform,
-        direct: false,
-        joint_children: vec![0; n + 1],
-        plain: true,
+        // Joint globals are written from the rig's body-relative transforms; the scene and
+        // armature nodes above the hips are propagated as attachments.
+        direct: true,
+        joint_children,
+        plain: false,
         ..Default::default()
     };
     let ground = transform.translation.y;

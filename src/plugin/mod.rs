@@ -17,6 +17,7 @@ mod playback;
 mod resources;
 mod resume;
 mod rig;
+mod rig_spawn;
 mod write;
 
 pub use components::{
@@ -30,6 +31,7 @@ pub use error::BuildError;
 pub use motion::{CharacterMotion, CharacterPose};
 pub use resources::{MotionGraphs, PlaybackConfig, ReadyGraph, TransformWrites};
 pub use rig::CharacterRig;
+pub use rig_spawn::spawn_skeleton_rig;
 
 pub use loaders::{
     BvhAsset, BvhLoader, BvhLoaderError, BvhLoaderSettings, ClipAsset, ClipLoader, ClipLoaderError,
@@ -189,7 +191,9 @@ impl Plugin for MotionGraphPlugin {
             .add_systems(
                 PostUpdate,
                 (
-                    bind::bind_characters.in_set(MotionGraphSystems::Bind),
+                    (rig_spawn::spawn_asset_rigs, bind::bind_characters)
+                        .chain()
+                        .in_set(MotionGraphSystems::Bind),
                     playback::accumulate_time.in_set(MotionGraphSystems::Clock),
                     playback::play.in_set(MotionGraphSystems::Play),
                     playback::sample.in_set(MotionGraphSystems::Sample),

@@ -260,6 +260,7 @@ pub(crate) fn sample_into(
         rel_rotation: rotation,
         translation,
         rel_translation: translation,
+        rel_scale: 1.0,
     };
     // Each joint in its parent's frame, and (for `apply_pose`) relative to the character
     // entity, parents first.

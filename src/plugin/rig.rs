@@ -16,38 +16,64 @@ use crate::skeleton::{Bone, Dof, Pose, Root, RotationOrder, Skeleton, Units, is_
 use bevy::prelude::*;
 use glam::{Affine3A, Quat, Vec3};
 
-/// Put on a [`super::MotionCharacter`] whose descendants are its own rig (a glTF scene): the
-/// runtime drives those joints through a joint map instead of spawning the database's. It
-/// binds once the hierarchy holds two thighs (a scene spawns a few frames after the entity).
+/// Put on a [`super::MotionCharacter`] whose descendants are its own rig (a glTF scene), or
+/// naming a skeleton asset (an `.asf`) to spawn as its rig: the runtime drives those
+/// joints through a joint map instead of spawning the database's. It binds once the hierarchy
+/// holds two thighs (a scene spawns a few frames after the entity).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component)]
 pub struct CharacterRig {
     /// `(database bone, rig joint)` name pairs over those found by body part (an empty
     /// database bone leaves the rig joint at rest).
     pub pairs: Vec<(String, String)>,
+    /// A skeleton to spawn under the character as its rig
+    /// ([`super::rig_spawn::spawn_skeleton_rig`]); `None`: the character's descendants are.
+    pub skeleton: Option<Handle<super::SkeletonAsset>>,
 }
 
-/// How one character's rig is driven (made at binding, shared by its frames).
+impl CharacterRig {
+    /// The rig a skeleton asset makes.
+    pub fn skeleton(handle: Handle<super::SkeletonAsset>) -> Self {
+        Self {
+            pairs: Vec::new(),
+            skeleton: Some(handle),
+        }
+    }
+
+    /// With a `(database bone, rig joint)` pair.
+    pub fn with_pair(mut self, source: impl Into<String>, target: impl Into<String>) -> Self {
+        self.pairs.push((source.into(), target.into()));
+        self
+    }
+}
+
+/// How a rig is driven (made at binding; shared by every character whose rig has the same
+/// names and rest transforms on the same graph, so a crowd of one model reads one copy).
 #[derive(Debug)]
 pub(crate) struct RigBinding {
     /// The database skeleton onto the rig's skeleton.
     pub(crate) retarget: Retarget,
-    /// The rig's entities, hips first, parents before children.
-    pub(crate) entities: Vec<Entity>,
-    /// For each entity: its parent's index in `entities` (`None` for the hips), the target
+    /// For each of the rig's entities (hips first, parents before children, as
+    /// [`RigNodes::entities`]): its parent's index (`None` for the hips), the target
     /// joint that carries its rotation, its rest world rotation (character frame) and its rest
     /// local translation.
     pub(crate) parent: Vec<Option<usize>>,
     pub(crate) joint: Vec<usize>,
     pub(crate) rest_world: Vec<Quat>,
     pub(crate) rest_translation: Vec<Vec3>,
+    /// Each entity's scale (uniform: its `Transform`'s x), times the armature's for the hips.
+    pub(crate) scale: Vec<f32>,
     /// The rest transform from the character entity to the hips' parent (scene and armature
-    /// nodes), inverted.
-    pub(crate) above_hips_inverse: Affine3A,
+    /// nodes), inverted: its rotation, translation and (uniform) scale.
+    pub(crate) above_hips_inverse: (Quat, Vec3, f32),
+    /// How many rig joints hang under each entity, then under the character entity (the
+    /// runtime's attachment bookkeeping: other children are propagated).
+    pub(crate) children: Vec<u16>,
 }
 
 /// A rig read off the hierarchy: each entity with its name, parent (index) and rest local
 /// transform, hips first.
+#[derive(Debug)]
 pub(crate) struct RigNodes {
     pub(crate) entities: Vec<Entity>,
     pub(crate) names: Vec<String>,
@@ -55,6 +81,8 @@ pub(crate) struct RigNodes {
     pub(crate) local: Vec<Transform>,
     /// Rest transform from the character entity to the hips' parent.
     pub(crate) above_hips: Affine3A,
+    /// Whether the hips hang right under the character entity (no scene or armature node).
+    pub(crate) hips_under_character: bool,
 }
 
 /// The rig under `character`: descendants as `(entity, name, parent entity, transform)`.
@@ -120,6 +148,7 @@ pub(crate) fn read_rig(
         parent,
         local,
         above_hips,
+        hips_under_character: parent_of(hips) == Some(character),
     })
 }
 
@@ -260,14 +289,27 @@ impl RigBinding {
                 Some(p) => rest_world[p] * r,
             };
         }
+        let above_scale = nodes.above_hips.to_scale_rotation_translation().0.x;
+        let scale = (0..n)
+            .map(|k| nodes.local[k].scale.x * if k == 0 { above_scale } else { 1.0 })
+            .collect();
+        let mut children: Vec<u16> = (0..n)
+            .map(|k| nodes.parent.iter().filter(|p| **p == Some(k)).count() as u16)
+            .collect();
+        children.push(u16::from(nodes.hips_under_character));
         Ok(RigBinding {
             retarget,
-            entities: nodes.entities.clone(),
             parent: nodes.parent.clone(),
             joint,
             rest_world,
             rest_translation: nodes.local.iter().map(|t| t.translation).collect(),
-            above_hips_inverse: nodes.above_hips.inverse(),
+            scale,
+            above_hips_inverse: {
+                let (scale, rotation, translation) =
+                    nodes.above_hips.inverse().to_scale_rotation_translation();
+                (rotation, translation, scale.x)
+            },
+            children,
         })
     }
 }
@@ -315,29 +357,62 @@ impl RigBinding {
         body.rotation = yaw;
         let inv = yaw.conjugate();
         let world = &mut scratch.world;
-        world.resize(self.entities.len(), Quat::IDENTITY);
-        for e in 0..self.entities.len() {
-            let w = (scratch.target[self.joint[e]] * self.rest_world[e]).normalize();
+        world.resize(self.parent.len(), Quat::IDENTITY);
+        for e in 0..self.parent.len() {
+            let w = scratch.target[self.joint[e]] * self.rest_world[e];
             world[e] = w;
-            let (rotation, translation) = match self.parent[e] {
+            let o = match self.parent[e] {
                 None => {
-                    let rel =
-                        Affine3A::from_rotation_translation(inv * w, Vec3::new(0.0, travel.y, 0.0));
-                    let (_, rot, pos) =
-                        (self.above_hips_inverse * rel).to_scale_rotation_translation();
-                    (rot, pos)
+                    let (rel_rotation, rel_translation) = (inv * w, Vec3::new(0.0, travel.y, 0.0));
+                    // Under the armature: its inverse applied to the body-relative transform.
+                    let (ar, at, a_scale) = self.above_hips_inverse;
+                    let (rotation, translation) =
+                        (ar * rel_rotation, at + ar * (rel_translation * a_scale));
+                    super::motion::JointOut {
+                        rotation,
+                        rel_rotation,
+                        translation,
+                        rel_translation,
+                        rel_scale: self.scale[0],
+                    }
                 }
-                Some(p) => (
-                    (world[p].conjugate() * w).normalize(),
-                    self.rest_translation[e],
-                ),
+                Some(p) => {
+                    let up = out[p];
+                    let rotation = world[p].conjugate() * w;
+                    let translation = self.rest_translation[e];
+                    super::motion::JointOut {
+                        rotation,
+                        rel_rotation: up.rel_rotation * rotation,
+                        translation,
+                        rel_translation: up.rel_translation
+                            + up.rel_rotation * (translation * up.rel_scale),
+                        rel_scale: up.rel_scale * self.scale[e],
+                    }
+                }
             };
-            out[e] = super::motion::JointOut {
-                rotation,
-                rel_rotation: rotation,
-                translation,
-                rel_translation: translation,
-            };
+            out[e] = o;
         }
+    }
+}
+
+impl RigNodes {
+    /// What makes two rigs drive alike: names, parents and rest transforms (bit for bit).
+    pub(crate) fn shape_key(&self, pairs: &[(String, String)]) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.names.hash(&mut h);
+        self.parent.hash(&mut h);
+        self.hips_under_character.hash(&mut h);
+        pairs.hash(&mut h);
+        let bits = |v: &[f32], h: &mut std::collections::hash_map::DefaultHasher| {
+            v.iter().for_each(|x| x.to_bits().hash(h));
+        };
+        for t in &self.local {
+            bits(&t.translation.to_array(), &mut h);
+            bits(&t.rotation.to_array(), &mut h);
+            bits(&t.scale.to_array(), &mut h);
+        }
+        bits(&self.above_hips.to_cols_array(), &mut h);
+        h.finish()
     }
 }

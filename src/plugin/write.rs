@@ -159,10 +159,16 @@ pub(crate) fn write_joints(
                 return;
             }
             *t.bypass_change_detection() = *l;
-            *global = GlobalTransform::from(
-                p.body_global
-                    * Affine3A::from_rotation_translation(o.rel_rotation, o.rel_translation),
-            );
+            let rel = if o.rel_scale == 1.0 {
+                Affine3A::from_rotation_translation(o.rel_rotation, o.rel_translation)
+            } else {
+                Affine3A::from_scale_rotation_translation(
+                    Vec3::splat(o.rel_scale),
+                    o.rel_rotation,
+                    o.rel_translation,
+                )
+            };
+            *global = GlobalTransform::from(p.body_global * rel);
         },
     );
 }

@@ -141,14 +141,15 @@ impl Retarget {
     pub fn world_rotations(&self, source: &[Quat], world: &mut Vec<Quat>) {
         let t = &self.target;
         world.resize(t.joint_count(), Quat::IDENTITY);
+        // Products of unit quaternions, one deep each: no drift to normalize away.
         world[0] = match self.map.source_of[0] {
-            Some(s) => (source[s] * self.offsets[0]).normalize(),
+            Some(s) => source[s] * self.offsets[0],
             None => t.root_orientation(),
         };
         for &i in t.topological_order() {
             let parent = t.bones[i].parent.map_or(0, |p| p + 1);
             world[i + 1] = match self.map.source_of[i + 1] {
-                Some(s) => (source[s] * self.offsets[i + 1]).normalize(),
+                Some(s) => source[s] * self.offsets[i + 1],
                 None => world[parent] * self.held[i + 1],
             };
         }

@@ -48,8 +48,14 @@ pub(crate) fn write_motion(
         let poses: Vec<_> = (0..clip.frame_count())
             .map(|f| clip.pose(&db.skeleton, f))
             .collect();
-        let bytes =
-            bevy_motion_graph::formats::gltf::write_glb(&db.skeleton, &poses, clip.fps, &clip.name);
+        let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+        let bytes = bevy_motion_graph::formats::gltf::write_glb(
+            &db.skeleton,
+            &mesh,
+            &poses,
+            clip.fps,
+            &clip.name,
+        );
         std::fs::write(out, bytes)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", out.display())))?;
         return Ok(format!(

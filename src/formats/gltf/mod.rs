@@ -7,12 +7,11 @@
 //! Acclaim convention), so its children sit at the bone's rest vector in its frame and every
 //! joint position of [`forward_kinematics`] is a node's origin or a bone vector from one. The
 //! animation has one key per motion frame for every rotation (and the root's translation),
-//! linearly interpolated. The mannequin ([`MannequinMesh`]) is skinned to those nodes with
-//! inverse bind matrices of the rest pose.
+//! linearly interpolated. The mesh (the mannequin of [`crate::mannequin::mannequin`]) is skinned
+//! to those nodes with inverse bind matrices of the rest pose.
 
 mod buffer;
 
-use crate::mannequin::MannequinMesh;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use buffer::{ARRAY_BUFFER, Buffer, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, UNSIGNED_SHORT, glb};
 use glam::{Mat4, Quat, Vec3};
@@ -34,9 +33,31 @@ fn node_translation(skeleton: &Skeleton, pose: &Pose, i: usize) -> Vec3 {
     }
 }
 
-/// `skeleton`, its mannequin and `poses` (played at `fps`) as a GLB file; the animation is
-/// called `name`.
-pub fn write_glb(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Vec<u8> {
+/// A triangle mesh skinned to a skeleton's joints, in the rest pose, metres (what
+/// [`crate::mannequin::mannequin`] makes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkinnedMesh {
+    /// Vertex positions (rest pose, world).
+    pub positions: Vec<[f32; 3]>,
+    /// Unit normals.
+    pub normals: Vec<[f32; 3]>,
+    /// Up to four skin joints per vertex (0 = root, `1 + i` = bone `i`).
+    pub joints: Vec<[u16; 4]>,
+    /// Their weights, summing to 1.
+    pub weights: Vec<[f32; 4]>,
+    /// Triangles, counter-clockwise seen from outside.
+    pub indices: Vec<u32>,
+}
+
+/// `skeleton`, `mesh` skinned to its joints and `poses` (played at `fps`) as a GLB file; the
+/// animation is called `name`.
+pub fn write_glb(
+    skeleton: &Skeleton,
+    mesh: &SkinnedMesh,
+    poses: &[Pose],
+    fps: f64,
+    name: &str,
+) -> Vec<u8> {
     let n = skeleton.joint_count();
     let rest = Pose::rest(skeleton);
     let mut buffer = Buffer::default();
@@ -67,8 +88,7 @@ pub fn write_glb(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> V
         })
         .collect();
 
-    // The mannequin, skinned to the joint nodes.
-    let mesh = MannequinMesh::new(skeleton);
+    // The mesh, skinned to the joint nodes.
     let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
     let position = buffer.floats(&flat(&mesh.positions), 3, "VEC3", Some(ARRAY_BUFFER), true);
     let normal = buffer.floats(&flat(&mesh.normals), 3, "VEC3", Some(ARRAY_BUFFER), false);
