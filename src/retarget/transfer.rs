@@ -77,7 +77,7 @@ impl Retarget {
     }
 
     /// Prepares the transfer with each rig's own reference pose: the pose its bone rotations
-    /// are taken relative to ([`reference_pose`] picks one where the rest pose is not a
+    /// are taken relative to ([`super::reference_pose`] picks one where the rest pose is not a
     /// standing pose). The target is brought into the source's reference (see the module
     /// documentation); its unmapped bones keep their rotation in `target_reference`.
     pub fn with_references(
