@@ -10,6 +10,7 @@ mod components;
 mod debug;
 mod error;
 mod folder;
+mod joint_out;
 mod load;
 mod loaders;
 mod motion;

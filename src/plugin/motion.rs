@@ -2,6 +2,7 @@
 //! (graph, player, controller, joints), and [`CharacterPose`], the pose sampled this frame and
 //! what the transform writes need, which only the runtime's systems change.
 
+pub(crate) use super::joint_out::JointOut;
 use super::resources::ReadyGraph;
 use crate::graph::FrameRef;
 use crate::skeleton::{Pose, Skeleton};
@@ -130,30 +131,6 @@ impl CharacterPose {
             root_translation: self.root_translation,
             rotations,
             offsets,
-        }
-    }
-}
-
-/// One joint's transforms: in its parent's frame (its `Transform`) and relative to the
-/// character entity (for its `GlobalTransform`, with a uniform scale: 1 but under a rig's
-/// scaled armature).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct JointOut {
-    pub(crate) rotation: Quat,
-    pub(crate) rel_rotation: Quat,
-    pub(crate) translation: Vec3,
-    pub(crate) rel_translation: Vec3,
-    pub(crate) rel_scale: f32,
-}
-
-impl Default for JointOut {
-    fn default() -> Self {
-        JointOut {
-            rotation: Quat::IDENTITY,
-            rel_rotation: Quat::IDENTITY,
-            translation: Vec3::ZERO,
-            rel_translation: Vec3::ZERO,
-            rel_scale: 1.0,
         }
     }
 }

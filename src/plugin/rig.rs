@@ -334,7 +334,7 @@ impl RigBinding {
         ground: f32,
         scratch: &mut RigScratch,
         body: &mut Transform,
-        out: &mut [super::motion::JointOut],
+        out: &mut [super::joint_out::JointOut],
     ) {
         let source = &self.retarget.source;
         let sw = &mut scratch.source;
@@ -368,7 +368,7 @@ impl RigBinding {
                     let (ar, at, a_scale) = self.above_hips_inverse;
                     let (rotation, translation) =
                         (ar * rel_rotation, at + ar * (rel_translation * a_scale));
-                    super::motion::JointOut {
+                    super::joint_out::JointOut {
                         rotation,
                         rel_rotation,
                         translation,
@@ -380,7 +380,7 @@ impl RigBinding {
                     let up = out[p];
                     let rotation = world[p].conjugate() * w;
                     let translation = self.rest_translation[e];
-                    super::motion::JointOut {
+                    super::joint_out::JointOut {
                         rotation,
                         rel_rotation: up.rel_rotation * rotation,
                         translation,
