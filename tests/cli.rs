@@ -590,7 +590,7 @@ fn inspect_summarises_a_bvh_and_reports_a_broken_one_on_one_line() {
 fn synth_refuses_an_output_name_it_would_not_write() {
     let tmp = tempfile::tempdir().unwrap();
     let db = common::sample_dir();
-    for name in ["walk.glb", "walk", "walk.txt"] {
+    for name in ["walk.fbx", "walk", "walk.txt"] {
         let out = tmp.path().join(name);
         let (code, _, err) = mograph(&[
             "synth",
@@ -603,7 +603,7 @@ fn synth_refuses_an_output_name_it_would_not_write() {
         ]);
         assert_eq!(code, 1, "{name}: {err}");
         assert!(err.contains("cannot write ."), "{err}");
-        assert!(err.contains(".amc or .bvh"), "{err}");
+        assert!(err.contains(".amc, .bvh or .glb"), "{err}");
         assert!(!out.exists(), "{name} was written");
     }
 }
@@ -696,10 +696,10 @@ fn convert_writes_an_amc_as_bvh_with_the_same_joint_positions() {
         "--motion",
         out.to_str().unwrap(),
         "--out",
-        tmp.path().join("x.glb").to_str().unwrap(),
+        tmp.path().join("x.fbx").to_str().unwrap(),
     ]);
     assert_eq!(code, 1);
-    assert!(err.contains("cannot convert .bvh to .glb"), "{err}");
+    assert!(err.contains("cannot convert .bvh to .fbx"), "{err}");
 }
 
 /// The format follows `--out`, not the database: one seed gives one motion as AMC and as BVH.
