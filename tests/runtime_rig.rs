@@ -92,12 +92,9 @@ fn named(app: &mut App, under: Entity, name: &str) -> Entity {
         .0
 }
 
-fn at(app: &App, e: Entity) -> Vec3 {
-    app.world().get::<GlobalTransform>(e).unwrap().translation()
-}
-
-#[test]
-fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
+/// A headless app with the bundled sample's database and a plain character seeded `seed`
+/// (what a rig character with the same seed is compared to): app, database, character.
+fn sample_with_plain_character(seed: u64) -> (App, Entity, Entity) {
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let mut app = common::app::headless_app(&assets, MotionGraphPlugin::default());
     let db = app
@@ -106,8 +103,18 @@ fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
         .id();
     let plain = app
         .world_mut()
-        .spawn(MotionCharacter::new("sample").with_seed(7))
+        .spawn(MotionCharacter::new("sample").with_seed(seed))
         .id();
+    (app, db, plain)
+}
+
+fn at(app: &App, e: Entity) -> Vec3 {
+    app.world().get::<GlobalTransform>(e).unwrap().translation()
+}
+
+#[test]
+fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
+    let (mut app, db, plain) = sample_with_plain_character(7);
     let rigged = app
         .world_mut()
         .spawn((
@@ -189,16 +196,7 @@ fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
 /// character's do.
 #[test]
 fn a_skeleton_asset_is_spawned_as_the_rig_and_driven() {
-    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    let mut app = common::app::headless_app(&assets, MotionGraphPlugin::default());
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("sample", "mocap/sample"))
-        .id();
-    let plain = app
-        .world_mut()
-        .spawn(MotionCharacter::new("sample").with_seed(3))
-        .id();
+    let (mut app, db, plain) = sample_with_plain_character(3);
     let handle = app
         .world()
         .resource::<AssetServer>()

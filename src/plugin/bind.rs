@@ -116,18 +116,18 @@ pub(crate) fn bind_characters(
             Some((m, _)) => Some((m.joints.clone(), m.spawned.clone())),
             None => None,
         };
+        let start = Start {
+            entity,
+            character: &character,
+            transform,
+            graph,
+            config: &config,
+        };
         if let Some(own) = &own_rig {
             // A rig of the character's own: bound once its scene has spawned.
             match bind_rig(entity, own, graph, &rig, shapes) {
                 Ok(Some(binding)) => {
                     warned.remove(&entity);
-                    let start = Start {
-                        entity,
-                        character: &character,
-                        transform,
-                        graph,
-                        config: &config,
-                    };
                     start_on_rig(&mut commands, start, binding, old);
                 }
                 Ok(None) => {}
@@ -139,16 +139,7 @@ pub(crate) fn bind_characters(
             }
             continue;
         }
-        bind_afresh(
-            &mut commands,
-            entity,
-            &character,
-            transform,
-            graph,
-            &rig,
-            &config,
-            old,
-        );
+        bind_afresh(&mut commands, start, &rig, old);
     }
 }
 
@@ -177,21 +168,14 @@ fn rebuilt_same_rig(old: &ReadyGraph, new: &ReadyGraph) -> bool {
 /// and starts a player where it stands. `old` holds the joints of a previous binding and which
 /// the plugin spawned: those the new skeleton names again are reused (re-parented), the rest
 /// despawned; the character's own joints lose their `Joint` marker.
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the binding system's state, handed to the one place that binds"
-)]
 fn bind_afresh(
     commands: &mut Commands,
-    entity: Entity,
-    character: &MotionCharacter,
-    transform: &Transform,
-    graph: &Arc<ReadyGraph>,
+    start: Start,
     rig: &RigQueries,
-    config: &PlaybackConfig,
     old: Option<(Vec<Entity>, Vec<bool>)>,
 ) {
-    let sk = &graph.database.skeleton;
+    let entity = start.entity;
+    let sk = &start.graph.database.skeleton;
     let n = sk.joint_count();
     let (old_joints, old_spawned) = old.unwrap_or_default();
     let ours: HashSet<Entity> = old_joints
@@ -255,6 +239,42 @@ fn bind_afresh(
             commands.entity(e).remove::<Joint>();
         }
     }
+    let mut joint_children = vec![0u16; n + 1];
+    for j in 0..n {
+        joint_children[sk.joint_parent(j).unwrap_or(n)] += 1;
+    }
+    let bound = Bound {
+        joints,
+        spawned,
+        direct,
+        joint_children,
+        rig: None,
+    };
+    start_playing(commands, start, bound);
+}
+
+/// A character's joints as binding found or spawned them.
+struct Bound {
+    joints: Vec<Entity>,
+    /// Which of them the plugin spawned.
+    spawned: Vec<bool>,
+    /// Whether each joint's parent is its parent joint, the root's the character.
+    direct: bool,
+    /// How many joints hang under each joint, then under the character.
+    joint_children: Vec<u16>,
+    /// The character's own rig and where it was bound.
+    rig: Option<(Arc<RigBinding>, Vec3)>,
+}
+
+/// Starts a player where `start.entity` stands, on `bound` joints, and samples its first pose.
+fn start_playing(commands: &mut Commands, start: Start, bound: Bound) {
+    let Start {
+        entity,
+        character,
+        transform,
+        graph,
+        config,
+    } = start;
     let origin = Alignment {
         angle: facing_angle(transform.rotation),
         translation: [
@@ -274,22 +294,19 @@ fn bind_afresh(
             blend: config.blend,
         },
     );
-    let rest = Pose::rest(sk);
-    let mut joint_children = vec![0u16; n + 1];
-    for j in 0..n {
-        joint_children[sk.joint_parent(j).unwrap_or(n)] += 1;
-    }
+    let n = bound.joints.len();
     let m = CharacterMotion {
         graph: graph.clone(),
         player,
         controller,
         pending: 0.0,
-        joints,
-        spawned,
+        joints: bound.joints,
+        spawned: bound.spawned,
         recent: VecDeque::new(),
         fade: None,
-        rig: None,
+        rig: bound.rig,
     };
+    let rest = Pose::rest(&graph.database.skeleton);
     let mut pose = CharacterPose {
         root_translation: rest.root_translation,
         root_rotation: rest.rotations[0],
@@ -297,8 +314,8 @@ fn bind_afresh(
         body: *transform,
         posed: false,
         body_global: Affine3A::IDENTITY,
-        direct,
-        joint_children,
+        direct: bound.direct,
+        joint_children: bound.joint_children,
         plain: true,
         attachments: None,
         propagate_attachments: false,
@@ -370,13 +387,7 @@ fn start_on_rig(
     (binding, entities): BoundRig,
     old: Option<(Vec<Entity>, Vec<bool>)>,
 ) {
-    let Start {
-        entity,
-        character,
-        transform,
-        graph,
-        config,
-    } = start;
+    let entity = start.entity;
     let (old_joints, old_spawned) = old.unwrap_or_default();
     for (&e, &own) in old_joints.iter().zip(&old_spawned) {
         if own {
@@ -391,52 +402,14 @@ fn start_on_rig(
             index: k as u16,
         });
     }
-    let n = entities.len();
-    let joint_children = binding.children.clone();
-    let origin = Alignment {
-        angle: facing_angle(transform.rotation),
-        translation: [
-            transform.translation.x as f64,
-            transform.translation.z as f64,
-        ],
-    };
-    let mut controller = Controller::new(character.seed);
-    let player = Player::new(
-        &graph.graph,
-        &graph.table,
-        &mut controller,
-        None,
-        origin,
-        PlayerConfig {
-            curve: config.curve,
-            blend: config.blend,
-        },
-    );
-    let m = CharacterMotion {
-        graph: graph.clone(),
-        player,
-        controller,
-        pending: 0.0,
+    // Joint globals are written from the rig's body-relative transforms; the scene and
+    // armature nodes above the hips are propagated as attachments.
+    let bound = Bound {
+        spawned: vec![false; entities.len()],
         joints: entities,
-        spawned: vec![false; n],
-        recent: VecDeque::new(),
-        fade: None,
-        rig: Some((binding, transform.translation)),
-    };
-    let rest = Pose::rest(&graph.database.skeleton);
-    let mut pose = CharacterPose {
-        root_translation: rest.root_translation,
-        root_rotation: rest.rotations[0],
-        out: vec![JointOut::default(); n],
-        body: *transform,
-        // Joint globals are written from the rig's body-relative transforms; the scene and
-        // armature nodes above the hips are propagated as attachments.
         direct: true,
-        joint_children,
-        plain: false,
-        ..Default::default()
+        joint_children: binding.children.clone(),
+        rig: Some((binding, start.transform.translation)),
     };
-    let ground = transform.translation.y;
-    sample_into(&m, &mut pose, ground, true, &mut SampleBuffers::default());
-    commands.entity(entity).insert((m, pose));
+    start_playing(commands, start, bound);
 }

@@ -91,7 +91,14 @@ pub(crate) fn read_rig(
     character: Entity,
     descendants: &[(Entity, String, Entity, Transform)],
 ) -> Option<RigNodes> {
-    let parent_of = |e: Entity| descendants.iter().find(|d| d.0 == e).map(|d| d.2);
+    // Binding looks again every frame until the scene has spawned: lookups by entity, not scans.
+    let at: std::collections::HashMap<Entity, usize> = descendants
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.0, i))
+        .collect();
+    let find = |e: Entity| at.get(&e).map(|&i| &descendants[i]);
+    let parent_of = |e: Entity| find(e).map(|d| d.2);
     let chain = |mut e: Entity| {
         let mut up = vec![e];
         while let Some(p) = parent_of(e) {
@@ -125,7 +132,6 @@ pub(crate) fn read_rig(
         }
         at += 1;
     }
-    let find = |e: Entity| descendants.iter().find(|d| d.0 == e);
     let names = entities
         .iter()
         .map(|&e| find(e).map(|d| d.1.clone()).unwrap_or_default())

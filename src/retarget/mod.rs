@@ -15,9 +15,7 @@ mod reference;
 mod transfer;
 
 pub use map::{JointMap, MapError};
-pub use motion::{
-    GroundOptions, RetargetedMotion, planted_toe_height, retarget_clip, retarget_motion,
-};
+pub use motion::{GroundOptions, RetargetedMotion, planted_toe_height, retarget_motion};
 pub use parts::{Arm, BodyParts, Leg, Side, side_of};
 pub use reference::{reference_pose, rest_stands};
 pub use transfer::{Retarget, TransferScratch};

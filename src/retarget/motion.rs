@@ -156,18 +156,3 @@ pub fn retarget_motion(
         cleaned,
     }
 }
-
-/// A clip of `retarget.source` as a clip of `retarget.target` ([`retarget_motion`], then AMC
-/// channels in the target's dofs, [`crate::synthesis::poses_to_clip`]), named `name`.
-pub fn retarget_clip(
-    retarget: &Retarget,
-    clip: &crate::clip::Clip,
-    ground: GroundOptions,
-    name: &str,
-) -> crate::clip::Clip {
-    let poses: Vec<Pose> = (0..clip.frame_count())
-        .map(|f| clip.pose(&retarget.source, f))
-        .collect();
-    let motion = retarget_motion(retarget, &poses, clip.fps, ground);
-    crate::synthesis::poses_to_clip(&retarget.target, &motion.poses, clip.fps, name)
-}
