@@ -6,8 +6,8 @@ mod common;
 use bevy_motion_graph::Clip;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams, Metric, MotionGraph,
-    Threshold, build_graph, build_graph_threaded,
+    BuildResources, CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams,
+    Metric, MotionGraph, Threshold, build_graph, build_graph_threaded, build_graph_within,
 };
 
 fn sample() -> Database {
@@ -161,6 +161,30 @@ fn the_graph_is_the_same_on_one_thread_or_several() {
         assert_eq!(many.edges, one.edges, "{threads} threads");
         assert_eq!(many.report.local_minima, one.report.local_minima);
         assert_eq!(many.report.pairs_compared, one.report.pairs_compared);
+    }
+}
+
+/// The stream's memory budget changes how the matrix is tiled, never the graph: at 1 byte the
+/// stream runs one thread with the narrowest tiles (4,096 diagonals, so every chunk of the
+/// sample's rows is streamed in two or more tiles).
+#[test]
+fn the_graph_is_the_same_whatever_the_stream_memory() {
+    let db = sample();
+    assert!(db.frame_count() > 2 * 4096, "{} frames", db.frame_count());
+    let params = GraphParams::default();
+    let whole = build_graph_threaded(&db, &params, 2, &mut |_| {}).unwrap();
+    for (threads, stream_memory) in [(1, 1), (2, 1), (2, 12 << 20)] {
+        let resources = BuildResources {
+            threads,
+            stream_memory,
+        };
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let tiled = build_graph_within(&db, &params, resources, &mut |_| {}, &cancel).unwrap();
+        assert_eq!(tiled.nodes, whole.nodes, "{resources:?}");
+        assert_eq!(tiled.edges, whole.edges, "{resources:?}");
+        assert_eq!(tiled.report.local_minima, whole.report.local_minima);
+        assert_eq!(tiled.report.pairs_compared, whole.report.pairs_compared);
+        assert_eq!(tiled.report.threshold, whole.report.threshold);
     }
 }
 

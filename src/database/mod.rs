@@ -179,19 +179,34 @@ impl Database {
     /// Every frame's pose and world joint positions (frame-major, [`Skeleton::joint_count`]
     /// positions per frame), converting each frame once.
     pub fn poses_and_positions(&self) -> (Vec<Pose>, Vec<Vec3>) {
-        let joints = self.skeleton.joint_count();
         let mut poses = Vec::with_capacity(self.frame_count());
-        let mut positions = Vec::with_capacity(self.frame_count() * joints);
+        let mut all = Vec::with_capacity(self.frame_count() * self.skeleton.joint_count());
+        self.for_each_clip_pose(|_, p, x| {
+            poses.extend_from_slice(p);
+            all.extend_from_slice(x);
+        });
+        (poses, all)
+    }
+
+    /// Calls `visit(clip, poses, positions)` with one clip's poses and world joint positions
+    /// at a time (as [`Database::poses_and_positions`] lays them out), clip after clip: what a
+    /// pass over a large database needs, without every frame's pose held at once (a pose and
+    /// its positions take ~0.9 KB per frame on a CMU skeleton, 450 MB at 500,000 frames).
+    pub fn for_each_clip_pose(&self, mut visit: impl FnMut(usize, &[Pose], &[Vec3])) {
+        let joints = self.skeleton.joint_count();
         let mut fk = JointTransforms::with_joints(joints);
-        for c in &self.clips {
+        let (mut poses, mut positions) = (Vec::new(), Vec::new());
+        for (i, c) in self.clips.iter().enumerate() {
+            poses.clear();
+            positions.clear();
             for f in 0..c.frame_count() {
                 let pose = c.pose(&self.skeleton, f);
                 forward_kinematics(&self.skeleton, &pose, &mut fk);
                 positions.extend_from_slice(&fk.positions);
                 poses.push(pose);
             }
+            visit(i, &poses, &positions);
         }
-        (poses, positions)
     }
 
     /// Every frame's world joint positions (frame-major, [`Skeleton::joint_count`] per frame).

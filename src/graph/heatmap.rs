@@ -3,7 +3,7 @@
 
 use super::features::Features;
 use super::stream::{SAMPLE, Screen, stream};
-use super::{EdgeKind, GraphParams, MotionGraph};
+use super::{EdgeKind, GraphParams, MotionGraph, STREAM_MEMORY};
 use crate::database::Database;
 use crate::stats::quantile;
 use std::path::Path;
@@ -42,9 +42,9 @@ pub fn write_heatmap(
     let scale = n.div_ceil(side);
     let side = n.div_ceil(scale);
     let mut img = vec![f32::INFINITY; side * side];
-    let mut sink = |a: usize, row: &[f32]| {
+    let mut sink = |a: usize, b0: usize, cells: &[f32]| {
         let pa = a / scale;
-        for (b, &d) in row.iter().enumerate().skip(a) {
+        for (b, &d) in (b0..).zip(cells) {
             if d.is_finite() {
                 let pb = b / scale;
                 let (i, j) = (pa * side + pb, pb * side + pa);
@@ -62,6 +62,8 @@ pub fn write_heatmap(
             sample_every: SAMPLE,
             row_cap: usize::MAX,
             cancel: None,
+            memory: STREAM_MEMORY,
+            tile: None,
         },
         1,
         &mut |_| {},

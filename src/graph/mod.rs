@@ -40,11 +40,13 @@ mod heatmap;
 mod layout;
 pub mod metric;
 mod stream;
+#[cfg(test)]
+mod test_data;
 
 pub use crate::ground::{Alignment, facing_angle};
 pub use build::{
-    available_threads, build_graph, build_graph_cancellable, build_graph_threaded,
-    build_graph_with_progress,
+    BuildResources, STREAM_MEMORY, available_threads, build_graph, build_graph_cancellable,
+    build_graph_threaded, build_graph_with_progress, build_graph_within,
 };
 pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;

@@ -81,27 +81,58 @@ impl NodeMotion {
 
 /// The descriptors of every frame of `db`, clip after clip (global frame order).
 pub fn frame_motion(db: &Database) -> Vec<FrameMotion> {
-    let (poses, positions) = db.poses_and_positions();
-    frame_motion_of(db, &poses, &positions)
+    let mut motion = FrameMotionBuilder::new(db);
+    db.for_each_clip_pose(|_, poses, positions| motion.push_clip(poses, positions));
+    motion.finish()
 }
 
 /// [`frame_motion`] from every frame's pose and world joint positions, as
-/// [`Database::poses_and_positions`] gives them (the graph build has them already).
+/// [`Database::poses_and_positions`] gives them.
 pub fn frame_motion_of(db: &Database, poses: &[Pose], positions: &[Vec3]) -> Vec<FrameMotion> {
-    let sk = &db.skeleton;
-    let jc = sk.joint_count();
-    let fps = db.fps();
-    let feet = Foot::find(sk);
-    let half = ((SPEED_SPAN_S * fps / 2.0).round() as usize).max(1);
-    let mut out = Vec::with_capacity(poses.len());
-    let mut heights = Vec::with_capacity(poses.len());
+    let jc = db.skeleton.joint_count();
+    let mut motion = FrameMotionBuilder::new(db);
     let starts = db.clip_starts();
     for w in starts.windows(2) {
-        let (first, n) = (w[0], w[1] - w[0]);
-        let joint = |i: usize, j: usize| positions[(first + i) * jc + j];
+        motion.push_clip(&poses[w[0]..w[1]], &positions[w[0] * jc..w[1] * jc]);
+    }
+    motion.finish()
+}
+
+/// [`frame_motion`] one clip at a time ([`Database::for_each_clip_pose`]), so a pass over a
+/// large database need not hold every frame's pose. Speed, turn and airborne are per clip; the
+/// standing height (a median over the whole database) is applied by [`Self::finish`].
+pub(crate) struct FrameMotionBuilder {
+    fps: f64,
+    joints: usize,
+    feet: Vec<Foot>,
+    half: usize,
+    out: Vec<FrameMotion>,
+    heights: Vec<f32>,
+}
+
+impl FrameMotionBuilder {
+    pub(crate) fn new(db: &Database) -> Self {
+        let fps = db.fps();
+        let n = db.frame_count();
+        Self {
+            fps,
+            joints: db.skeleton.joint_count(),
+            feet: Foot::find(&db.skeleton),
+            half: ((SPEED_SPAN_S * fps / 2.0).round() as usize).max(1),
+            out: Vec::with_capacity(n),
+            heights: Vec::with_capacity(n),
+        }
+    }
+
+    /// Appends the descriptors of one clip (its poses, and its world joint positions,
+    /// frame-major).
+    pub(crate) fn push_clip(&mut self, poses: &[Pose], positions: &[Vec3]) {
+        let (jc, fps, half, feet) = (self.joints, self.fps, self.half, &self.feet);
+        let n = poses.len();
+        let joint = |i: usize, j: usize| positions[i * jc + j];
         let root: Vec<Vec3> = (0..n).map(|i| joint(i, 0)).collect();
         let facing: Vec<f64> = (0..n)
-            .map(|i| facing_angle(poses[first + i].rotations[0]))
+            .map(|i| facing_angle(poses[i].rotations[0]))
             .collect();
         // Per frame and foot: ankle and toe heights.
         let low: Vec<[f32; 2]> = (0..n)
@@ -140,8 +171,8 @@ pub fn frame_motion_of(db: &Database, poses: &[Pose], positions: &[Vec3]) -> Vec
                     let [ankle, toe] = low[i * nf + f];
                     ankle - ground[f][0] > CONTACT_HEIGHT && toe - ground[f][1] > CONTACT_HEIGHT
                 });
-            heights.push(root[i].y);
-            out.push(FrameMotion {
+            self.heights.push(root[i].y);
+            self.out.push(FrameMotion {
                 speed,
                 turn,
                 height: 0.0,
@@ -150,21 +181,26 @@ pub fn frame_motion_of(db: &Database, poses: &[Pose], positions: &[Vec3]) -> Vec
             });
         }
     }
-    // Standing height: the median root height of the still frames.
-    let mut still: Vec<f32> = out
-        .iter()
-        .zip(&heights)
-        .filter(|(m, _)| m.still)
-        .map(|(_, h)| *h)
-        .collect();
-    if still.is_empty() {
-        still = heights.clone();
+
+    /// Every pushed frame's descriptors, heights taken from the standing height.
+    pub(crate) fn finish(self) -> Vec<FrameMotion> {
+        let (mut out, heights) = (self.out, self.heights);
+        // Standing height: the median root height of the still frames.
+        let mut still: Vec<f32> = out
+            .iter()
+            .zip(&heights)
+            .filter(|(m, _)| m.still)
+            .map(|(_, h)| *h)
+            .collect();
+        if still.is_empty() {
+            still = heights.clone();
+        }
+        let standing = crate::stats::quantile(&mut still, 0.5).unwrap_or(0.0);
+        for (m, h) in out.iter_mut().zip(heights) {
+            m.height = h - standing;
+        }
+        out
     }
-    let standing = crate::stats::quantile(&mut still, 0.5).unwrap_or(0.0);
-    for (m, h) in out.iter_mut().zip(heights) {
-        m.height = h - standing;
-    }
-    out
 }
 
 /// Shares of `speeds` (m/s) in each bin of `edges` (ascending bin edges; a first bin below

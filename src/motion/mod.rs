@@ -8,6 +8,7 @@ mod descriptors;
 
 pub(crate) use contact::contact_runs;
 pub use contact::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
+pub(crate) use descriptors::FrameMotionBuilder;
 pub use descriptors::{
     FrameMotion, JUMP_FLIGHT_S, NodeMotion, SPEED_SPAN_S, STILL_SPEED, frame_motion,
     frame_motion_of, speed_histogram,

@@ -3,7 +3,8 @@
 use crate::{Failure, GraphArgs};
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    HeatmapOptions, MotionGraph, available_threads, build_graph_threaded, write_heatmap,
+    BuildResources, HeatmapOptions, MotionGraph, STREAM_MEMORY, available_threads,
+    build_graph_within, write_heatmap,
 };
 use bevy_motion_graph::motion::speed_histogram;
 use std::io::IsTerminal;
@@ -28,10 +29,20 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
     let db = args.load()?;
     let parse = t.elapsed().as_secs_f64();
     let bar = progress_bar("building");
-    let threads = args.threads.map_or_else(available_threads, usize::from);
-    let graph = build_graph_threaded(&db, &args.params(db.fps()), threads, &mut |p| {
-        bar.set_position((p * 1000.0) as u64)
-    })
+    let resources = BuildResources {
+        threads: args.threads.map_or_else(available_threads, usize::from),
+        stream_memory: args
+            .stream_memory
+            .map_or(STREAM_MEMORY, |mib| mib as usize * (1 << 20)),
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let graph = build_graph_within(
+        &db,
+        &args.params(db.fps()),
+        resources,
+        &mut |p| bar.set_position((p * 1000.0) as u64),
+        &cancel,
+    )
     .map_err(|e| {
         Failure(format!(
             "{}: {e}",

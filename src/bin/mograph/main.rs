@@ -246,6 +246,10 @@ struct GraphArgs {
     /// count, 1 is the single-threaded reference).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
     threads: Option<u16>,
+    /// The most memory (MiB) the distance stream's buffers take over all threads (default
+    /// 256; the graph is the same for any value, fewer threads run below ~6 MiB each).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
+    stream_memory: Option<u32>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]

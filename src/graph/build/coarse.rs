@@ -77,28 +77,18 @@ fn subsample(f: &Features, frames: &[usize], window: usize) -> Features {
     let pick = |v: &[f64]| frames.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let weights: Vec<f64> = f.weights.iter().map(|w| w * scale).collect();
     let metric = match &f.metric {
-        MetricFeatures::PointCloud(c) => {
-            let p = c.padded;
-            MetricFeatures::PointCloud(PointCloudFeatures {
-                positions: frames
-                    .iter()
-                    .flat_map(|&i| c.positions[i * j..(i + 1) * j].iter().copied())
-                    .collect(),
-                exact_xyz: std::array::from_fn(|axis| {
-                    frames
-                        .iter()
-                        .flat_map(|&i| c.exact_xyz[axis][i * p..(i + 1) * p].iter().copied())
-                        .collect()
-                }),
-                padded: p,
-                padded_weights: c.padded_weights.iter().map(|w| w * scale).collect(),
-                shift: frames.iter().map(|&i| c.shift[i]).collect(),
-                frame_sums: frames
-                    .iter()
-                    .map(|&i| c.frame_sums[i].map(|s| s * scale))
-                    .collect(),
-            })
-        }
+        MetricFeatures::PointCloud(c) => MetricFeatures::PointCloud(PointCloudFeatures {
+            positions: frames
+                .iter()
+                .flat_map(|&i| c.positions[i * j..(i + 1) * j].iter().copied())
+                .collect(),
+            padded_weights: c.padded_weights.iter().map(|w| w * scale).collect(),
+            shift: frames.iter().map(|&i| c.shift[i]).collect(),
+            frame_sums: frames
+                .iter()
+                .map(|&i| c.frame_sums[i].map(|s| s * scale))
+                .collect(),
+        }),
         MetricFeatures::JointAngle(a) => MetricFeatures::JointAngle(JointAngleFeatures {
             rotations: frames
                 .iter()

@@ -7,10 +7,12 @@
 use super::super::GraphError;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// A build's threads, progress callback and cancellation flag.
+/// A build's threads, memory, progress callback and cancellation flag.
 pub(super) struct Control<'a> {
     /// Threads the stream and the descents may use (at least 1).
     pub threads: usize,
+    /// Bytes the stream's buffers may take over all threads ([`super::BuildResources`]).
+    pub stream_memory: usize,
     progress: &'a mut dyn FnMut(f32),
     cancel: &'a AtomicBool,
     /// The share of the whole build the current stage spans, as `(start, length)`.
@@ -21,6 +23,7 @@ impl<'a> Control<'a> {
     pub fn new(threads: usize, progress: &'a mut dyn FnMut(f32), cancel: &'a AtomicBool) -> Self {
         Self {
             threads: threads.max(1),
+            stream_memory: super::STREAM_MEMORY,
             progress,
             cancel,
             span: (0.0, 1.0),

@@ -69,17 +69,57 @@ pub fn build_graph_cancellable(
     progress: &mut dyn FnMut(f32),
     cancel: &AtomicBool,
 ) -> Result<MotionGraph, GraphError> {
-    let mut control = Control::new(threads, progress, cancel);
+    let resources = BuildResources {
+        threads,
+        ..BuildResources::default()
+    };
+    build_graph_within(db, params, resources, progress, cancel)
+}
+
+/// What a build may take of the machine. Neither setting changes the graph (tested): only how
+/// fast it is built and how much memory the build needs besides the per-frame data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BuildResources {
+    /// Threads for the distance stream and the descents (1 is the single-threaded reference).
+    pub threads: usize,
+    /// The most bytes the distance stream's buffers take over all threads together: each
+    /// thread streams the matrix in tiles of diagonals as wide as fit, and fewer threads run
+    /// when even 4,096-diagonal tiles would not fit ([`STREAM_MEMORY`] by default; one thread
+    /// with 4,096-diagonal tiles, ~6 MB at CMU's window, whatever is asked).
+    pub stream_memory: usize,
+}
+
+/// The default [`BuildResources::stream_memory`]: 256 MiB. On CMU 16 (17,691 frames) one
+/// thread's buffers take 28 MB, so a full-width tile fits on 9 threads; at 500,000 searched
+/// frames a thread's full width would take 790 MB.
+pub const STREAM_MEMORY: usize = 256 << 20;
+
+impl Default for BuildResources {
+    fn default() -> Self {
+        Self {
+            threads: available_threads(),
+            stream_memory: STREAM_MEMORY,
+        }
+    }
+}
+
+/// [`build_graph_cancellable`] within `resources` (threads and the stream's memory).
+pub fn build_graph_within(
+    db: &Database,
+    params: &GraphParams,
+    resources: BuildResources,
+    progress: &mut dyn FnMut(f32),
+    cancel: &AtomicBool,
+) -> Result<MotionGraph, GraphError> {
+    let mut control = Control::new(resources.threads, progress, cancel);
+    control.stream_memory = resources.stream_memory;
     let params = &params.at_rate(db.fps());
     validate(db, params)?;
     let t0 = Instant::now();
     let mut seconds = Timings::default();
     let k = params.window;
-    let (poses, positions) = db.poses_and_positions();
-    let (features, layout) = Features::for_params_of(db, params, &poses, &positions);
-    // The descriptors read the same forward kinematics.
-    let frame_motion = crate::motion::frame_motion_of(db, &poses, &positions);
-    drop((poses, positions));
+    // One pass of forward kinematics, clip by clip, gives the features and the descriptors.
+    let (features, layout, frame_motion) = Features::collect(db, params);
     seconds.fk = t0.elapsed().as_secs_f64();
     control.stage(0.05, 0.95);
     control.check()?;
@@ -130,12 +170,16 @@ pub fn build_graph_cancellable(
         params.mode == GraphMode::Segments,
     );
     report.nodes_before_scc = nodes.len();
+    // The placed transitions are edges now: freed before the component search (on large
+    // databases they and the cuts are hundreds of megabytes).
+    let placed = transitions.len();
+    drop((cuts, transitions));
     seconds.graph += t3.elapsed().as_secs_f64();
     let t4 = Instant::now();
     let (nodes, mut edges, removed_edges) = edges::largest_scc(nodes, edges);
     if nodes.len() < 2 {
         return Err(GraphError::NoCycle {
-            transitions: transitions.len(),
+            transitions: placed,
         });
     }
     report.nodes_in_scc = nodes.len();

@@ -14,9 +14,16 @@ use bevy::platform::collections::{HashMap, HashSet};
 pub(super) struct Refiner<'a> {
     f: &'a Features,
     metric: Metric,
-    /// Exact values asked for again (snaps, bridges).
-    memo: HashMap<(usize, usize), (f64, Alignment)>,
-    seen: HashSet<(usize, usize)>,
+    /// Exact values asked for again (snaps, bridges), by window pair.
+    memo: HashMap<(u32, u32), (f64, Alignment)>,
+    /// The window pairs found so far: millions on large databases, so kept as `u32` pairs
+    /// (frames are `u32` throughout the graph).
+    seen: HashSet<(u32, u32)>,
+}
+
+/// A window pair as the refiner's sets key it.
+fn key(a: usize, b: usize) -> (u32, u32) {
+    (a as u32, b as u32)
 }
 
 impl<'a> Refiner<'a> {
@@ -33,7 +40,7 @@ impl<'a> Refiner<'a> {
         let (f, metric) = (self.f, self.metric);
         *self
             .memo
-            .entry((a, b))
+            .entry(key(a, b))
             .or_insert_with(|| f.exact(metric, a, b))
     }
 
@@ -58,7 +65,7 @@ impl<'a> Refiner<'a> {
         (-3isize..=3).any(|da| {
             (-3isize..=3).any(|db| {
                 let (na, nb) = (a as isize + da, b as isize + db);
-                na >= 0 && nb >= 0 && self.seen.contains(&(na as usize, nb as usize))
+                na >= 0 && nb >= 0 && self.seen.contains(&key(na as usize, nb as usize))
             })
         })
     }
@@ -66,7 +73,7 @@ impl<'a> Refiner<'a> {
     /// A descent's minimum, if it is at most `threshold` and not found before.
     pub(super) fn accept(&mut self, found: Option<Refined>, threshold: f64) -> Option<Refined> {
         let (a, b, d, al) = found?;
-        (d <= threshold && self.seen.insert((a, b))).then_some((a, b, d, al))
+        (d <= threshold && self.seen.insert(key(a, b))).then_some((a, b, d, al))
     }
 
     /// The true local minimum near `m`, if it is at most `threshold` and not found before.
@@ -270,33 +277,9 @@ const NEIGHBOURS: [(isize, isize); 8] = [
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::clip::Clip;
-    use crate::database::Database;
     use crate::graph::metric::default_joint_weights;
     use crate::graph::stream::{Screen, stream};
-
-    /// ~1,500 frames of the sample: the first 500 frames of three clips.
-    fn small_db() -> Database {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
-        let db = Database::load_dir(&dir, None, 120.0).unwrap();
-        let clips = db
-            .clips
-            .iter()
-            .take(3)
-            .map(|c| {
-                let w = c.channels_per_frame();
-                Clip::from_channels(
-                    c.name.clone(),
-                    w,
-                    c.data()[..500 * w].to_vec(),
-                    c.fps,
-                    c.angle_unit,
-                )
-                .unwrap()
-            })
-            .collect();
-        Database::new(db.skeleton, clips).unwrap()
-    }
+    use crate::graph::test_data::small_db;
 
     /// The fast path (f32 GEMM stream, then f64 refinement) against a naive search: every
     /// compared cell evaluated exactly, local minima by the same 8-neighbour rule.
@@ -359,15 +342,17 @@ mod tests {
         }
         mean /= count;
         let mut worst = 0.0f64;
-        let mut sink = |a: usize, row: &[f32]| {
-            for b in a..n {
+        let mut seen = vec![false; n * n];
+        let mut sink = |a: usize, b0: usize, cells: &[f32]| {
+            for (b, &v) in (b0..).zip(cells) {
+                seen[a * n + b] = true;
                 let exact = full[a * n + b];
                 if exact.is_finite() {
-                    assert!(row[b].is_finite(), "cell ({a}, {b}) not streamed");
-                    worst = worst.max((row[b] as f64 - exact).abs() / exact.max(mean));
+                    assert!(v.is_finite(), "cell ({a}, {b}) not streamed");
+                    worst = worst.max((v as f64 - exact).abs() / exact.max(mean));
                 } else {
                     assert!(
-                        !row[b].is_finite(),
+                        !v.is_finite(),
                         "cell ({a}, {b}) streamed but not comparable"
                     );
                 }
@@ -382,6 +367,8 @@ mod tests {
                 sample_every: crate::graph::stream::SAMPLE,
                 row_cap: usize::MAX,
                 cancel: None,
+                memory: crate::graph::STREAM_MEMORY,
+                tile: None,
             },
             1,
             &mut |_| {},
@@ -394,6 +381,14 @@ mod tests {
             "f32 stream off by {worst:e} relative (mean distance {mean:e})"
         );
         eprintln!("f32 screen: worst relative error {worst:e}");
+        for a in 0..n {
+            for b in a..n {
+                assert!(
+                    seen[a * n + b] || !full[a * n + b].is_finite(),
+                    "cell ({a}, {b}) never reached the sink"
+                );
+            }
+        }
         let refined = refine_all(
             &features,
             Metric::PointCloud,

@@ -64,6 +64,8 @@ pub(super) fn transition_points(
         sample_every: (sample_every(layout.n) / coarse_step).max(1),
         row_cap: params.minima_per_row.unwrap_or(usize::MAX).max(1),
         cancel: Some(control.cancel_flag()),
+        memory: control.stream_memory,
+        tile: None,
     };
     control.stage(at(0.0), at(0.7));
     let found = stream(
@@ -78,16 +80,17 @@ pub(super) fn transition_points(
     control.check()?;
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
-    let all_minima: Vec<LocalMinimum> = match &coarse {
-        // Consumed, so the coarse minima are freed once mapped (on large databases they are
-        // the largest vector of the build).
-        Some(c) => found
-            .minima
-            .into_iter()
-            .filter_map(|m| c.to_full(&m, layout))
-            .collect(),
-        None => found.minima,
-    };
+    let mut all_minima = found.minima;
+    if let Some(c) = &coarse {
+        // Mapped in place: on large databases the minima are the largest vector of the build.
+        all_minima.retain_mut(|m| match c.to_full(m, layout) {
+            Some(full) => {
+                *m = full;
+                true
+            }
+            None => false,
+        });
+    }
     let coarse = coarse.is_some();
     let threshold = threshold_value(params.threshold, found.samples)?;
     report.threshold = threshold;
@@ -114,18 +117,23 @@ pub(super) fn transition_points(
         .bridge_cap
         .filter(|f| f.is_finite() && *f > 1.0)
         .map(|f| threshold * f);
-    let (mut minima, mut above): (Vec<_>, Vec<_>) = (Vec::new(), Vec::new());
-    for m in all_minima {
-        let r = relative(&m);
+    // Sorted in place (the candidates are most of the minima): the possible bridges move out.
+    let mut above = Vec::new();
+    let mut minima = all_minima;
+    minima.retain(|m| {
+        let r = relative(m);
         if r <= threshold + slack {
-            minima.push(m);
-        } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
-            above.push(m);
+            return true;
         }
-    }
+        if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
+            above.push(*m);
+        }
+        false
+    });
+    minima.shrink_to_fit();
     if coarse {
         control.stage(at(0.7), at(0.75));
-        minima = settle_coarse(features, params.metric, layout, &minima, control)?;
+        minima = settle_coarse(features, params.metric, layout, minima, control)?;
     }
     control.stage(at(0.75), at(0.95));
     // Strict f32 minima first, best first (relative to their own threshold); then the cells
@@ -276,28 +284,39 @@ fn settle_coarse(
     features: &Features,
     metric: Metric,
     layout: &WindowLayout,
-    minima: &[LocalMinimum],
+    mut minima: Vec<LocalMinimum>,
     control: &mut Control,
 ) -> Result<Vec<LocalMinimum>, GraphError> {
-    let mut settled = Vec::with_capacity(minima.len());
+    // Settled in place: each batch's results are written over minima already read.
+    let mut settled = 0;
     let batches = minima.len().div_ceil(DESCENT_BATCH).max(1);
-    for (i, batch) in minima.chunks(DESCENT_BATCH).enumerate() {
+    for i in 0..batches {
         control.within(i as f32 / batches as f32);
         control.check()?;
-        let found = descend_all(features, metric, layout, batch, control.threads);
-        settled.extend(batch.iter().zip(found).filter_map(|(m, found)| {
-            let (a, b, d, _) = found?;
-            Some(LocalMinimum {
+        let batch = i * DESCENT_BATCH..((i + 1) * DESCENT_BATCH).min(minima.len());
+        let found = descend_all(
+            features,
+            metric,
+            layout,
+            &minima[batch.clone()],
+            control.threads,
+        );
+        for (j, found) in batch.zip(found) {
+            let Some((a, b, d, _)) = found else { continue };
+            minima[settled] = LocalMinimum {
                 a: a as u32,
                 b: b as u32,
                 d: d as f32,
                 // Exact now: no further descent.
                 margin: f32::INFINITY,
                 approximate: false,
-                ..*m
-            })
-        }));
+                ..minima[j]
+            };
+            settled += 1;
+        }
     }
+    minima.truncate(settled);
+    let mut settled = minima;
     settled.sort_unstable_by_key(|m| (m.a, m.b));
     settled.dedup_by_key(|m| (m.a, m.b));
     Ok(settled)

@@ -29,22 +29,27 @@ impl GemmOperands {
         Self { j, xzy, zx }
     }
 
-    /// G rows `[r0, r1)`, columns `[c0, n)`, of the three planes: `Σw(x x′ + z z′)` (inner
-    /// 2J), `Σw y y′` (J) and `Σw(x z′ − z x′)` (2J).
+    /// G rows `[r0, r1)`, columns `cols`, of the three planes: `Σw(x x′ + z z′)` (inner
+    /// 2J), `Σw y y′` (J) and `Σw(x z′ − z x′)` (2J), written from the start of the rows'
+    /// slots in the ring (rows of `width` floats).
     #[allow(
         clippy::too_many_arguments,
-        reason = "a GEMM block is its bounds: r0, r1, c0 and the ring's shape, nothing to group"
+        reason = "a GEMM block is its bounds: r0, r1, the columns and the ring's shape"
     )]
     pub(super) fn fill(
         &self,
         f: &Features,
         ring: &mut [f32],
         ring_rows: usize,
-        n: usize,
+        width: usize,
         r0: usize,
         r1: usize,
-        c0: usize,
+        cols: std::ops::Range<usize>,
     ) {
+        if cols.is_empty() {
+            return;
+        }
+        let c0 = cols.start;
         let j = self.j;
         let m = r1 - r0;
         let mut w = Vec::with_capacity(m * 3 * j);
@@ -54,7 +59,7 @@ impl GemmOperands {
                 w.push(v * f.weights[i % j] as f32);
             }
         }
-        let cols = n - c0;
+        let cols = cols.len();
         let slot = r0 % ring_rows;
         let s3 = 3 * j as isize;
         let s2 = 2 * j as isize;
@@ -65,13 +70,13 @@ impl GemmOperands {
             (2, 0, 2 * j, &self.zx, c0 * 2 * j, s2),
         ];
         for (plane, a_off, inner, bm, b_off, b_stride) in gemms {
-            let c_off = (plane * ring_rows + slot) * n + c0;
-            assert!(c_off + (m - 1) * n + cols <= ring.len());
+            let c_off = (plane * ring_rows + slot) * width;
+            assert!(cols <= width && c_off + (m - 1) * width + cols <= ring.len());
             assert!(b_off + (cols - 1) * b_stride as usize + inner <= bm.len());
             // SAFETY: checked above: `w` holds m rows of 3j values (row stride 3j, columns
             // a_off..a_off+inner read); `bm` has rows c0..n (row stride b_stride, `inner`
             // values from the offset read); ring rows slot..slot+m are contiguous (blocks are
-            // aligned to BLOCK, ring_rows is a multiple of it), columns c0..n written.
+            // aligned to BLOCK, ring_rows is a multiple of it), `cols` values of each written.
             unsafe {
                 matrixmultiply::sgemm(
                     m,
@@ -86,7 +91,7 @@ impl GemmOperands {
                     b_stride,
                     0.0,
                     ring.as_mut_ptr().add(c_off),
-                    n as isize,
+                    width as isize,
                     1,
                 );
             }

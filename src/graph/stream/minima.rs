@@ -3,32 +3,44 @@
 use super::LocalMinimum;
 use crate::graph::layout::WindowLayout;
 
-/// Appends the local minima of row `a` (its 8 neighbours all compared, and not lower by more
-/// than the rounding bound).
+/// Which cells of a row a tile screens: row `a`, columns `[first, end)` (the tile's own
+/// diagonals). The tile's rows hold column `b` of row `r` at index `b + 2 − r − (first − a)`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TileRow {
+    pub a: usize,
+    pub first: usize,
+    pub end: usize,
+}
+
+/// Appends the local minima of row `tile.a` among columns `[tile.first, tile.end)` (its 8
+/// neighbours all compared, and not lower by more than the rounding bound). `rows` are the
+/// tile's rows `a − 1`, `a` and `a + 1`; `bound` is the rounding bound's terms (each window's
+/// magnitude, their largest, the relative rounding); `flat_kept` is the clip (its first frame)
+/// whose one plateau cell the row kept last, perhaps in an earlier tile.
 #[inline(always)]
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the innermost screen, inlined into the stream: its inputs stay in registers"
-)]
 pub(super) fn find_minima(
-    d_rows: &[f32],
-    n: usize,
-    a: usize,
+    rows: [&[f32]; 3],
+    tile: TileRow,
     layout: &WindowLayout,
-    mag: Option<&Vec<f32>>,
-    mag_max: f32,
-    rounding: f32,
+    bound: (Option<&Vec<f32>>, f32, f32),
     cap: f32,
+    flat_kept: &mut Option<usize>,
     out: &mut Vec<LocalMinimum>,
 ) {
+    let (mag, mag_max, rounding) = bound;
+    let a = tile.a;
+    let n = layout.n;
     if !layout.valid(a) {
         return;
     }
-    let row = |r: usize| &d_rows[(r % 3) * n..(r % 3 + 1) * n];
-    let (up, mid, down) = (row(a - 1), row(a), row(a + 1));
+    let [up, mid, down] = rows;
+    // Index of column b in row a; the row above holds it one further on, the row below one
+    // before.
+    let d0 = tile.first - a;
+    let at = |b: usize| b + 2 - a - d0;
     let mut mask: Vec<u8> = Vec::new();
-    for (_, lo, hi) in layout.ranges(a) {
-        let (lo, hi) = (lo.max(1), hi.min(n - 2));
+    for (clip, lo, hi) in layout.ranges(a) {
+        let (lo, hi) = (lo.max(1).max(tile.first), hi.min(n - 2).min(tile.end - 1));
         if lo > hi {
             continue;
         }
@@ -36,9 +48,10 @@ pub(super) fn find_minima(
         // more than the f32 rounding bound. The tolerance keeps minima that f32 noise shifts or
         // flattens; the f64 descent afterwards finds the true minimum of each basin.
         let tol = rounding * mag.map_or(1.0, |m| m[a] + mag_max);
-        let m = &mid[lo..=hi];
-        let (l, r) = (&mid[lo - 1..hi], &mid[lo + 1..=hi + 1]);
-        let (u, dn) = (&up[lo..=hi], &down[lo..=hi]);
+        let (il, ih) = (at(lo), at(hi));
+        let m = &mid[il..=ih];
+        let (l, r) = (&mid[il - 1..ih], &mid[il + 1..=ih + 1]);
+        let (u, dn) = (&up[il + 1..=ih + 1], &down[il - 1..ih]);
         mask.clear();
         mask.extend(
             m.iter()
@@ -66,19 +79,19 @@ pub(super) fn find_minima(
         // a pose held still compared with itself or another still stretch, where every cell
         // passes the test. One per row and clip is kept, so a held pose costs a candidate per
         // frame, not one per pair of frames (a 20,000-frame stand made 200 million).
-        let mut flat_kept = false;
         for i in hits {
             let b = lo + i;
-            let d = mid[b];
+            let ib = at(b);
+            let d = mid[ib];
             let neighbours = [
-                up[b - 1],
-                up[b],
-                up[b + 1],
-                mid[b - 1],
-                mid[b + 1],
-                down[b - 1],
-                down[b],
-                down[b + 1],
+                up[ib],
+                up[ib + 1],
+                up[ib + 2],
+                mid[ib - 1],
+                mid[ib + 1],
+                down[ib - 2],
+                down[ib - 1],
+                down[ib],
             ];
             let slack = if d <= cap { tol } else { 0.0 };
             if neighbours.iter().all(|&v| d - slack <= v && v.is_finite()) {
@@ -89,10 +102,10 @@ pub(super) fn find_minima(
                 if d <= terms * rounding
                     || neighbours.iter().all(|&v| v - d <= terms * FLAT_ROUNDING)
                 {
-                    if flat_kept {
+                    if *flat_kept == Some(clip) {
                         continue;
                     }
-                    flat_kept = true;
+                    *flat_kept = Some(clip);
                 }
                 let next = neighbours.iter().fold(f32::INFINITY, |m, &v| m.min(v));
                 // The f32 ordering is trusted only beyond a conservative bound (40× the

@@ -19,15 +19,22 @@
 mod chunk;
 mod gemm;
 mod minima;
+mod plan;
+mod window_stats;
 
 use super::features::Features;
 use super::layout::WindowLayout;
 use super::metric::Metric;
 use chunk::{Buffers, Shared};
+#[cfg(test)]
+use plan::MIN_TILE;
+pub(crate) use plan::TilePlan;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Sees every streamed row `a` of the distance matrix (`+inf` where not compared).
-pub(crate) type RowSink<'a> = &'a mut dyn FnMut(usize, &[f32]);
+/// Sees every streamed row `a` of the distance matrix, a tile at a time: `(a, b0, cells)` gives
+/// the cells of columns `b0..b0 + cells.len()` (`+inf` where not compared). Rows come in order
+/// within a tile; a row's tiles in column order.
+pub(crate) type RowSink<'a> = &'a mut dyn FnMut(usize, usize, &[f32]);
 
 /// Rows per GEMM block.
 pub(super) const BLOCK: usize = 64;
@@ -58,6 +65,13 @@ pub(crate) struct Screen<'a> {
     /// Once set, no further chunk is streamed (the build was cancelled; what was found is
     /// returned, and the caller discards it).
     pub cancel: Option<&'a AtomicBool>,
+    /// The most bytes the threads' stream buffers take together
+    /// ([`crate::graph::GraphParams::stream_memory`]): the tiles of diagonals are as wide as
+    /// fits, and no more threads run than fit with tiles of at least [`plan::MIN_TILE`] diagonals.
+    pub memory: usize,
+    /// A fixed tile width in diagonals instead of the one the budget gives (tests: the result
+    /// must not depend on it).
+    pub tile: Option<usize>,
 }
 
 impl Screen<'_> {
@@ -113,18 +127,23 @@ pub(crate) fn stream(
     if n < k + 2 {
         return StreamResult::default();
     }
-    let shared = Shared::new(features, metric, layout, screen);
+    let mut shared = Shared::new(features, metric, layout, screen);
     let chunks: Vec<std::ops::Range<usize>> = (0..=n - k)
         .step_by(CHUNK)
         .map(|a0| a0..(a0 + CHUNK).min(n - k + 1))
         .collect();
     let rows_done = std::sync::atomic::AtomicUsize::new(0);
-    // Each thread holds its own ring of GEMM rows (planes × ring rows × n floats: 27 MB on
-    // CMU 16, 770 MB at 500,000 frames): no more threads than fit in the budget.
-    let per_thread = Buffers::bytes(&shared);
-    let affordable = (THREAD_BUFFER_BUDGET / per_thread.max(1)).max(1);
-    let threads = threads.clamp(1, chunks.len()).min(affordable);
-    let mut parts: Vec<StreamResult> = if threads == 1 || row_sink.is_some() {
+    // Each thread holds its own ring of GEMM rows (planes × ring rows × tile width floats):
+    // as many threads as fit in the budget with tiles of at least MIN_TILE diagonals, each
+    // tile as wide as the budget then allows (the whole matrix's diagonals when it fits).
+    let plan = if row_sink.is_some() {
+        TilePlan::new(&shared, 1, screen.memory)
+    } else {
+        TilePlan::new(&shared, threads.clamp(1, chunks.len()), screen.memory)
+    };
+    shared.tile = screen.tile.map_or(plan.tile, |t| t.max(1));
+    let threads = plan.threads;
+    let parts: Vec<StreamResult> = if threads == 1 || row_sink.is_some() {
         let mut parts = Vec::with_capacity(chunks.len());
         let mut buffers = Buffers::new(&shared);
         for rows in &chunks {
@@ -134,7 +153,7 @@ pub(crate) fn stream(
             let mut report = |a: usize| progress(a as f32 / n as f32);
             let sink = row_sink
                 .as_mut()
-                .map(|s| &mut **s as &mut dyn FnMut(usize, &[f32]));
+                .map(|s| &mut **s as &mut dyn FnMut(usize, usize, &[f32]));
             parts.push(shared.chunk(rows.clone(), &mut buffers, &mut report, sink));
         }
         parts
@@ -178,10 +197,16 @@ pub(crate) fn stream(
         done.sort_by_key(|(i, _)| *i);
         done.into_iter().map(|(_, part)| part).collect()
     };
-    let mut result = StreamResult::default();
-    for part in &mut parts {
-        result.minima.append(&mut part.minima);
-        result.samples.append(&mut part.samples);
+    // Joined into vectors of the exact size, each part freed once copied: no doubling of the
+    // minima (on large databases the largest vector of the build).
+    let mut result = StreamResult {
+        minima: Vec::with_capacity(parts.iter().map(|p| p.minima.len()).sum()),
+        samples: Vec::with_capacity(parts.iter().map(|p| p.samples.len()).sum()),
+        cells: 0,
+    };
+    for part in parts {
+        result.minima.extend_from_slice(&part.minima);
+        result.samples.extend_from_slice(&part.samples);
         result.cells += part.cells;
     }
     progress(1.0);
@@ -192,9 +217,8 @@ pub(crate) fn stream(
 /// one block of GEMM rows and one row of context, a few per cent of its work.
 const CHUNK: usize = 2048;
 
-/// The most memory the threads' stream buffers may take together (bytes); one thread always
-/// runs, whatever its buffers need.
-const THREAD_BUFFER_BUDGET: usize = 512 << 20;
-
 /// A chunk reports progress every this many rows.
 pub(super) const REPORT_EVERY: usize = 256;
+
+#[cfg(test)]
+mod tests;

@@ -1,12 +1,12 @@
 //! The per-frame data the pose metrics need, computed once per build: joint positions for
 //! Kovar's point cloud (§3.1), local rotations for the joint-angle metric, and each frame's
-//! root placement on the ground for the alignments.
+//! root placement on the ground for the alignments. They are gathered clip by clip
+//! ([`collect`]), so no pass holds every frame's pose.
 
-use super::layout::WindowLayout;
-use super::metric::{Metric, default_joint_weights, geodesic};
-use crate::database::Database;
-use crate::ground::{Alignment, facing_angle, wrap_angle};
-use crate::skeleton::Pose;
+mod collect;
+
+use super::metric::{Metric, geodesic};
+use crate::ground::{Alignment, wrap_angle};
 use glam::{Quat, Vec3};
 
 /// The per-frame data a metric needs, for every frame of a database: what both metrics use,
@@ -44,11 +44,8 @@ pub(crate) struct PointCloudFeatures {
     /// distances do not change under per-window translation, and smaller numbers keep f32
     /// cross terms accurate).
     pub positions: Vec<Vec3>,
-    /// The same positions in f64, joint-major per frame and padded to a multiple of 4 joints
-    /// (padding has weight 0), for the exact evaluation.
-    pub exact_xyz: [Vec<f64>; 3],
-    /// Joints per frame in `exact_xyz`, and their weights (padded).
-    pub padded: usize,
+    /// The joint weights (as [`Features::weights`], or scaled for a coarse copy) padded with
+    /// zeros to a multiple of 4 joints, the lanes of the exact evaluation.
     pub padded_weights: Vec<f64>,
     /// The shift taken off each frame's positions (the clip's mean), to restore world units.
     pub shift: Vec<[f64; 2]>,
@@ -71,155 +68,6 @@ pub(crate) struct JointAngleFeatures {
 }
 
 impl Features {
-    /// Poses, forward kinematics and features of `db` for the metric, window and joint weights
-    /// of `params`, with the comparison layout (which windows exist, which pairs are compared).
-    pub(crate) fn for_params(db: &Database, params: &super::GraphParams) -> (Self, WindowLayout) {
-        let (poses, positions) = db.poses_and_positions();
-        Self::for_params_of(db, params, &poses, &positions)
-    }
-
-    /// [`Features::for_params`] from every frame's pose and world joint positions
-    /// ([`Database::poses_and_positions`]).
-    pub(crate) fn for_params_of(
-        db: &Database,
-        params: &super::GraphParams,
-        poses: &[Pose],
-        positions: &[Vec3],
-    ) -> (Self, WindowLayout) {
-        let k = params.window;
-        let weights = params
-            .joint_weights
-            .clone()
-            .unwrap_or_else(|| default_joint_weights(&db.skeleton));
-        let features = Self::new(db, params.metric, &weights, k, positions, poses);
-        let layout = WindowLayout::new(&db.clip_starts(), k, params.min_gap.unwrap_or(k).max(1));
-        (features, layout)
-    }
-
-    pub(crate) fn new(
-        db: &Database,
-        metric: Metric,
-        joint_weights: &[f64],
-        window: usize,
-        positions_all: &[Vec3],
-        poses: &[Pose],
-    ) -> Self {
-        let s = &db.skeleton;
-        let jc = s.joint_count();
-        let n = poses.len();
-        let used: Vec<usize> = (0..jc)
-            .filter(|&j| joint_weights.get(j).copied().unwrap_or(0.0) > 0.0)
-            .filter(|&j| metric == Metric::PointCloud || j > 0)
-            .collect();
-        let total: f64 = used
-            .iter()
-            .map(|&j| joint_weights[j])
-            .sum::<f64>()
-            .max(1e-12);
-        let weights: Vec<f64> = used
-            .iter()
-            .map(|&j| joint_weights[j] / total / window as f64)
-            .collect();
-        let mut root_ground = Vec::with_capacity(n);
-        let mut facing = Vec::with_capacity(n);
-        for (f, p) in poses.iter().enumerate() {
-            let r = positions_all[f * jc];
-            root_ground.push([r.x as f64, r.z as f64]);
-            facing.push(facing_angle(p.rotations[0]));
-        }
-        let metric = match metric {
-            Metric::PointCloud => {
-                let mut positions = Vec::with_capacity(n * used.len());
-                let mut shift = vec![[0.0; 2]; n];
-                let mean_height =
-                    (0..n).map(|f| positions_all[f * jc].y as f64).sum::<f64>() / n.max(1) as f64;
-                let mean_height = mean_height as f32;
-                let starts = db.clip_starts();
-                for c in 0..db.clips.len() {
-                    let (a, b) = (starts[c], starts[c + 1]);
-                    let mut mean = [0.0f64; 2];
-                    for [x, z] in &root_ground[a..b] {
-                        mean[0] += x;
-                        mean[1] += z;
-                    }
-                    let m = [mean[0] / (b - a) as f64, mean[1] / (b - a) as f64];
-                    // Heights shift by the database's mean root height: the same for every
-                    // window, so distances do not change, and the y cross terms stay small.
-                    let mv = Vec3::new(m[0] as f32, mean_height, m[1] as f32);
-                    for f in a..b {
-                        shift[f] = [mv.x as f64, mv.z as f64];
-                        for &j in &used {
-                            positions.push(positions_all[f * jc + j] - mv);
-                        }
-                    }
-                }
-                let padded = used.len().div_ceil(4) * 4;
-                let mut padded_weights = weights.clone();
-                padded_weights.resize(padded, 0.0);
-                let mut exact_xyz = [Vec::new(), Vec::new(), Vec::new()];
-                for (axis, v) in exact_xyz.iter_mut().enumerate() {
-                    v.reserve(n * padded);
-                    for f in 0..n {
-                        let row = &positions[f * used.len()..(f + 1) * used.len()];
-                        v.extend(row.iter().map(|p| p[axis] as f64));
-                        v.extend(std::iter::repeat_n(0.0, padded - used.len()));
-                    }
-                }
-                let frame_sums = (0..n)
-                    .map(|f| {
-                        let mut s = [0.0f64; 3];
-                        for (c, &w) in padded_weights.iter().enumerate() {
-                            let i = f * padded + c;
-                            let (x, y, z) = (exact_xyz[0][i], exact_xyz[1][i], exact_xyz[2][i]);
-                            s[0] += w * x;
-                            s[1] += w * z;
-                            s[2] += w * (x * x + y * y + z * z);
-                        }
-                        s
-                    })
-                    .collect();
-                MetricFeatures::PointCloud(PointCloudFeatures {
-                    positions,
-                    exact_xyz,
-                    padded,
-                    padded_weights,
-                    shift,
-                    frame_sums,
-                })
-            }
-            Metric::JointAngle => {
-                let mut rotations = Vec::with_capacity(n * used.len());
-                let mut root_tilt = Vec::with_capacity(n);
-                let mut root_height = Vec::with_capacity(n);
-                for (f, p) in poses.iter().enumerate() {
-                    for &j in &used {
-                        rotations.push(p.rotations[j]);
-                    }
-                    let yaw = Quat::from_rotation_y(facing[f] as f32);
-                    root_tilt.push(yaw.inverse() * p.rotations[0]);
-                    root_height.push(positions_all[f * jc].y);
-                }
-                let root_w = joint_weights.first().copied().unwrap_or(0.0) / total;
-                MetricFeatures::JointAngle(JointAngleFeatures {
-                    rotations,
-                    root_height,
-                    root_tilt,
-                    height_weight: root_w / window as f64,
-                    tilt_weight: root_w / window as f64,
-                })
-            }
-        };
-        Self {
-            n,
-            joints: used.len(),
-            window,
-            weights,
-            root_ground,
-            facing,
-            metric,
-        }
-    }
-
     /// The point-cloud data; the build asks for it only when the metric is the point cloud.
     #[inline]
     pub(crate) fn cloud(&self) -> &PointCloudFeatures {
@@ -303,14 +151,13 @@ impl Features {
         b: usize,
         frames: std::ops::Range<usize>,
     ) -> [f64; 9] {
-        // The one-window sums come from each frame's; the cross terms are multiplied here,
-        // four lanes of three sums, so the loop vectorises; folded at the end.
+        // The one-window sums come from each frame's; the cross terms are multiplied here in
+        // f64 from the f32 positions (exact: every f32 is an f64), four lanes of three sums
+        // (joint c in lane c mod 4), folded at the end.
         let cloud = self.cloud();
-        let j = cloud.padded;
-        let [px, py, pz] = &cloud.exact_xyz;
+        let j = self.joints;
         let mut single = [0.0f64; 6];
         let mut acc = [[0.0f64; 4]; 3];
-        let lanes = |v: &[f64], at: usize| -> [f64; 4] { [v[at], v[at + 1], v[at + 2], v[at + 3]] };
         for f in frames {
             let (sa, sb) = (&cloud.frame_sums[a + f], &cloud.frame_sums[b + f]);
             single[0] += sa[0];
@@ -319,15 +166,18 @@ impl Features {
             single[3] += sb[1];
             single[4] += sa[2];
             single[5] += sb[2];
-            let (ra, rb) = ((a + f) * j, (b + f) * j);
-            for c in (0..j).step_by(4) {
-                let w = lanes(&cloud.padded_weights, c);
-                let (x, y, z) = (lanes(px, ra + c), lanes(py, ra + c), lanes(pz, ra + c));
-                let (u, v, q) = (lanes(px, rb + c), lanes(py, rb + c), lanes(pz, rb + c));
-                for l in 0..4 {
-                    acc[0][l] += w[l] * y[l] * v[l];
-                    acc[1][l] += w[l] * (x[l] * u[l] + z[l] * q[l]);
-                    acc[2][l] += w[l] * (x[l] * q[l] - z[l] * u[l]);
+            let pa = &cloud.positions[(a + f) * j..(a + f + 1) * j];
+            let pb = &cloud.positions[(b + f) * j..(b + f + 1) * j];
+            let quads = pa
+                .chunks(4)
+                .zip(pb.chunks(4))
+                .zip(cloud.padded_weights.chunks(4));
+            for ((qa, qb), w) in quads {
+                for (l, ((p, q), &w)) in qa.iter().zip(qb).zip(w).enumerate() {
+                    let (p, q) = (p.as_dvec3(), q.as_dvec3());
+                    acc[0][l] += w * p.y * q.y;
+                    acc[1][l] += w * (p.x * q.x + p.z * q.z);
+                    acc[2][l] += w * (p.x * q.z - p.z * q.x);
                 }
             }
         }
