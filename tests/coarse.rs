@@ -142,3 +142,47 @@ fn coarse_search_finds_what_the_full_rate_search_finds_on_cmu_16() {
     // Frames kept: 73.4 % against 75.8 %.
     assert!(kept(&coarse) >= kept(&full) - 0.04);
 }
+
+/// The search bound (`GraphParams::search_frames`, 200,000 by default) raises the coarse step
+/// only where more frames would be searched: CMU-sized databases keep their rates, a
+/// LaFAN1-sized 30 fps one is searched at 10 fps, two million frames at 120 fps on every 11th.
+#[test]
+fn the_search_bound_raises_the_step_only_on_large_databases() {
+    let d = GraphParams::default();
+    // (fps, frames, step)
+    let cases = [
+        (120.0, 17_691, 1),     // CMU 16: full rate (under coarse_above)
+        (120.0, 33_966, 4),     // CMU 16 + 09 + 02: 30 fps
+        (30.0, 21_791, 1),      // Bandai: full rate
+        (30.0, 199_920, 1),     // 30 fps, under the bound
+        (30.0, 500_490, 3),     // LaFAN1-sized: 10 fps
+        (120.0, 799_999, 4),    // 120 fps, 200,000 searched at 30 fps
+        (120.0, 2_001_960, 11), // 182,000 searched
+    ];
+    for (fps, frames, step) in cases {
+        assert_eq!(
+            d.coarse_step(fps, frames),
+            step,
+            "{frames} frames at {fps} fps"
+        );
+        assert!(
+            frames.div_ceil(step) <= 200_000,
+            "{frames} frames at {fps} fps"
+        );
+    }
+    let unbounded = GraphParams {
+        search_frames: None,
+        ..GraphParams::default()
+    };
+    assert_eq!(unbounded.coarse_step(30.0, 500_490), 1);
+    assert_eq!(unbounded.coarse_step(120.0, 2_001_960), 4);
+    let full_rate = GraphParams {
+        coarse_rate: None,
+        ..GraphParams::default()
+    };
+    assert_eq!(
+        full_rate.coarse_step(30.0, 500_490),
+        1,
+        "--full-rate searches every frame"
+    );
+}

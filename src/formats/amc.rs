@@ -267,6 +267,9 @@ pub fn parse_amc(
         ));
     };
     check_complete(frames, filled, &stamp, frame_number, frame_line)?;
+    // The capacity was a guess from the text's length (about a fifth too much on CMU files):
+    // a database keeps every clip's channels for the whole build.
+    data.shrink_to_fit();
     let mut clip = Clip::from_channels(
         options.name.clone(),
         width,

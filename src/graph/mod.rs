@@ -159,6 +159,16 @@ pub struct GraphParams {
     /// (Bandai 6 % fewer transitions; `docs/graph.md`).
     #[serde(default)]
     pub minima_per_row: Option<usize>,
+    /// Transition mode: the most frames the coarse search streams (`None`: no bound). Where
+    /// [`GraphParams::coarse_rate`] would still search more, the step grows until at most this
+    /// many are searched, so the stream's cells, which grow as the searched frames squared,
+    /// stay bounded: 200,000 by default (2 × 10¹⁰ cells, about 80 s on the reference
+    /// machine's two threads). It changes nothing below 200,000 searched frames, the size of
+    /// CMU 16 + 09 + 02 eleven times over; LaFAN1-sized 30 fps databases (500,000 frames) are
+    /// searched at 10 fps, the CMU database at 120 fps (4 M frames) at 6. What it loses is
+    /// measured in `docs/measurements.md` (generated motion at scale).
+    #[serde(default)]
+    pub search_frames: Option<usize>,
 }
 
 /// The default [`GraphParams::coarse_rate`] (fps).
@@ -169,6 +179,9 @@ pub const COARSE_ABOVE: usize = 30_000;
 
 /// The default [`GraphParams::minima_per_row`].
 pub const MINIMA_PER_ROW: usize = 32;
+
+/// The default [`GraphParams::search_frames`].
+pub const SEARCH_FRAMES: usize = 200_000;
 
 /// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
 /// below that a blend is a handful of poses and the window compares too little motion to tell
@@ -200,16 +213,17 @@ impl Default for GraphParams {
             coarse_rate: Some(COARSE_RATE),
             coarse_above: COARSE_ABOVE,
             minima_per_row: Some(MINIMA_PER_ROW),
+            search_frames: Some(SEARCH_FRAMES),
         }
     }
 }
 
 impl GraphParams {
     /// Every how many frames the transition search compares, on a database of `frames` frames
-    /// playing at `fps` ([`GraphParams::coarse_rate`], [`GraphParams::coarse_above`]); 1 for
-    /// every frame.
+    /// playing at `fps` ([`GraphParams::coarse_rate`], [`GraphParams::coarse_above`],
+    /// [`GraphParams::search_frames`]); 1 for every frame.
     pub fn coarse_step(&self, fps: f64, frames: usize) -> usize {
-        match self.coarse_rate {
+        let by_rate = match self.coarse_rate {
             Some(rate)
                 if rate > 0.0
                     && fps.is_finite()
@@ -219,6 +233,14 @@ impl GraphParams {
                 (fps / rate).floor() as usize
             }
             _ => 1,
+        };
+        // The bound applies only where coarse-to-fine search is on at all (a coarse rate, and
+        // a database above `coarse_above`).
+        match self.search_frames {
+            Some(most) if most > 0 && self.coarse_rate.is_some() && frames > self.coarse_above => {
+                by_rate.max(frames.div_ceil(most))
+            }
+            _ => by_rate,
         }
     }
 

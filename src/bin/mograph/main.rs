@@ -239,6 +239,11 @@ struct GraphArgs {
     /// 0 keeps all).
     #[arg(long)]
     minima_per_row: Option<usize>,
+    /// The most frames the coarse search streams: above it the search step grows so no more are
+    /// searched (default 200,000; 0 for no bound). A 30 fps database of 500,000 frames is
+    /// searched at 10 fps.
+    #[arg(long)]
+    search_frames: Option<usize>,
     /// Pose distance.
     #[arg(long, value_enum, default_value = "point-cloud")]
     metric: MetricArg,
@@ -311,6 +316,11 @@ impl GraphArgs {
                 Some(0) => None,
                 Some(n) => Some(n),
                 None => defaults.minima_per_row,
+            },
+            search_frames: match self.search_frames {
+                Some(0) => None,
+                Some(n) => Some(n),
+                None => defaults.search_frames,
             },
             ..defaults
         }

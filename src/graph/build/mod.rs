@@ -293,6 +293,12 @@ fn validate(db: &Database, p: &GraphParams) -> Result<(), GraphError> {
             "a row must keep at least one minimum (None keeps all)".into(),
         );
     }
+    if p.search_frames == Some(0) {
+        return bad(
+            "search_frames",
+            "the search must stream at least one frame (None for no bound)".into(),
+        );
+    }
     if let Some(s) = p.sigma
         && !(s.is_finite() && s > 0.0)
     {

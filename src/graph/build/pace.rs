@@ -31,8 +31,8 @@ impl Pace {
         for (i, s) in step.iter_mut().enumerate().take(n.saturating_sub(1)) {
             *s = match &f.metric {
                 MetricFeatures::PointCloud(c) => {
-                    let (r0, r1) = (f.root_ground[i], f.root_ground[i + 1]);
-                    let (s0, s1) = (c.shift[i], c.shift[i + 1]);
+                    let [r0, r1] = [i, i + 1].map(|i| f.root_ground[i].map(f64::from));
+                    let [s0, s1] = [i, i + 1].map(|i| c.shift[i].map(f64::from));
                     let dx = (r1[0] - s1[0]) - (r0[0] - s0[0]);
                     let dz = (r1[1] - s1[1]) - (r0[1] - s0[1]);
                     (0..j)

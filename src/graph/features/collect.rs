@@ -82,12 +82,12 @@ struct FeatureBuilder {
     weights: Vec<f64>,
     /// The root weight before the window division (the joint-angle metric's root terms).
     root_weight: f64,
-    root_ground: Vec<[f64; 2]>,
+    root_ground: Vec<[f32; 2]>,
     facing: Vec<f64>,
     /// Sum of root heights, for the database's mean (the point cloud's height shift).
     height_sum: f64,
     positions: Vec<Vec3>,
-    shift: Vec<[f64; 2]>,
+    shift: Vec<[f32; 2]>,
     rotations: Vec<Quat>,
     root_tilt: Vec<Quat>,
     root_height: Vec<f32>,
@@ -136,7 +136,7 @@ impl FeatureBuilder {
         let first = self.facing.len();
         for (f, p) in poses.iter().enumerate() {
             let r = positions_all[f * jc];
-            self.root_ground.push([r.x as f64, r.z as f64]);
+            self.root_ground.push([r.x, r.z]);
             self.facing.push(facing_angle(p.rotations[0]));
             self.height_sum += r.y as f64;
         }
@@ -148,14 +148,14 @@ impl FeatureBuilder {
                 // database's mean.
                 let mut mean = [0.0f64; 2];
                 for [x, z] in &self.root_ground[first..] {
-                    mean[0] += x;
-                    mean[1] += z;
+                    mean[0] += *x as f64;
+                    mean[1] += *z as f64;
                 }
                 let frames = poses.len() as f64;
                 let m = [mean[0] / frames, mean[1] / frames];
                 let mv = Vec3::new(m[0] as f32, 0.0, m[1] as f32);
                 for f in 0..poses.len() {
-                    self.shift.push([mv.x as f64, mv.z as f64]);
+                    self.shift.push([mv.x, mv.z]);
                     for &j in &self.used {
                         let p = positions_all[f * jc + j];
                         self.positions.push(Vec3::new(p.x - mv.x, p.y, p.z - mv.z));

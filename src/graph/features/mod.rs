@@ -22,7 +22,7 @@ pub(crate) struct Features {
     /// Per joint weight, normalised to sum 1 over joints and divided by the window length.
     pub weights: Vec<f64>,
     /// Root ground position and facing angle of each frame (for the alignments).
-    pub root_ground: Vec<[f64; 2]>,
+    pub root_ground: Vec<[f32; 2]>,
     pub facing: Vec<f64>,
     /// The configured metric's own data.
     pub metric: MetricFeatures,
@@ -47,8 +47,9 @@ pub(crate) struct PointCloudFeatures {
     /// The joint weights (as [`Features::weights`], or scaled for a coarse copy) padded with
     /// zeros to a multiple of 4 joints, the lanes of the exact evaluation.
     pub padded_weights: Vec<f64>,
-    /// The shift taken off each frame's positions (the clip's mean), to restore world units.
-    pub shift: Vec<[f64; 2]>,
+    /// The shift taken off each frame's positions (the clip's mean), to restore world units:
+    /// f32 values (the positions' own precision), so kept as f32.
+    pub shift: Vec<[f32; 2]>,
     /// Per frame, the sums that involve one window only: `Σw x`, `Σw z`, `Σw |p|²` (f64, the
     /// same joints and weights), so an exact evaluation multiplies only the cross terms.
     pub frame_sums: Vec<[f64; 3]>,
@@ -205,7 +206,7 @@ impl Features {
         // Shifted coordinates: p_a ≈ R q_b + t; restore the clips' shifts.
         let t = [xa - (c * xb + s * zb), za - (-s * xb + c * zb)];
         let shift = &self.cloud().shift;
-        let (ma, mb) = (shift[a], shift[b]);
+        let (ma, mb) = (shift[a].map(f64::from), shift[b].map(f64::from));
         let translation = [
             t[0] + ma[0] - (c * mb[0] + s * mb[1]),
             t[1] + ma[1] - (-s * mb[0] + c * mb[1]),
@@ -244,8 +245,8 @@ impl Features {
     pub(crate) fn facing_alignment(&self, a: usize, b: usize) -> Alignment {
         let angle = wrap_angle(self.facing[a] - self.facing[b]);
         let (s, c) = angle.sin_cos();
-        let [xb, zb] = self.root_ground[b];
-        let [xa, za] = self.root_ground[a];
+        let [xb, zb] = self.root_ground[b].map(f64::from);
+        let [xa, za] = self.root_ground[a].map(f64::from);
         Alignment {
             angle,
             translation: [xa - (c * xb + s * zb), za - (-s * xb + c * zb)],
