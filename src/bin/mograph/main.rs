@@ -252,7 +252,7 @@ struct GraphArgs {
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
     threads: Option<u16>,
     /// The most memory (MiB) the distance stream's buffers take over all threads (default
-    /// 256; the graph is the same for any value, fewer threads run below ~6 MiB each).
+    /// 128; the graph is the same for any value, fewer threads run below ~6 MiB each).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
     stream_memory: Option<u32>,
 }

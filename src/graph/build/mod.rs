@@ -89,10 +89,12 @@ pub struct BuildResources {
     pub stream_memory: usize,
 }
 
-/// The default [`BuildResources::stream_memory`]: 256 MiB. On CMU 16 (17,691 frames) one
-/// thread's buffers take 28 MB, so a full-width tile fits on 9 threads; at 500,000 searched
-/// frames a thread's full width would take 790 MB.
-pub const STREAM_MEMORY: usize = 256 << 20;
+/// The default [`BuildResources::stream_memory`]: 128 MiB. On CMU 16 (17,691 frames) one
+/// thread's buffers take 28 MB, so whole rows fit on 4 threads; at 500,000 searched frames a
+/// thread's whole row would take 790 MB. Narrower tiles cost little (2,000,000 frames at
+/// 120 fps: 160 s at 64 MiB against 155 s at 256 MiB, the same graph), and at 128 MiB the
+/// two-million-frame build stays under 2 × 10⁹ bytes (`docs/measurements.md`).
+pub const STREAM_MEMORY: usize = 128 << 20;
 
 impl Default for BuildResources {
     fn default() -> Self {
