@@ -188,6 +188,47 @@ fn the_graph_is_the_same_whatever_the_stream_memory() {
     }
 }
 
+/// A search bound so low that no two coarse windows can be compared is a clear error naming the
+/// setting (it was "no transition at or below the threshold NaN"), and 0 is refused up front.
+#[test]
+fn a_search_with_nothing_to_compare_names_the_setting() {
+    let db = sample();
+    for most in [1, 2] {
+        let params = GraphParams {
+            coarse_above: 0,
+            search_frames: Some(most),
+            ..GraphParams::default()
+        };
+        let err = build_graph(&db, &params).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            matches!(
+                err,
+                GraphError::InvalidParams {
+                    param: "search_frames",
+                    ..
+                }
+            ),
+            "{text}"
+        );
+        assert!(
+            !text.contains("NaN") && text.contains("search more frames"),
+            "{text}"
+        );
+    }
+    let zero = GraphParams {
+        search_frames: Some(0),
+        ..GraphParams::default()
+    };
+    assert!(matches!(
+        build_graph(&db, &zero),
+        Err(GraphError::InvalidParams {
+            param: "search_frames",
+            ..
+        })
+    ));
+}
+
 /// A `.mgraph` whose hashes match its content but whose parts do not fit together is refused
 /// on loading, with what is wrong, and such a graph is never written (each case indexed out of
 /// bounds, divided by zero or produced NaN before the check).

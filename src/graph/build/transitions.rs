@@ -78,6 +78,27 @@ pub(super) fn transition_points(
         None,
     );
     control.check()?;
+    if found.cells == 0 {
+        // Nothing to take a quantile of, and no minimum: say which setting left nothing to
+        // compare rather than report a threshold of NaN.
+        return Err(GraphError::InvalidParams {
+            param: if coarse.is_some() {
+                "search_frames"
+            } else {
+                "window"
+            },
+            reason: if coarse.is_some() {
+                format!(
+                    "searching every {coarse_step}th frame leaves no pair of {}-frame windows to compare ({} of {} frames searched); search more frames (a higher search_frames or coarse rate)",
+                    search_layout.k, search_layout.n, layout.n
+                )
+            } else {
+                format!(
+                    "no pair of {k}-frame windows can be compared (clips too short for the window and the gap between compared windows)"
+                )
+            },
+        });
+    }
     report.pairs_compared = found.cells;
     report.local_minima = found.minima.len();
     let mut all_minima = found.minima;
