@@ -82,7 +82,6 @@ fn subsample(f: &Features, frames: &[usize], window: usize) -> Features {
                 .iter()
                 .flat_map(|&i| c.positions[i * j..(i + 1) * j].iter().copied())
                 .collect(),
-            padded_weights: c.padded_weights.iter().map(|w| w * scale).collect(),
             shift: frames.iter().map(|&i| c.shift[i]).collect(),
             frame_sums: frames
                 .iter()

@@ -138,7 +138,7 @@ pub(super) fn transition_points(
         .bridge_cap
         .filter(|f| f.is_finite() && *f > 1.0)
         .map(|f| threshold * f);
-    // Sorted in place (the candidates are most of the minima): the possible bridges move out.
+    // Filtered in place (the candidates are most of the minima); the possible bridges move out.
     let mut above = Vec::new();
     let mut minima = all_minima;
     minima.retain(|m| {
@@ -337,8 +337,7 @@ fn settle_coarse(
         }
     }
     minima.truncate(settled);
-    let mut settled = minima;
-    settled.sort_unstable_by_key(|m| (m.a, m.b));
-    settled.dedup_by_key(|m| (m.a, m.b));
-    Ok(settled)
+    minima.sort_unstable_by_key(|m| (m.a, m.b));
+    minima.dedup_by_key(|m| (m.a, m.b));
+    Ok(minima)
 }

@@ -186,9 +186,6 @@ impl FeatureBuilder {
                 for p in &mut self.positions {
                     p.y -= mean_height;
                 }
-                let padded = self.used.len().div_ceil(4) * 4;
-                let mut padded_weights = self.weights.clone();
-                padded_weights.resize(padded, 0.0);
                 let u = self.used.len();
                 let frame_sums = (0..n)
                     .map(|f| {
@@ -205,7 +202,6 @@ impl FeatureBuilder {
                     .collect();
                 MetricFeatures::PointCloud(PointCloudFeatures {
                     positions: self.positions,
-                    padded_weights,
                     shift: self.shift,
                     frame_sums,
                 })

@@ -44,9 +44,6 @@ pub(crate) struct PointCloudFeatures {
     /// distances do not change under per-window translation, and smaller numbers keep f32
     /// cross terms accurate).
     pub positions: Vec<Vec3>,
-    /// The joint weights (as [`Features::weights`], or scaled for a coarse copy) padded with
-    /// zeros to a multiple of 4 joints, the lanes of the exact evaluation.
-    pub padded_weights: Vec<f64>,
     /// The shift taken off each frame's positions (the clip's mean), to restore world units:
     /// f32 values (the positions' own precision), so kept as f32.
     pub shift: Vec<[f32; 2]>,
@@ -169,10 +166,7 @@ impl Features {
             single[5] += sb[2];
             let pa = &cloud.positions[(a + f) * j..(a + f + 1) * j];
             let pb = &cloud.positions[(b + f) * j..(b + f + 1) * j];
-            let quads = pa
-                .chunks(4)
-                .zip(pb.chunks(4))
-                .zip(cloud.padded_weights.chunks(4));
+            let quads = pa.chunks(4).zip(pb.chunks(4)).zip(self.weights.chunks(4));
             for ((qa, qb), w) in quads {
                 for (l, ((p, q), &w)) in qa.iter().zip(qb).zip(w).enumerate() {
                     let (p, q) = (p.as_dvec3(), q.as_dvec3());

@@ -30,20 +30,27 @@ pub(super) struct Buffers {
 const HALO: usize = 2;
 
 impl Buffers {
+    /// The lengths (floats) of the ring, each running-sum plane set, and the distance rows for
+    /// tiles of `tile` diagonals: one place for what [`Buffers::new`] allocates and
+    /// [`Buffers::bytes`] budgets.
+    fn lengths(planes: usize, ring_rows: usize, tile: usize) -> [usize; 3] {
+        let row = tile + 2 * HALO;
+        [planes * ring_rows * (row + BLOCK), planes * row, 3 * row]
+    }
+
     /// What one thread's buffers take (bytes) for tiles of `tile` diagonals.
     pub(super) fn bytes(planes: usize, ring_rows: usize, tile: usize) -> usize {
-        let row = tile + 2 * HALO;
-        4 * (planes * ring_rows * (row + BLOCK) + 2 * planes * row + 3 * row)
+        let [ring, sums, rows] = Self::lengths(planes, ring_rows, tile);
+        4 * (ring + 2 * sums + rows)
     }
 
     pub(super) fn new(shared: &Shared) -> Self {
-        let row = shared.tile + 2 * HALO;
-        let planes = shared.planes();
+        let [ring, sums, rows] = Self::lengths(shared.planes(), shared.ring_rows(), shared.tile);
         Self {
-            ring: vec![0.0; planes * shared.ring_rows() * (row + BLOCK)],
-            e_prev: vec![0.0; planes * row],
-            e_cur: vec![0.0; planes * row],
-            d_rows: vec![f32::INFINITY; 3 * row],
+            ring: vec![0.0; ring],
+            e_prev: vec![0.0; sums],
+            e_cur: vec![0.0; sums],
+            d_rows: vec![f32::INFINITY; rows],
         }
     }
 }
@@ -60,7 +67,7 @@ pub(super) struct Shared<'a> {
     ok_prefix: Vec<usize>,
     mag_max: f32,
     /// Diagonals per tile.
-    pub(super) tile: usize,
+    tile: usize,
 }
 
 impl<'a> Shared<'a> {
@@ -69,6 +76,7 @@ impl<'a> Shared<'a> {
         metric: Metric,
         layout: &'a WindowLayout,
         screen: Screen<'a>,
+        tile: usize,
     ) -> Self {
         let n = layout.n;
         let stats = (metric == Metric::PointCloud).then(|| point_cloud_stats(features));
@@ -91,30 +99,8 @@ impl<'a> Shared<'a> {
             col_ok,
             ok_prefix,
             mag_max,
-            tile: Self::all_diagonals(layout),
+            tile,
         }
-    }
-
-    /// Diagonals a single tile needs to cover the whole matrix.
-    pub(super) fn all_diagonals(layout: &WindowLayout) -> usize {
-        Self::all_diagonals_of(layout.n, layout.k)
-    }
-
-    /// [`Shared::all_diagonals`] of `n` frames and windows of `k`.
-    pub(super) fn all_diagonals_of(n: usize, k: usize) -> usize {
-        (n + 1).saturating_sub(k).max(1)
-    }
-
-    pub(super) fn metric(&self) -> Metric {
-        self.metric
-    }
-
-    pub(super) fn window(&self) -> usize {
-        self.layout.k
-    }
-
-    pub(super) fn layout_n(&self) -> usize {
-        self.layout.n
     }
 
     pub(super) fn planes(&self) -> usize {
@@ -259,14 +245,19 @@ impl<'a> Shared<'a> {
             // The row's computed diagonals [lo, hi] (inclusive; empty when lo > hi).
             let lo = e0;
             let hi = (e1 - 1).min(last.saturating_sub(a));
-            let has_cells = a + lo <= last && lo <= hi;
+            let has_cells = lo <= hi;
+            // Their indices in the tile's rows.
+            let (i0, i1) = if has_cells {
+                (lo + HALO - d0, hi + HALO - d0)
+            } else {
+                (0, 0)
+            };
             // Running sums along every diagonal of the whole database (windows that cross
             // clips are computed too, then masked), restarted every RESTART rows to bound f32
             // drift, and at the chunk's first row. The first compared diagonal is summed
             // afresh on every row.
             if has_cells {
                 let restart = a == first || a % RESTART == 0;
-                let (i0, i1) = (lo + HALO - d0, hi + HALO - d0);
                 for p in 0..planes {
                     let cur = &mut e_cur[p * width..(p + 1) * width];
                     if restart {
@@ -308,7 +299,6 @@ impl<'a> Shared<'a> {
             let row_d = &mut d_rows[row_slot * width..(row_slot + 1) * width];
             let compared_row = layout.valid(a) && has_cells;
             if compared_row {
-                let (i0, i1) = (lo + HALO - d0, hi + HALO - d0);
                 row_d[..i0].fill(f32::INFINITY);
                 row_d[i1 + 1..].fill(f32::INFINITY);
                 let d = &mut row_d[i0..=i1];
@@ -431,6 +421,11 @@ pub(super) fn planes_of(metric: Metric) -> usize {
         Metric::PointCloud => 3,
         Metric::JointAngle => 1,
     }
+}
+
+/// Diagonals a single tile needs to cover the whole matrix (window starts `0..=n − k`).
+pub(super) fn all_diagonals(layout: &WindowLayout) -> usize {
+    (layout.n + 1).saturating_sub(layout.k).max(1)
 }
 
 /// GEMM rows a ring holds for a window of `k` frames.

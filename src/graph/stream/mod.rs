@@ -66,7 +66,7 @@ pub(crate) struct Screen<'a> {
     /// returned, and the caller discards it).
     pub cancel: Option<&'a AtomicBool>,
     /// The most bytes the threads' stream buffers take together
-    /// ([`crate::graph::GraphParams::stream_memory`]): the tiles of diagonals are as wide as
+    /// ([`crate::graph::BuildResources::stream_memory`]): the tiles of diagonals are as wide as
     /// fits, and no more threads run than fit with tiles of at least [`plan::MIN_TILE`] diagonals.
     pub memory: usize,
     /// A fixed tile width in diagonals instead of the one the budget gives (tests: the result
@@ -127,22 +127,20 @@ pub(crate) fn stream(
     if n < k + 2 {
         return StreamResult::default();
     }
-    let mut shared = Shared::new(features, metric, layout, screen);
     let chunks: Vec<std::ops::Range<usize>> = (0..=n - k)
         .step_by(CHUNK)
         .map(|a0| a0..(a0 + CHUNK).min(n - k + 1))
         .collect();
-    let rows_done = std::sync::atomic::AtomicUsize::new(0);
     // Each thread holds its own ring of GEMM rows (planes × ring rows × tile width floats):
     // as many threads as fit in the budget with tiles of at least MIN_TILE diagonals, each
-    // tile as wide as the budget then allows (the whole matrix's diagonals when it fits).
-    let plan = if row_sink.is_some() {
-        TilePlan::new(&shared, 1, screen.memory)
-    } else {
-        TilePlan::new(&shared, threads.clamp(1, chunks.len()), screen.memory)
-    };
-    shared.tile = screen.tile.map_or(plan.tile, |t| t.max(1));
+    // tile as wide as the budget then allows (the whole matrix's diagonals when it fits). A
+    // row sink is fed on one thread.
+    let wanted = if row_sink.is_some() { 1 } else { threads };
+    let plan = TilePlan::new(metric, layout, wanted.clamp(1, chunks.len()), screen.memory);
+    let tile = screen.tile.map_or(plan.tile, |t| t.max(1));
     let threads = plan.threads;
+    let shared = Shared::new(features, metric, layout, screen, tile);
+    let rows_done = std::sync::atomic::AtomicUsize::new(0);
     let parts: Vec<StreamResult> = if threads == 1 || row_sink.is_some() {
         let mut parts = Vec::with_capacity(chunks.len());
         let mut buffers = Buffers::new(&shared);

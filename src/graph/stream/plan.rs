@@ -1,7 +1,9 @@
 //! How a stream splits its memory budget between threads and tile widths: each thread holds
 //! one tile's buffers, so the budget bounds the stream's memory whatever the database's size.
 
-use super::chunk::{self, Buffers, Shared};
+use super::chunk::{Buffers, all_diagonals, planes_of, ring_rows_of};
+use crate::graph::layout::WindowLayout;
+use crate::graph::metric::Metric;
 
 /// The narrowest tile of diagonals more threads may split a budget into: a tile recomputes a
 /// GEMM block's worth of skew (64 columns) and two halo diagonals, so narrower ones cost more
@@ -19,11 +21,17 @@ pub(crate) struct TilePlan {
 }
 
 impl TilePlan {
-    pub(super) fn new(shared: &Shared, threads: usize, memory: usize) -> Self {
+    /// The plan for streaming `layout`'s matrix under `metric`.
+    pub(super) fn new(
+        metric: Metric,
+        layout: &WindowLayout,
+        threads: usize,
+        memory: usize,
+    ) -> Self {
         Self::for_shape(
-            chunk::planes_of(shared.metric()),
-            chunk::ring_rows_of(shared.window()),
-            Shared::all_diagonals_of(shared.layout_n(), shared.window()),
+            planes_of(metric),
+            ring_rows_of(layout.k),
+            all_diagonals(layout),
             threads,
             memory,
         )
