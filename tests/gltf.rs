@@ -6,7 +6,7 @@ mod common;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::gltf::write_glb;
 use bevy_motion_graph::graph::{GraphParams, build_graph};
-use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use bevy_motion_graph::synthesis::{PoseTable, SynthesisOptions, synthesize};
 use glam::{Mat4, Quat, Vec3};
 use serde_json::Value;
@@ -40,8 +40,8 @@ fn floats(json: &Value, bin: &[u8], i: usize) -> Vec<f32> {
         .collect()
 }
 
-#[test]
-fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
+/// Three seconds synthesized on the bundled sample, and the database (its skeleton and rate).
+pub(crate) fn sample_walk() -> (Database, Vec<Pose>) {
     let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
     let graph = build_graph(&db, &GraphParams::default()).unwrap();
     let table = PoseTable::new(&db);
@@ -55,9 +55,27 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
             ..Default::default()
         },
     );
+    (db, motion.poses)
+}
+
+/// Where forward kinematics puts every joint on every frame.
+pub(crate) fn joint_positions(skeleton: &Skeleton, poses: &[Pose]) -> Vec<Vec<Vec3>> {
+    let mut fk = JointTransforms::default();
+    poses
+        .iter()
+        .map(|pose| {
+            forward_kinematics(skeleton, pose, &mut fk);
+            fk.positions.clone()
+        })
+        .collect()
+}
+
+#[test]
+fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
+    let (db, poses) = sample_walk();
     let sk = &db.skeleton;
     let mesh = bevy_motion_graph::mannequin::mannequin(sk);
-    let glb = write_glb(sk, &mesh, &motion.poses, db.fps(), "walk");
+    let glb = write_glb(sk, &mesh, &poses, db.fps(), "walk");
     let (json, bin) = chunks(&glb);
     let n = sk.joint_count();
     let nodes = json["nodes"].as_array().unwrap();
@@ -70,13 +88,13 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
     let mut t: Vec<Vec<Vec3>> = (0..n)
         .map(|j| {
             let v: Vec<f32> = serde_json::from_value(nodes[j]["translation"].clone()).unwrap();
-            vec![Vec3::from_slice(&v); motion.poses.len()]
+            vec![Vec3::from_slice(&v); poses.len()]
         })
         .collect();
     let mut r: Vec<Vec<Quat>> = (0..n)
         .map(|j| {
             let v: Vec<f32> = serde_json::from_value(nodes[j]["rotation"].clone()).unwrap();
-            vec![Quat::from_slice(&v); motion.poses.len()]
+            vec![Quat::from_slice(&v); poses.len()]
         })
         .collect();
     let animation = &json["animations"][0];
@@ -84,7 +102,7 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
     for c in animation["channels"].as_array().unwrap() {
         let s = &animation["samplers"][c["sampler"].as_u64().unwrap() as usize];
         let times = floats(&json, &bin, s["input"].as_u64().unwrap() as usize);
-        assert_eq!(times.len(), motion.poses.len());
+        assert_eq!(times.len(), poses.len());
         assert!(times.windows(2).all(|w| w[1] > w[0]));
         let values = floats(&json, &bin, s["output"].as_u64().unwrap() as usize);
         let node = c["target"]["node"].as_u64().unwrap() as usize;
@@ -111,10 +129,9 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
                 .is_some_and(|c| c.iter().any(|c| c == j))
         })
     };
-    let mut fk = JointTransforms::default();
+    let expected = joint_positions(sk, &poses);
     let mut worst = 0.0f32;
-    for (k, pose) in motion.poses.iter().enumerate() {
-        forward_kinematics(sk, pose, &mut fk);
+    for k in 0..poses.len() {
         let mut world = vec![Mat4::IDENTITY; n];
         for j in 0..n {
             let local = Mat4::from_rotation_translation(r[j][k], t[j][k]);
@@ -131,11 +148,125 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
                     None => world[j].transform_point3(sk.bone_offset(j - 1)),
                 }
             };
-            worst = worst.max((end - fk.positions[j]).length());
+            worst = worst.max((end - expected[k][j]).length());
         }
     }
     assert!(
         worst <= 1e-4,
         "a joint is {worst} m from its synthesized position"
+    );
+}
+
+/// Bevy's own glTF loader (`bevy_gltf`, with its animations) reads the file back: the scene's
+/// joint entities, posed by an `AnimationPlayer` seeked to each key, stand where forward
+/// kinematics puts the synthesized joints.
+#[test]
+fn bevy_loads_the_glb_and_its_animation_reproduces_the_joint_positions() {
+    use bevy::animation::AnimationPlayer;
+    use bevy::animation::graph::{AnimationGraph, AnimationGraphHandle};
+    use bevy::asset::{AssetPlugin, LoadState, UnapprovedPathMode};
+    use bevy::gltf::Gltf;
+    use bevy::prelude::*;
+    use bevy::world_serialization::WorldAssetRoot;
+
+    let (db, poses) = sample_walk();
+    let sk = &db.skeleton;
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = bevy_motion_graph::mannequin::mannequin(sk);
+    std::fs::write(
+        dir.path().join("walk.glb"),
+        write_glb(sk, &mesh, &poses, db.fps(), "walk"),
+    )
+    .unwrap();
+
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            file_path: dir.path().to_string_lossy().into_owned(),
+            unapproved_path_mode: UnapprovedPathMode::Allow,
+            ..Default::default()
+        },
+        TransformPlugin,
+    ));
+    common::app::gltf_plugins(&mut app);
+    app.finish();
+    app.cleanup();
+    let gltf: Handle<Gltf> = app.world().resource::<AssetServer>().load("walk.glb");
+    for _ in 0..10_000 {
+        app.update();
+        match app.world().resource::<AssetServer>().load_state(&gltf) {
+            LoadState::Loaded => break,
+            LoadState::Failed(e) => panic!("Bevy's glTF loader refused the file: {e}"),
+            _ => std::thread::sleep(std::time::Duration::from_millis(1)),
+        }
+    }
+    let (scene, clip) = {
+        let g = app.world().resource::<Assets<Gltf>>().get(&gltf).unwrap();
+        assert_eq!(g.scenes.len(), 1);
+        (g.scenes[0].clone(), g.named_animations["walk"].clone())
+    };
+    let (graph, animation) = AnimationGraph::from_clip(clip);
+    let graph = app
+        .world_mut()
+        .resource_mut::<Assets<AnimationGraph>>()
+        .add(graph);
+    app.world_mut().spawn(WorldAssetRoot(scene));
+    let mut player = None;
+    for _ in 0..100 {
+        app.update();
+        let mut q = app
+            .world_mut()
+            .query_filtered::<Entity, With<AnimationPlayer>>();
+        player = q.iter(app.world()).next();
+        if player.is_some() {
+            break;
+        }
+    }
+    let player = player.expect("the scene spawned an AnimationPlayer on its animation root");
+    app.world_mut()
+        .entity_mut(player)
+        .insert(AnimationGraphHandle(graph));
+
+    // The joint entities by name, as the skeleton orders its joints.
+    let n = sk.joint_count();
+    let mut named = app.world_mut().query::<(Entity, &Name)>();
+    let entity: Vec<Entity> = (0..n)
+        .map(|j| {
+            named
+                .iter(app.world())
+                .find(|(_, name)| name.as_str() == sk.joint_name(j))
+                .unwrap_or_else(|| panic!("no entity named {}", sk.joint_name(j)))
+                .0
+        })
+        .collect();
+    let expected = joint_positions(sk, &poses);
+    let first_child = |j: usize| (1..n).find(|&c| sk.joint_parent(c) == Some(j));
+    let mut worst = 0.0f32;
+    for (k, at) in expected.iter().enumerate() {
+        let mut p = app.world_mut().get_mut::<AnimationPlayer>(player).unwrap();
+        p.play(animation)
+            .pause()
+            .seek_to(k as f32 / db.fps() as f32);
+        app.update();
+        let world = |j: usize| *app.world().get::<GlobalTransform>(entity[j]).unwrap();
+        for (j, want) in at.iter().enumerate() {
+            // Joint 0 is the root node's origin; a bone's end is its first child's origin, or
+            // its rest vector from its own node.
+            let got = match (j, first_child(j)) {
+                (0, _) => world(0).translation(),
+                (_, Some(c)) => world(c).translation(),
+                (_, None) => world(j).transform_point(sk.bone_offset(j - 1)),
+            };
+            worst = worst.max((got - *want).length());
+        }
+    }
+    assert!(
+        worst <= 1e-4,
+        "Bevy's glTF animation puts a joint {worst} m from its synthesized position"
+    );
+    eprintln!(
+        "Bevy's glTF loader: {} keys, worst joint {worst:.2e} m",
+        expected.len()
     );
 }

@@ -10,7 +10,12 @@ use std::time::Duration;
 /// `MinimalPlugins`, assets read from `assets`, transforms and `plugin`, stepping 1/60 s per
 /// update.
 pub fn headless_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
-    let mut app = App::new();
+    headless_app_with(App::new(), assets, plugin)
+}
+
+/// [`headless_app`] from `app` (asset sources already registered on it), with
+/// [`gltf_plugins`] when `app` has [`GltfApp`].
+fn headless_app_with(mut app: App, assets: &Path, plugin: MotionGraphPlugin) -> App {
     app.add_plugins((
         MinimalPlugins,
         AssetPlugin {
@@ -19,8 +24,11 @@ pub fn headless_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
             ..Default::default()
         },
         TransformPlugin,
-        plugin,
     ));
+    if app.world().contains_resource::<GltfApp>() {
+        gltf_plugins(&mut app);
+    }
+    app.add_plugins(plugin);
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
         1.0 / 60.0,
     )));
@@ -28,6 +36,10 @@ pub fn headless_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
     app.cleanup();
     app
 }
+
+/// Marks an app [`headless_app_with`] gives glTF loading.
+#[derive(Resource)]
+struct GltfApp;
 
 /// Updates until the database is ready (or failed); panics after a generous wait.
 pub fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
@@ -40,4 +52,30 @@ pub fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
         std::thread::sleep(Duration::from_millis(1));
     }
     panic!("the graph was never built");
+}
+
+/// What Bevy's glTF loader needs to load a `.glb` and spawn its scene headless: meshes,
+/// images, animations and scenes (`WorldAsset`s), then the loader itself. Add after
+/// `AssetPlugin`.
+pub fn gltf_plugins(app: &mut App) {
+    app.add_plugins((
+        bevy::mesh::MeshPlugin,
+        ImagePlugin::default(),
+        bevy::animation::AnimationPlugin,
+        bevy::world_serialization::WorldSerializationPlugin,
+        bevy::gltf::GltfPlugin::default(),
+    ));
+}
+
+/// [`headless_app`] that also loads glTF files, with the test fixtures
+/// (`tests/fixtures/`) as the `fixtures://` asset source.
+pub fn headless_gltf_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
+    let mut app = App::new();
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    app.register_asset_source(
+        "fixtures",
+        bevy::asset::io::AssetSourceBuilder::platform_default(&fixtures.to_string_lossy(), None),
+    );
+    app.insert_resource(GltfApp);
+    headless_app_with(app, assets, plugin)
 }
