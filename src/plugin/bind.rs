@@ -6,7 +6,7 @@ use super::motion::{CharacterMotion, CharacterPose, JointOut};
 use super::playback::{SampleBuffers, sample_into};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use super::resume::{nearest_in, resume_in};
-use super::rig::{CharacterRig, RigBinding, read_rig};
+use super::rig::{CharacterRig, RigBinding, RigUnbound, read_rig};
 use crate::graph::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
@@ -49,7 +49,11 @@ pub(crate) fn bind_characters(
     databases: Query<&MotionDatabase>,
     mut memory: Local<BindMemory>,
 ) {
-    let BindMemory { warned, shapes } = &mut *memory;
+    let BindMemory {
+        warned,
+        shapes,
+        tried,
+    } = &mut *memory;
     // Bound characters need a look only when a graph was (re)published or they changed.
     let republished = graphs.is_changed();
     for BindableItem {
@@ -125,16 +129,40 @@ pub(crate) fn bind_characters(
         };
         if let Some(own) = &own_rig {
             // A rig of the character's own: bound once its scene has spawned.
-            match bind_rig(entity, own, graph, &rig, shapes) {
-                Ok(Some(binding)) => {
+            let (descendants, count) = rig_descendants(entity, &rig);
+            // A hierarchy that failed to bind is read again only once it has changed; the
+            // warning waits a while, as other children may come before the scene's.
+            if let Some(t) = tried
+                .get_mut(&entity)
+                .filter(|t| t.count == count && !rig_changed)
+            {
+                t.frames += 1;
+                if t.frames == WARN_AFTER_FRAMES && warned.insert(entity) {
+                    warn!("{entity}: CharacterRig not bound: {}", t.reason);
+                }
+                continue;
+            }
+            if count == 0 {
+                continue;
+            }
+            match bind_rig(own, graph, (entity, &descendants), shapes) {
+                Ok(binding) => {
                     warned.remove(&entity);
+                    tried.remove(&entity);
+                    commands.entity(entity).remove::<RigUnbound>();
                     start_on_rig(&mut commands, start, binding, old);
                 }
-                Ok(None) => {}
-                Err(e) => {
-                    if warned.insert(entity) {
-                        warn!("{entity}: CharacterRig not bound: {e}");
-                    }
+                Err(reason) => {
+                    commands.entity(entity).insert(RigUnbound(reason.clone()));
+                    let frames = 0;
+                    tried.insert(
+                        entity,
+                        Tried {
+                            count,
+                            frames,
+                            reason,
+                        },
+                    );
                 }
             }
             continue;
@@ -143,13 +171,27 @@ pub(crate) fn bind_characters(
     }
 }
 
-/// What binding remembers from frame to frame: characters warned about, and the rig bindings
-/// characters share (by rig shape and graph).
+/// What binding remembers from frame to frame: characters warned about, the rig bindings
+/// characters share (by rig shape and graph), and how many entities each unbound rig had
+/// when it last failed.
 #[derive(Default)]
 pub(crate) struct BindMemory {
     warned: HashSet<Entity>,
     shapes: Vec<(u64, Arc<RigBinding>)>,
+    tried: HashMap<Entity, Tried>,
 }
+
+/// An unbound rig: how many entities its hierarchy had when binding failed, for how many
+/// frames since, and why.
+struct Tried {
+    count: usize,
+    frames: u32,
+    reason: String,
+}
+
+/// How many frames a rig stays unbound, its hierarchy unchanged, before the log says so (two
+/// seconds at 60 Hz; [`RigUnbound`] says so at once).
+const WARN_AFTER_FRAMES: u32 = 120;
 
 /// A rig's binding and its entities, hips first.
 type BoundRig = (Arc<RigBinding>, Vec<Entity>);
@@ -325,16 +367,11 @@ fn start_playing(commands: &mut Commands, start: Start, bound: Bound) {
     commands.entity(entity).insert((m, pose));
 }
 
-/// The rig under `entity` bound to `graph`'s skeleton, with its entities: `None` while its
-/// scene has not spawned (no two thighs yet). A rig shaped as one bound before on the same
-/// graph shares that binding (`shapes`).
-fn bind_rig(
+/// Every entity under `entity` as `(entity, name, parent, transform)`, and how many.
+fn rig_descendants(
     entity: Entity,
-    own: &CharacterRig,
-    graph: &Arc<ReadyGraph>,
     rig: &RigQueries,
-    shapes: &mut Vec<(u64, Arc<RigBinding>)>,
-) -> Result<Option<BoundRig>, String> {
+) -> (Vec<(Entity, String, Entity, Transform)>, usize) {
     let mut descendants = Vec::new();
     let mut stack = vec![entity];
     while let Some(e) = stack.pop() {
@@ -350,14 +387,31 @@ fn bind_rig(
             }
         }
     }
-    let Some(nodes) = read_rig(entity, &descendants) else {
-        return Ok(None);
+    let n = descendants.len();
+    (descendants, n)
+}
+
+/// The rig under the character (its `descendants`) bound to `graph`'s skeleton, with its
+/// entities; why not, in one line. A rig shaped as one bound before on the same graph shares
+/// that binding (`shapes`).
+fn bind_rig(
+    own: &CharacterRig,
+    graph: &Arc<ReadyGraph>,
+    (entity, descendants): (Entity, &[(Entity, String, Entity, Transform)]),
+    shapes: &mut Vec<(u64, Arc<RigBinding>)>,
+) -> Result<BoundRig, String> {
+    let Some(nodes) = read_rig(entity, descendants) else {
+        return Err(format!(
+            "none of its {} descendants is a pair of thighs under a common hips joint \
+             (names containing femur, UpLeg, UpperLeg or Thigh)",
+            descendants.len()
+        ));
     };
     let key = nodes.shape_key(&own.pairs) ^ (Arc::as_ptr(graph) as usize as u64).rotate_left(17);
     // Bindings no character holds any more are let go.
     shapes.retain(|(_, b)| Arc::strong_count(b) > 1);
     if let Some((_, b)) = shapes.iter().find(|(k, _)| *k == key) {
-        return Ok(Some((b.clone(), nodes.entities)));
+        return Ok((b.clone(), nodes.entities));
     }
     let db = &graph.database;
     let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| {
@@ -367,7 +421,7 @@ fn bind_rig(
     });
     let binding = Arc::new(RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs)?);
     shapes.push((key, binding.clone()));
-    Ok(Some((binding, nodes.entities)))
+    Ok((binding, nodes.entities))
 }
 
 /// What starting a character's playback needs.

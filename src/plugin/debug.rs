@@ -77,7 +77,12 @@ fn draw(
         let sk = &m.graph().database.skeleton;
         let js = m.joints();
         for j in 1..js.len() {
-            let parent = sk.joint_parent(j).unwrap_or(0);
+            // A rig's entities are its own hierarchy, not the database skeleton's joints.
+            let parent = match &m.rig {
+                Some((rig, _)) => rig.parent[j],
+                None => sk.joint_parent(j),
+            };
+            let Some(parent) = parent else { continue };
             if let (Ok(a), Ok(b)) = (joints.get(js[parent]), joints.get(js[j])) {
                 gizmos.line(a.translation(), b.translation(), Color::srgb(0.9, 0.9, 0.2));
             }

@@ -31,7 +31,7 @@ pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos, RootTrail};
 pub use error::BuildError;
 pub use motion::{CharacterMotion, CharacterPose};
 pub use resources::{MotionGraphs, PlaybackConfig, ReadyGraph, TransformWrites};
-pub use rig::CharacterRig;
+pub use rig::{CharacterRig, RigUnbound};
 pub use rig_spawn::spawn_skeleton_rig;
 
 pub use loaders::{
@@ -148,6 +148,7 @@ impl Plugin for MotionGraphPlugin {
             .register_type::<GraphStatus>()
             .register_type::<MotionCharacter>()
             .register_type::<CharacterRig>()
+            .register_type::<RigUnbound>()
             .register_type::<SteerTarget>()
             .register_type::<SteerHeading>()
             .register_type::<FollowPath>()

@@ -47,6 +47,15 @@ impl CharacterRig {
     }
 }
 
+/// On a character whose [`CharacterRig`] has not bound, why: the rig's hierarchy has spawned
+/// but holds no two thighs a name rule knows (`LeftUpLeg`, `UpperLeg_L`, `lfemur`,
+/// `mixamorig:LeftUpLeg`, …), or its joints could not be mapped. Removed when it binds; binding
+/// tries again whenever the rig changes or its hierarchy grows. (Before its scene spawns a
+/// character has no descendants and simply waits, without this.)
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+pub struct RigUnbound(pub String);
+
 /// How a rig is driven (made at binding; shared by every character whose rig has the same
 /// names and rest transforms on the same graph, so a crowd of one model reads one copy).
 #[derive(Debug)]
