@@ -6,7 +6,8 @@
 //! `assets/mocap/sample`; `--mocap DIR` chooses any folder with one `.asf` and its `.amc` clips,
 //! or of `.bvh` files with one hierarchy (e.g. `../shared/mocap/bandai/locomotion-normal`).
 //! `--screenshot FILE --frames N` saves a screenshot after N frames and exits; `--speed M/S`
-//! starts every character at that ground speed (`DesiredSpeed`).
+//! starts every character at that ground speed (`DesiredSpeed`); `--character FILE.glb` dresses
+//! every character in that glTF scene, driven through a joint map (`crowd_character/`).
 //!
 //! Controls: left-drag orbits, right- or middle-drag pans (`F` follows the crowd again), the
 //! wheel zooms; click the ground to
@@ -23,7 +24,7 @@ use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::PrimaryWindow;
 use bevy_motion_graph::graph::{GraphMode, GraphParams, Threshold};
 use bevy_motion_graph::plugin::{
-    CharacterMotion, DesiredSpeed, GraphStatus, MotionCharacter, MotionDatabase,
+    CharacterMotion, CharacterRig, DesiredSpeed, GraphStatus, MotionCharacter, MotionDatabase,
     MotionGraphDebugPlugin, MotionGraphPlugin, MotionGraphs, RequestAction, SteerTarget,
     TransitionTaken,
 };
@@ -31,6 +32,8 @@ use std::path::PathBuf;
 
 #[path = "crowd_body/mod.rs"]
 mod body;
+#[path = "crowd_character/mod.rs"]
+mod character;
 #[path = "crowd_pace/mod.rs"]
 mod pace;
 
@@ -41,6 +44,8 @@ struct Args {
     frames: u32,
     /// A ground speed every character starts with (`DesiredSpeed`).
     speed: Option<f32>,
+    /// A glTF scene every character wears instead of the mannequin.
+    character: Option<PathBuf>,
 }
 
 fn parse_args() -> Args {
@@ -55,6 +60,7 @@ fn parse_args() -> Args {
         screenshot: None,
         frames: 300,
         speed: None,
+        character: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -70,17 +76,24 @@ fn parse_args() -> Args {
             "--screenshot" => a.screenshot = Some(PathBuf::from(value())),
             "--frames" => a.frames = value().parse().unwrap_or(300),
             "--speed" => a.speed = value().parse().ok(),
+            "--character" => a.character = Some(PathBuf::from(value())),
             other => {
                 eprintln!("unknown argument {other}");
                 std::process::exit(2)
             }
         }
     }
-    a.mocap = std::fs::canonicalize(&a.mocap).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", a.mocap.display());
-        std::process::exit(1)
-    });
+    a.mocap = real_path(&a.mocap);
+    a.character = a.character.as_ref().map(real_path);
     a
+}
+
+/// `p` made absolute, or exit saying why not.
+fn real_path(p: &PathBuf) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|e| {
+        eprintln!("{}: {e}", p.display());
+        std::process::exit(1)
+    })
 }
 
 #[derive(Resource)]
@@ -129,62 +142,70 @@ fn main() {
         // The app exits once the file exists: start without it.
         let _ = std::fs::remove_file(path);
     }
-    App::new()
-        .add_plugins(
-            DefaultPlugins
-                .set(WindowPlugin {
-                    primary_window: Some(Window {
-                        title: "bevy_motion_graph".into(),
-                        resolution: (1280, 720).into(),
-                        ..Default::default()
-                    }),
-                    ..Default::default()
-                })
-                .set(AssetPlugin {
-                    file_path: asset_root.to_string_lossy().into_owned(),
-                    unapproved_path_mode: bevy::asset::UnapprovedPathMode::Allow,
+    let mut app = App::new();
+    if let Some(file) = &args.character {
+        character::register_source(&mut app, file);
+    }
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "bevy_motion_graph".into(),
+                    resolution: (1280, 720).into(),
                     ..Default::default()
                 }),
-        )
-        .add_plugins((
-            MotionGraphPlugin::default(),
-            MotionGraphDebugPlugin::default(),
+                ..Default::default()
+            })
+            .set(AssetPlugin {
+                file_path: asset_root.to_string_lossy().into_owned(),
+                unapproved_path_mode: bevy::asset::UnapprovedPathMode::Allow,
+                ..Default::default()
+            }),
+    )
+    .add_plugins((
+        MotionGraphPlugin::default(),
+        MotionGraphDebugPlugin::default(),
+    ))
+    .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
+    .insert_resource(Initial {
+        data: args.mocap.display().to_string(),
+        folder,
+        characters: args.characters,
+        screenshot: args.screenshot,
+        frames: args.frames,
+        speed: args.speed,
+    })
+    .insert_resource(if shot {
+        // Screenshots: a fixed 60 Hz clock, so N frames are N/60 s of motion however slow
+        // the renderer is.
+        bevy::time::TimeUpdateStrategy::ManualDuration(std::time::Duration::from_secs_f64(
+            1.0 / 60.0,
         ))
-        .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
-        .insert_resource(Initial {
-            data: args.mocap.display().to_string(),
-            folder,
-            characters: args.characters,
-            screenshot: args.screenshot,
-            frames: args.frames,
-            speed: args.speed,
-        })
-        .insert_resource(if shot {
-            // Screenshots: a fixed 60 Hz clock, so N frames are N/60 s of motion however slow
-            // the renderer is.
-            bevy::time::TimeUpdateStrategy::ManualDuration(std::time::Duration::from_secs_f64(
-                1.0 / 60.0,
-            ))
-        } else {
-            bevy::time::TimeUpdateStrategy::Automatic
-        })
-        .add_plugins(pace::plugin)
-        .init_resource::<body::Mannequins>()
-        .add_systems(Startup, setup)
-        .add_systems(
-            Update,
-            (
-                camera_control,
-                keys,
-                track_selection,
-                click_to_steer,
-                dress_characters,
-                log_transitions,
-                panel,
-                screenshot,
-            ),
-        )
-        .run();
+    } else {
+        bevy::time::TimeUpdateStrategy::Automatic
+    })
+    .add_plugins(pace::plugin)
+    .init_resource::<body::Mannequins>()
+    .init_resource::<character::Model>()
+    .add_systems(Startup, setup)
+    .add_systems(
+        Update,
+        (
+            camera_control,
+            keys,
+            track_selection,
+            click_to_steer,
+            dress_characters,
+            log_transitions,
+            panel,
+            screenshot,
+            character::report_unbound,
+        ),
+    );
+    if let Some(file) = &args.character {
+        character::load(&mut app, file);
+    }
+    app.run();
 }
 
 #[derive(Resource)]
@@ -200,6 +221,7 @@ struct Initial {
 fn setup(
     mut commands: Commands,
     init: Res<Initial>,
+    model: Res<character::Model>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
@@ -207,7 +229,7 @@ fn setup(
         .spawn(MotionDatabase::new("crowd", init.folder.clone()))
         .id();
     for i in 0..init.characters {
-        let c = spawn_character(&mut commands, i as u64, i);
+        let c = spawn_character(&mut commands, &model, i as u64, i);
         if let Some(v) = init.speed {
             commands.entity(c).insert(DesiredSpeed(v));
         }
@@ -284,15 +306,24 @@ fn setup(
 #[derive(Component)]
 struct Ground;
 
-fn spawn_character(commands: &mut Commands, seed: u64, slot: usize) -> Entity {
+/// A character in slot `slot` of the grid: the mannequin is put on once it is bound
+/// (`dress_characters`), or it wears the `--character` model.
+fn spawn_character(
+    commands: &mut Commands,
+    model: &character::Model,
+    seed: u64,
+    slot: usize,
+) -> Entity {
     let (x, z) = ((slot % 4) as f32 * 2.5, (slot / 4) as f32 * 2.5);
-    commands
+    let c = commands
         .spawn((
             MotionCharacter::new("crowd").with_seed(seed),
             Transform::from_xyz(x, 0.0, z),
             Visibility::default(),
         ))
-        .id()
+        .id();
+    character::wear(commands, model, c);
+    c
 }
 
 fn orbit_transform(c: &OrbitCamera) -> Transform {
@@ -355,6 +386,7 @@ fn keys(
     mut scene: ResMut<Scene>,
     chars: Query<Entity, With<MotionCharacter>>,
     mut dbs: Query<&mut MotionDatabase>,
+    model: Res<character::Model>,
 ) {
     let n = chars.iter().count();
     if input.just_pressed(KeyCode::Tab) && n > 0 {
@@ -363,7 +395,7 @@ fn keys(
     if input.just_pressed(KeyCode::Equal) || input.just_pressed(KeyCode::NumpadAdd) {
         let seed = scene.next_seed;
         scene.next_seed += 1;
-        spawn_character(&mut commands, seed, n);
+        spawn_character(&mut commands, &model, seed, n);
     }
     if (input.just_pressed(KeyCode::Minus) || input.just_pressed(KeyCode::NumpadSubtract)) && n > 1
     {
@@ -472,6 +504,10 @@ fn click_to_steer(
 
 /// Gives each newly bound character its skinned mannequin (`crowd_body/`), in the selected
 /// colour or the crowd's.
+/// Characters bound this frame on joints the runtime spawned (a `--character` model is
+/// already dressed).
+type JustBoundOnOwnJoints = (Added<CharacterMotion>, Without<CharacterRig>);
+
 #[allow(
     clippy::too_many_arguments,
     reason = "a Bevy system: each argument is a system parameter it reads or writes"
@@ -484,7 +520,7 @@ fn dress_characters(
         ResMut<Assets<Mesh>>,
         ResMut<Assets<bevy::mesh::skinning::SkinnedMeshInverseBindposes>>,
     ),
-    new: Query<(Entity, &CharacterMotion), Added<CharacterMotion>>,
+    new: Query<(Entity, &CharacterMotion), JustBoundOnOwnJoints>,
     scene: Res<Scene>,
     chars: Query<Entity, With<MotionCharacter>>,
     mut materials: Query<(&ChildOf, &mut MeshMaterial3d<StandardMaterial>), With<BonePart>>,
