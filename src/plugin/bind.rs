@@ -129,7 +129,7 @@ pub(crate) fn bind_characters(
         };
         if let Some(own) = &own_rig {
             // A rig of the character's own: bound once its scene has spawned.
-            let (descendants, count) = rig_descendants(entity, &rig);
+            let count = descendant_count(entity, &rig);
             // A hierarchy that failed to bind is read again only once it has changed; the
             // warning waits a while, as other children may come before the scene's.
             if let Some(t) = tried
@@ -145,6 +145,7 @@ pub(crate) fn bind_characters(
             if count == 0 {
                 continue;
             }
+            let descendants = rig_descendants(entity, &rig);
             match bind_rig(own, graph, (entity, &descendants), shapes) {
                 Ok(binding) => {
                     warned.remove(&entity);
@@ -168,6 +169,10 @@ pub(crate) fn bind_characters(
             continue;
         }
         bind_afresh(&mut commands, start, &rig, old);
+    }
+    // Unbound rigs despawned (or no longer characters) are forgotten.
+    if !tried.is_empty() {
+        tried.retain(|e, _| chars.contains(*e));
     }
 }
 
@@ -367,11 +372,21 @@ fn start_playing(commands: &mut Commands, start: Start, bound: Bound) {
     commands.entity(entity).insert((m, pose));
 }
 
-/// Every entity under `entity` as `(entity, name, parent, transform)`, and how many.
-fn rig_descendants(
-    entity: Entity,
-    rig: &RigQueries,
-) -> (Vec<(Entity, String, Entity, Transform)>, usize) {
+/// How many entities are under `entity` (what an unbound rig is watched by, without reading
+/// their names every frame).
+fn descendant_count(entity: Entity, rig: &RigQueries) -> usize {
+    let (mut n, mut stack) = (0, vec![entity]);
+    while let Some(e) = stack.pop() {
+        if let Ok(kids) = rig.children.get(e) {
+            n += kids.len();
+            stack.extend(kids.iter());
+        }
+    }
+    n
+}
+
+/// Every entity under `entity` as `(entity, name, parent, transform)`.
+fn rig_descendants(entity: Entity, rig: &RigQueries) -> Vec<(Entity, String, Entity, Transform)> {
     let mut descendants = Vec::new();
     let mut stack = vec![entity];
     while let Some(e) = stack.pop() {
@@ -387,8 +402,7 @@ fn rig_descendants(
             }
         }
     }
-    let n = descendants.len();
-    (descendants, n)
+    descendants
 }
 
 /// The rig under the character (its `descendants`) bound to `graph`'s skeleton, with its
@@ -402,8 +416,8 @@ fn bind_rig(
 ) -> Result<BoundRig, String> {
     let Some(nodes) = read_rig(entity, descendants) else {
         return Err(format!(
-            "none of its {} descendants is a pair of thighs under a common hips joint \
-             (names containing femur, UpLeg, UpperLeg or Thigh)",
+            "its {} descendants hold no two thighs under a common hips joint (thighs are \
+             named with femur, UpLeg, UpperLeg or Thigh)",
             descendants.len()
         ));
     };
