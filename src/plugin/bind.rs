@@ -170,9 +170,12 @@ pub(crate) fn bind_characters(
         }
         bind_afresh(&mut commands, start, &rig, old);
     }
-    // Unbound rigs despawned (or no longer characters) are forgotten.
+    // Characters despawned (or no longer characters) are forgotten.
     if !tried.is_empty() {
         tried.retain(|e, _| chars.contains(*e));
+    }
+    if !warned.is_empty() {
+        warned.retain(|e| chars.contains(*e));
     }
 }
 
