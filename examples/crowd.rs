@@ -199,7 +199,7 @@ fn main() {
             log_transitions,
             panel,
             screenshot,
-            character::report_unbound,
+            character::report,
         ),
     );
     if let Some(file) = &args.character {

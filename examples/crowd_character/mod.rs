@@ -45,8 +45,18 @@ pub fn wear(commands: &mut Commands, model: &Model, character: Entity) {
     }
 }
 
-/// Says once, on the console, why a model's rig did not bind.
-pub fn report_unbound(unbound: Query<(Entity, &RigUnbound), Added<RigUnbound>>) {
+/// Says on the console why a model's rig did not bind; exits when the file did not load.
+pub fn report(
+    model: Res<Model>,
+    server: Res<AssetServer>,
+    unbound: Query<(Entity, &RigUnbound), Added<RigUnbound>>,
+) {
+    if let Some(scene) = &model.0
+        && let bevy::asset::LoadState::Failed(e) = server.load_state(scene)
+    {
+        eprintln!("--character: {e}");
+        std::process::exit(1);
+    }
     for (e, why) in &unbound {
         eprintln!("--character: {e} not driven: {}", why.0);
     }
