@@ -155,15 +155,12 @@ pub(crate) fn bind_characters(
                 }
                 Err(reason) => {
                     commands.entity(entity).insert(RigUnbound(reason.clone()));
-                    let frames = 0;
-                    tried.insert(
-                        entity,
-                        Tried {
-                            count,
-                            frames,
-                            reason,
-                        },
-                    );
+                    let failed = Tried {
+                        count,
+                        frames: 0,
+                        reason,
+                    };
+                    tried.insert(entity, failed);
                 }
             }
             continue;

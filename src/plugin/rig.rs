@@ -50,8 +50,9 @@ impl CharacterRig {
 /// On a character whose [`CharacterRig`] has not bound, why: the rig's hierarchy has spawned
 /// but holds no two thighs a name rule knows (`LeftUpLeg`, `UpperLeg_L`, `lfemur`,
 /// `mixamorig:LeftUpLeg`, …), or its joints could not be mapped. Removed when it binds; binding
-/// tries again whenever the rig changes or its hierarchy grows. (Before its scene spawns a
-/// character has no descendants and simply waits, without this.)
+/// tries again whenever the `CharacterRig` or the number of entities under the character
+/// changes. (Before its scene spawns a character has no descendants and simply waits, without
+/// this.)
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
 pub struct RigUnbound(pub String);

@@ -10,12 +10,12 @@ use std::time::Duration;
 /// `MinimalPlugins`, assets read from `assets`, transforms and `plugin`, stepping 1/60 s per
 /// update.
 pub fn headless_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
-    headless_app_with(App::new(), assets, plugin)
+    headless_app_with(App::new(), assets, plugin, false)
 }
 
 /// [`headless_app`] from `app` (asset sources already registered on it), with
-/// [`gltf_plugins`] when `app` has [`GltfApp`].
-fn headless_app_with(mut app: App, assets: &Path, plugin: MotionGraphPlugin) -> App {
+/// [`gltf_plugins`] when `gltf`.
+fn headless_app_with(mut app: App, assets: &Path, plugin: MotionGraphPlugin, gltf: bool) -> App {
     app.add_plugins((
         MinimalPlugins,
         AssetPlugin {
@@ -25,7 +25,7 @@ fn headless_app_with(mut app: App, assets: &Path, plugin: MotionGraphPlugin) -> 
         },
         TransformPlugin,
     ));
-    if app.world().contains_resource::<GltfApp>() {
+    if gltf {
         gltf_plugins(&mut app);
     }
     app.add_plugins(plugin);
@@ -36,10 +36,6 @@ fn headless_app_with(mut app: App, assets: &Path, plugin: MotionGraphPlugin) -> 
     app.cleanup();
     app
 }
-
-/// Marks an app [`headless_app_with`] gives glTF loading.
-#[derive(Resource)]
-struct GltfApp;
 
 /// Updates until the database is ready (or failed); panics after a generous wait.
 pub fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
@@ -76,6 +72,5 @@ pub fn headless_gltf_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
         "fixtures",
         bevy::asset::io::AssetSourceBuilder::platform_default(&fixtures.to_string_lossy(), None),
     );
-    app.insert_resource(GltfApp);
-    headless_app_with(app, assets, plugin)
+    headless_app_with(app, assets, plugin, true)
 }
