@@ -1,10 +1,12 @@
 //! Motion-matching search on generated motion (`sample::generate_frames`, 30 fps): 100,000 and
-//! 500,000 frames, queries made as the runtime makes them (a frame's features with the
-//! trajectory a random stick predicts), on one thread; the exact search over bounding boxes
-//! against the brute-force scan. Besides criterion's mean, each size prints the p99 of 1,000
-//! single queries (issue 25's bar is a p99: ≤ 50 µs at 100,000 frames, ≤ 150 µs at 500,000).
+//! 500,000 frames, queries made as the runtime makes them (a playing frame's features with
+//! the trajectory a random stick predicts from that frame's motion), on one thread; the exact
+//! search over the tree of boxes against the brute-force scan. Besides criterion's mean, each
+//! size prints the p50 and p99 of 1,000 single queries timed back to back (issue 25's bar is a
+//! p99: ≤ 50 µs at 100,000 frames, ≤ 150 µs at 500,000) and how long the index takes to build.
 
 use bevy_motion_graph::database::Database;
+use bevy_motion_graph::graph::facing_angle;
 use bevy_motion_graph::synthesis::PoseTable;
 use bevy_motion_graph::synthesis::matching::{
     DesiredMotion, MatchFeatures, MatchIndex, MatchWeights, RootState, TRAJECTORY_DIMS,
@@ -12,11 +14,13 @@ use bevy_motion_graph::synthesis::matching::{
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
+use std::f64::consts::{PI, TAU};
 use std::hint::black_box;
 use std::time::Instant;
 
-/// An index over every frame of `frames` generated frames with a whole second ahead in its clip.
-fn index(frames: usize) -> MatchIndex {
+/// An index over every frame of `frames` generated frames with a whole second ahead in its
+/// clip, and the table it was made from.
+fn index(frames: usize) -> (MatchIndex, PoseTable) {
     let (skeleton, clips) = bevy_motion_graph::sample::generate_frames(frames, 30.0, 11);
     let clips = clips
         .into_iter()
@@ -36,32 +40,50 @@ fn index(frames: usize) -> MatchIndex {
         .filter(|(_, len)| **len > ahead)
         .map(|(&s, &len)| (s as u32, (s + len - ahead) as u32))
         .collect();
-    MatchIndex::over_ranges(features, ranges)
+    let t = Instant::now();
+    let index = MatchIndex::over_ranges(features, ranges);
+    eprintln!(
+        "{frames} frames: index (principal axes, tree) built in {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
+    (index, table)
 }
 
-/// Queries as the runtime makes them: a random frame's pose features, and the trajectory a
-/// random stick (any direction; 0, 1.3 or 3 m/s) predicts from a random velocity.
-fn queries(index: &MatchIndex, n: usize, seed: u64) -> Vec<Vec<f32>> {
+/// Queries as the runtime makes them: a random playing frame's pose features, and the
+/// trajectory a random stick (any direction; 0, 1.3 or 3 m/s) predicts from that frame's own
+/// root velocity, facing and turning.
+fn queries(index: &MatchIndex, table: &PoseTable, n: usize, seed: u64) -> Vec<Vec<f32>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let rows = index.features.values.len() / index.features.dims;
     let paces = [0.0, 1.3, 3.0];
     (0..n)
         .map(|_| {
-            let row = rng.random_range(0..rows);
+            let clip = loop {
+                let c = rng.random_range(0..table.clip_len.len());
+                if table.clip_len[c] > 1 {
+                    break c;
+                }
+            };
+            let frame = rng.random_range(0..table.clip_len[clip] - 1);
+            let row = table.clip_start[clip] + frame;
             let mut q = index.features.row(row).to_vec();
-            let dir = |rng: &mut rand_chacha::ChaCha8Rng| {
-                let a: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-                let v = paces[rng.random_range(0..3)];
-                [v * a.sin(), v * a.cos()]
-            };
+            let (p0, p1) = (table.roots[row], table.roots[row + 1]);
+            let (f0, f1) = (
+                facing_angle(table.rotations(row)[0]),
+                facing_angle(table.rotations(row + 1)[0]),
+            );
             let now = RootState {
-                position: [0.0, 0.0],
-                velocity: dir(&mut rng),
-                facing: 0.0,
-                turning: 0.0,
+                position: [p0.x as f64, p0.z as f64],
+                velocity: [
+                    (p1.x - p0.x) as f64 * table.fps,
+                    (p1.z - p0.z) as f64 * table.fps,
+                ],
+                facing: f0,
+                turning: (f1 - f0 + PI).rem_euclid(TAU) - PI,
             };
+            let a: f64 = rng.random_range(-PI..PI);
+            let v = paces[rng.random_range(0..3)];
             let desired = DesiredMotion {
-                velocity: dir(&mut rng),
+                velocity: [v * a.sin(), v * a.cos()],
                 facing: None,
             };
             let t: [f32; TRAJECTORY_DIMS] =
@@ -76,17 +98,19 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("motion matching search, generated 30 fps");
     g.sample_size(20);
     for frames in [100_000, 500_000] {
-        let index = index(frames);
-        let qs = queries(&index, 1000, 5);
-        // The single-query p99, and that every answer is the brute-force one.
+        let (index, table) = index(frames);
+        let qs = queries(&index, &table, 1000, 5);
+        // Every answer is the brute-force one; then the single-query times, back to back (as
+        // criterion's mean is measured; the brute-force scans would evict the tree from cache).
+        for q in &qs {
+            assert_eq!(index.search(q), index.search_brute_force(q));
+        }
         let mut times: Vec<f64> = qs
             .iter()
             .map(|q| {
                 let t = Instant::now();
-                let m = black_box(index.search(q));
-                let s = t.elapsed().as_secs_f64();
-                assert_eq!(m, index.search_brute_force(q));
-                s
+                black_box(index.search(q));
+                t.elapsed().as_secs_f64()
             })
             .collect();
         times.sort_by(f64::total_cmp);

@@ -6,10 +6,12 @@
 //! own transitions at node ends toward the same heading and pace, so a character answers a
 //! stick at once and still plays the graph's clean transitions where they serve.
 //!
-//! `features.rs`: what is compared; `search.rs`: the exact search over bounding boxes;
+//! `features.rs`: what is compared; `search.rs`: the exact search over a tree of boxes,
+//! measured along the data's principal axes (`principal.rs`);
 //! `trajectory.rs`: the future the input asks for; `steer.rs`: when to search and jump.
 
 mod features;
+mod principal;
 mod search;
 mod steer;
 mod trajectory;

@@ -1,20 +1,24 @@
-//! The nearest frame to a query, exactly, without comparing every frame: bounding boxes over
-//! blocks of 16 frames and over groups of 4 such blocks (the acceleration structure of
-//! Holden's motion-matching controller, `orangeduck/Motion-Matching`, `database.h`). A block
-//! whose box is farther than the best frame so far cannot hold a better one, so it is skipped;
-//! frames are visited in the same order as a brute-force scan and replace the best only when
-//! strictly nearer, so the answer is the brute-force answer, ties included.
+//! The nearest frame to a query, exactly, without comparing every frame: a k-d tree of boxes.
+//! The candidates are measured along their principal axes (`principal.rs`), split in halves at
+//! the median of the dimension where they spread most, down to a few frames per leaf, and each
+//! node keeps the box around its frames (as Holden's motion-matching controller keeps boxes
+//! around blocks of frames, `orangeduck/Motion-Matching`, `database.h`; a tree of them over
+//! single frames rather than two flat levels over runs of 16 frames cuts the p99 by 4–8×,
+//! docs/measurements.md). The search descends nearer box first and skips a box farther than
+//! the best frame so far. A box's distance never exceeds any of its frames' (each term is at
+//! most the frame's and the sums run in the same order), and a frame replaces the best when
+//! nearer, or as near with a lower row, so the answer is the brute-force scan's first nearest
+//! frame, ties included.
 
 use super::features::MatchFeatures;
+use super::principal::PrincipalAxes;
 use crate::graph::MotionGraph;
 use crate::synthesis::PoseTable;
 
-/// Frames per small block.
-const SMALL: usize = 16;
-/// Small blocks per large block.
-const LARGE: usize = 4;
+/// At most this many frames in a leaf.
+const LEAF: usize = 8;
 
-/// The frames matching may jump to, their features, and the blocks' bounds.
+/// The frames matching may jump to, their features, and the tree of boxes over them.
 #[derive(Debug, Clone)]
 pub struct MatchIndex {
     /// Every row's features.
@@ -23,13 +27,25 @@ pub struct MatchIndex {
     ranges: Vec<(u32, u32)>,
     /// The graph node each range lies in (empty for [`Self::over_ranges`]).
     nodes: Vec<u32>,
-    /// Small blocks: `(first row, rows)`, each inside one range.
-    small: Vec<(u32, u32)>,
-    /// Small blocks' bounds, `dims` minima then `dims` maxima each.
-    small_bounds: Vec<f32>,
-    /// Large blocks: `(first small block, small blocks)`.
-    large: Vec<(u32, u32)>,
-    large_bounds: Vec<f32>,
+    /// The candidates' principal axes, in which the search measures.
+    axes: PrincipalAxes,
+    /// The candidates' table rows, in the order of the tree's leaves.
+    rows: Vec<u32>,
+    /// The candidates' features along `axes`, in the same order (`dims` each).
+    projected: Vec<f32>,
+    /// The tree, root first; a split's first child follows it.
+    tree: Vec<TreeNode>,
+    /// Each tree node's box: `dims` minima, then `dims` maxima.
+    bounds: Vec<f32>,
+}
+
+/// A node of the tree.
+#[derive(Debug, Clone, Copy)]
+enum TreeNode {
+    /// The candidates `first..end` (in leaf order).
+    Leaf { first: u32, end: u32 },
+    /// Two children: the next node, and `second`.
+    Split { second: u32 },
 }
 
 /// The nearest candidate frame to a query.
@@ -39,6 +55,14 @@ pub struct Match {
     pub row: usize,
     /// The squared feature distance.
     pub cost: f32,
+}
+
+impl Match {
+    /// Whether a frame at `cost` in `row` is the better answer: nearer, or as near and
+    /// earlier (the brute-force scan's first nearest).
+    fn beaten_by(&self, cost: f32, row: usize) -> bool {
+        cost < self.cost || (cost == self.cost && row < self.row)
+    }
 }
 
 impl MatchIndex {
@@ -75,54 +99,70 @@ impl MatchIndex {
     /// The index over explicit row ranges (end exclusive, in row order, not overlapping).
     pub fn over_ranges(features: MatchFeatures, ranges: Vec<(u32, u32)>) -> Self {
         let dims = features.dims;
-        let mut small = Vec::new();
-        for &(a, b) in &ranges {
-            let mut r = a;
-            while r < b {
-                let n = (b - r).min(SMALL as u32);
-                small.push((r, n));
-                r += n;
-            }
+        let rows: Vec<u32> = ranges.iter().flat_map(|&(a, b)| a..b).collect();
+        let axes = PrincipalAxes::of(
+            dims,
+            rows.iter()
+                .map(|&r| features.row(r as usize))
+                .collect::<Vec<_>>()
+                .into_iter(),
+        );
+        let mut projected = vec![0.0f32; rows.len() * dims];
+        for (&r, out) in rows.iter().zip(projected.chunks_mut(dims)) {
+            axes.project(features.row(r as usize), out);
         }
-        let mut small_bounds = Vec::with_capacity(small.len() * 2 * dims);
-        for &(first, n) in &small {
-            let mut lo = vec![f32::INFINITY; dims];
-            let mut hi = vec![f32::NEG_INFINITY; dims];
-            for row in first..first + n {
-                for (d, &v) in features.row(row as usize).iter().enumerate() {
-                    lo[d] = lo[d].min(v);
-                    hi[d] = hi[d].max(v);
-                }
-            }
-            small_bounds.extend_from_slice(&lo);
-            small_bounds.extend_from_slice(&hi);
-        }
-        let mut large = Vec::new();
-        let mut large_bounds = Vec::new();
-        for first in (0..small.len()).step_by(LARGE) {
-            let n = (small.len() - first).min(LARGE);
-            large.push((first as u32, n as u32));
-            let mut lo = vec![f32::INFINITY; dims];
-            let mut hi = vec![f32::NEG_INFINITY; dims];
-            for s in first..first + n {
-                let b = &small_bounds[s * 2 * dims..(s + 1) * 2 * dims];
-                for d in 0..dims {
-                    lo[d] = lo[d].min(b[d]);
-                    hi[d] = hi[d].max(b[dims + d]);
-                }
-            }
-            large_bounds.extend_from_slice(&lo);
-            large_bounds.extend_from_slice(&hi);
-        }
-        MatchIndex {
+        let mut order: Vec<u32> = (0..rows.len() as u32).collect();
+        let mut index = MatchIndex {
             features,
             ranges,
             nodes: Vec::new(),
-            small,
-            small_bounds,
-            large,
-            large_bounds,
+            axes,
+            rows: Vec::new(),
+            projected: Vec::new(),
+            tree: Vec::new(),
+            bounds: Vec::new(),
+        };
+        if !order.is_empty() {
+            index.build(&mut order, 0, &projected, dims);
         }
+        index.rows = order.iter().map(|&i| rows[i as usize]).collect();
+        index.projected = order
+            .iter()
+            .flat_map(|&i| &projected[i as usize * dims..(i as usize + 1) * dims])
+            .copied()
+            .collect();
+        index
+    }
+
+    /// Appends the subtree over the candidates `order` (which start at `offset` in leaf
+    /// order; `points` holds their projected features by candidate number), reordering
+    /// `order` as its leaves hold it.
+    fn build(&mut self, order: &mut [u32], offset: usize, points: &[f32], dims: usize) {
+        let point = |i: u32| &points[i as usize * dims..(i as usize + 1) * dims];
+        let me = self.tree.len();
+        let bounds = bounds_of(order.iter().map(|&i| point(i)), dims);
+        // The dimension whose frames spread most.
+        let widest = (0..dims)
+            .max_by(|&i, &j| {
+                (bounds[dims + i] - bounds[i]).total_cmp(&(bounds[dims + j] - bounds[j]))
+            })
+            .unwrap_or(0);
+        self.bounds.extend_from_slice(&bounds);
+        if order.len() <= LEAF {
+            self.tree.push(TreeNode::Leaf {
+                first: offset as u32,
+                end: (offset + order.len()) as u32,
+            });
+            return;
+        }
+        self.tree.push(TreeNode::Split { second: 0 });
+        let half = order.len() / 2;
+        order.select_nth_unstable_by(half, |&a, &b| point(a)[widest].total_cmp(&point(b)[widest]));
+        let (left, right) = order.split_at_mut(half);
+        self.build(left, offset, points, dims);
+        let second = self.tree.len() as u32;
+        self.tree[me] = TreeNode::Split { second };
+        self.build(right, offset + half, points, dims);
     }
 
     /// Candidate frames.
@@ -154,28 +194,40 @@ impl MatchIndex {
     /// `None` without candidates or for a query with a non-finite number.
     pub fn search(&self, query: &[f32]) -> Option<Match> {
         let dims = self.features.dims;
-        if query.len() != dims || !query.iter().all(|v| v.is_finite()) {
+        if query.len() != dims || !query.iter().all(|v| v.is_finite()) || self.tree.is_empty() {
             return None;
         }
+        let query = &self.project(query);
         let mut best = Match {
             row: usize::MAX,
             cost: f32::INFINITY,
         };
-        for (l, &(first, n)) in self.large.iter().enumerate() {
-            let b = &self.large_bounds[l * 2 * dims..(l + 1) * 2 * dims];
-            if box_distance(query, b, best.cost) >= best.cost {
+        let bounds = |n: u32| &self.bounds[n as usize * 2 * dims..(n as usize + 1) * 2 * dims];
+        // Nodes still to visit, with their boxes' distances; the nearer child is popped first.
+        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
+        stack.push((0, box_distance(query, bounds(0), f32::INFINITY)));
+        while let Some((n, near)) = stack.pop() {
+            if near > best.cost {
                 continue;
             }
-            for s in first as usize..(first + n) as usize {
-                let b = &self.small_bounds[s * 2 * dims..(s + 1) * 2 * dims];
-                if box_distance(query, b, best.cost) >= best.cost {
-                    continue;
+            match self.tree[n as usize] {
+                TreeNode::Leaf { first, end } => {
+                    for k in first as usize..end as usize {
+                        let c = distance(query, self.point(k), best.cost);
+                        let row = self.rows[k] as usize;
+                        if best.beaten_by(c, row) {
+                            best = Match { row, cost: c };
+                        }
+                    }
                 }
-                let (r0, rn) = self.small[s];
-                for row in r0 as usize..(r0 + rn) as usize {
-                    let c = distance(query, self.features.row(row), best.cost);
-                    if c < best.cost {
-                        best = Match { row, cost: c };
+                TreeNode::Split { second } => {
+                    let a = (n + 1, box_distance(query, bounds(n + 1), best.cost));
+                    let b = (second, box_distance(query, bounds(second), best.cost));
+                    let (near, far) = if a.1 <= b.1 { (a, b) } else { (b, a) };
+                    for child in [far, near] {
+                        if child.1 <= best.cost {
+                            stack.push(child);
+                        }
                     }
                 }
             }
@@ -188,61 +240,114 @@ impl MatchIndex {
         if query.len() != self.features.dims || !query.iter().all(|v| v.is_finite()) {
             return None;
         }
+        let query = &self.project(query);
         let mut best: Option<Match> = None;
-        for &(a, b) in &self.ranges {
-            for row in a as usize..b as usize {
-                let c = distance(query, self.features.row(row), f32::INFINITY);
-                if best.is_none_or(|m| c < m.cost) {
-                    best = Some(Match { row, cost: c });
-                }
+        for (k, &row) in self.rows.iter().enumerate() {
+            let c = distance(query, self.point(k), f32::INFINITY);
+            if best.is_none_or(|m| m.beaten_by(c, row as usize)) {
+                best = Some(Match {
+                    row: row as usize,
+                    cost: c,
+                });
             }
         }
         best
     }
 
-    /// The squared distance from `query` to `row`'s features.
+    /// The squared distance from `query` to `row`'s features (measured along the principal
+    /// axes, as the search measures).
     pub fn cost(&self, query: &[f32], row: usize) -> f32 {
-        distance(query, self.features.row(row), f32::INFINITY)
+        distance(
+            &self.project(query),
+            &self.project(self.features.row(row)),
+            f32::INFINITY,
+        )
+    }
+
+    /// `x` along the principal axes.
+    fn project(&self, x: &[f32]) -> Vec<f32> {
+        let mut out = vec![0.0; x.len()];
+        self.axes.project(x, &mut out);
+        out
+    }
+
+    /// The projected features of the `k`th candidate in leaf order.
+    fn point(&self, k: usize) -> &[f32] {
+        let dims = self.features.dims;
+        &self.projected[k * dims..(k + 1) * dims]
     }
 }
 
-/// Squared distance, stopping (with a value ≥ `limit`) once it reaches `limit`.
+/// Numbers summed side by side: a distance's terms go to eight running sums (dimension `d`
+/// to sum `d % 8`), which the compiler keeps in vector registers, and the eight are added in a
+/// fixed order. [`distance`] and [`box_distance`] sum the same way, so a box's distance stays
+/// at most any of its points'.
+const LANES: usize = 8;
+
+/// The sum of the running sums, in a fixed order.
+#[inline(always)]
+fn total(acc: &[f32; LANES]) -> f32 {
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+}
+
+/// Squared distance, stopping (with a value > `limit`) once it passes `limit`.
 fn distance(q: &[f32], x: &[f32], limit: f32) -> f32 {
-    let mut sum = 0.0f32;
-    for (a, b) in q.chunks(8).zip(x.chunks(8)) {
-        for (u, v) in a.iter().zip(b) {
-            let d = u - v;
-            sum += d * d;
+    let mut acc = [0.0f32; LANES];
+    let (qs, qr) = q.as_chunks::<LANES>();
+    let (xs, xr) = x.as_chunks::<LANES>();
+    for (a, b) in qs.iter().zip(xs) {
+        for j in 0..LANES {
+            let d = a[j] - b[j];
+            acc[j] += d * d;
         }
-        if sum >= limit {
+        let sum = total(&acc);
+        if sum > limit {
             return sum;
         }
     }
-    sum
+    for (j, (u, v)) in qr.iter().zip(xr).enumerate() {
+        let d = u - v;
+        acc[j] += d * d;
+    }
+    total(&acc)
 }
 
 /// Squared distance from `q` to the box `bounds` (minima, then maxima): a lower bound on the
-/// distance to every point in it, computed with the same rounding as [`distance`] (each term
-/// is at most the point's, the sums run in the same order), so it never exceeds it.
+/// distance to every point in it. Each term is at most the point's (rounding is monotone),
+/// and the terms are summed as [`distance`] sums them, so it never exceeds the point's.
 fn box_distance(q: &[f32], bounds: &[f32], limit: f32) -> f32 {
-    let dims = q.len();
-    let (lo, hi) = bounds.split_at(dims);
-    let mut sum = 0.0f32;
-    for k in (0..dims).step_by(8) {
-        for d in k..(k + 8).min(dims) {
-            let v = q[d];
-            let g = if v < lo[d] {
-                lo[d] - v
-            } else if v > hi[d] {
-                v - hi[d]
-            } else {
-                0.0
-            };
-            sum += g * g;
+    let (lo, hi) = bounds.split_at(q.len());
+    // At most one of the two gaps is positive (lo ≤ hi), so their sum is that gap, exactly.
+    let gap = |v: f32, lo: f32, hi: f32| (lo - v).max(0.0) + (v - hi).max(0.0);
+    let mut acc = [0.0f32; LANES];
+    let (qs, qr) = q.as_chunks::<LANES>();
+    let (ls, lr) = lo.as_chunks::<LANES>();
+    let (hs, hr) = hi.as_chunks::<LANES>();
+    for ((a, l), h) in qs.iter().zip(ls).zip(hs) {
+        for j in 0..LANES {
+            let g = gap(a[j], l[j], h[j]);
+            acc[j] += g * g;
         }
-        if sum >= limit {
+        let sum = total(&acc);
+        if sum > limit {
             return sum;
         }
     }
-    sum
+    for (j, ((&v, &l), &h)) in qr.iter().zip(lr).zip(hr).enumerate() {
+        let g = gap(v, l, h);
+        acc[j] += g * g;
+    }
+    total(&acc)
+}
+
+/// The box around `points` (each `dims` long): `dims` minima, then `dims` maxima.
+fn bounds_of<'a>(points: impl Iterator<Item = &'a [f32]>, dims: usize) -> Vec<f32> {
+    let mut out = [vec![f32::INFINITY; dims], vec![f32::NEG_INFINITY; dims]].concat();
+    for x in points {
+        for d in 0..dims {
+            out[d] = out[d].min(x[d]);
+            out[dims + d] = out[dims + d].max(x[d]);
+        }
+    }
+    out
 }
