@@ -141,17 +141,7 @@ fn main() {
         }
         let theirs = stress::time_frames(&mut rigged, characters, frames);
         if breakdown {
-            let b = *rigged.world().resource::<stress::Breakdown>();
-            let per = |s: f64| (s * 1e6 / (characters * frames) as f64 * 1000.0).round() / 1000.0;
-            let phases: Vec<String> = stress::PHASES
-                .iter()
-                .zip(b.phases)
-                .map(|(n, s)| format!("{n} {}", per(s)))
-                .collect();
-            eprintln!(
-                "retargeted, us per character frame by phase: {}",
-                phases.join(", ")
-            );
+            print_phases("retargeted", &rigged, characters * frames);
         }
         out["retargeted_us_per_character_frame"] = ((theirs * 1000.0).round() / 1000.0).into();
         out["retargeted_ratio"] = ((theirs / ours * 1000.0).round() / 1000.0).into();
@@ -167,7 +157,15 @@ fn main() {
         for _ in 0..60 {
             steered.update();
         }
+        if breakdown {
+            stress::add_breakdown(&mut steered);
+            steered.update();
+            steered.insert_resource(stress::Breakdown::default());
+        }
         let theirs = stress::time_frames(&mut steered, characters, frames);
+        if breakdown {
+            print_phases("stick", &steered, characters * frames);
+        }
         out["stick_us_per_character_frame"] = ((theirs * 1000.0).round() / 1000.0).into();
         out["stick_ratio_to_random_walk"] = ((theirs / ours * 1000.0).round() / 1000.0).into();
     }
@@ -247,4 +245,19 @@ fn run_soak(
         eprintln!("soak failed: {f}");
     }
     failures.is_empty()
+}
+
+/// Prints the time per character-frame of each phase of `app`'s frames (`--breakdown`).
+fn print_phases(label: &str, app: &bevy::prelude::App, character_frames: usize) {
+    let b = *app.world().resource::<stress::Breakdown>();
+    let per = |s: f64| (s * 1e6 / character_frames as f64 * 1000.0).round() / 1000.0;
+    let phases: Vec<String> = stress::PHASES
+        .iter()
+        .zip(b.phases)
+        .map(|(n, s)| format!("{n} {}", per(s)))
+        .collect();
+    eprintln!(
+        "{label}, us per character frame by phase: {}",
+        phases.join(", ")
+    );
 }

@@ -37,8 +37,9 @@ fn sample() -> (Database, MotionGraph, PoseTable) {
     (db, g, t)
 }
 
-/// Every search over the boxes returns what comparing every frame returns, on 1,000 queries
-/// made as the runtime makes them (a frame's pose, a random stick's trajectory).
+/// Every search over the tree returns what comparing every frame returns, on 1,000 queries
+/// made as the runtime makes them (a frame's pose, a random stick's trajectory), and so does
+/// the search bounded by playing on's cost.
 #[test]
 fn the_search_over_boxes_is_the_brute_force_search() {
     let (db, g, t) = sample();
@@ -52,6 +53,7 @@ fn the_search_over_boxes_is_the_brute_force_search() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let rows = t.roots.len();
     let mut jumps_elsewhere = 0;
+    let mut bounded_found = 0;
     for _ in 0..1000 {
         let row = rng.random_range(0..rows);
         let mut q = index.features.row(row).to_vec();
@@ -78,6 +80,19 @@ fn the_search_over_boxes_is_the_brute_force_search() {
         index.features.normalise_trajectory(&traj, &mut q);
         let fast = index.search(&q).unwrap();
         assert_eq!(Some(fast), index.search_brute_force(&q));
+        // Bounded as a character searches (below 0.9× playing on): the same frame if it is
+        // below the bound, else none; a bound at its cost exactly excludes it.
+        let bound = index.cost(&q, row) * 0.9;
+        let below = index.search_below(&q, bound);
+        assert_eq!(below, Some(fast).filter(|m| m.cost < bound));
+        bounded_found += usize::from(below.is_some());
+        assert_eq!(index.search_below(&q, fast.cost), None);
+        assert_eq!(
+            index.search_below(&q, fast.cost.next_up()),
+            Some(fast),
+            "{}",
+            fast.cost
+        );
         assert!(index.is_candidate(fast.row));
         // The jump lands in the node that holds the frame.
         let n = g.nodes[index.node_of(fast.row).unwrap()];
@@ -88,6 +103,10 @@ fn the_search_over_boxes_is_the_brute_force_search() {
     }
     // The queries differ from their frames' futures: most find another frame.
     assert!(jumps_elsewhere > 500, "{jumps_elsewhere}");
+    eprintln!("bounded searches that found a frame: {bounded_found} of 1000");
+    // Both answers occur (939 of 1,000 find one on these queries, whose velocities are drawn
+    // apart from the frames').
+    assert!((880..=980).contains(&bounded_found), "{bounded_found}");
     // A query with a NaN finds nothing (never a NaN-driven jump).
     let mut q = index.features.row(0).to_vec();
     q[0] = f32::NAN;

@@ -31,6 +31,9 @@ pub(crate) struct Inertia {
 /// How long an offset is kept: after ten half-lives what is left is under 1 % of it.
 const HALFLIVES_KEPT: f64 = 10.0;
 
+/// A joint's rotation offset below this (radians, 0.006°) is left out.
+const NEGLIGIBLE: f32 = 1e-4;
+
 /// The rotation taking `b` to `a` (`a · b⁻¹`) as a scaled axis, the short way.
 fn log_between(a: Quat, b: Quat) -> Vec3 {
     let d = a * b.conjugate();
@@ -109,7 +112,12 @@ impl Inertia {
         let at = |o| at(joints, o);
         let set = if local { &self.local } else { &self.rotations };
         for (q, &o) in pose.rotations.iter_mut().zip(set) {
-            *q = (Quat::from_scaled_axis(at(o)) * *q).normalize();
+            let w = at(o);
+            // An offset under NEGLIGIBLE is not worth a sine, a cosine and a product: most
+            // joints' offsets are gone long before the ten half-lives the root's may need.
+            if w.length_squared() >= NEGLIGIBLE * NEGLIGIBLE {
+                *q = (Quat::from_scaled_axis(w) * *q).normalize();
+            }
         }
     }
 }

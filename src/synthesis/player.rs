@@ -460,17 +460,21 @@ impl Player {
         out: &mut Pose,
         scratch: &mut Pose,
     ) {
-        self.sample_segment(table, rotations, self.segment, self.u, out, scratch);
+        let joints = table.joints;
+        self.sample_segment(table, rotations, self.segment, self.u, joints, out, scratch);
         self.inertia.apply(out, local, 0.0);
     }
 
-    /// The pose of `segment` at `u` frames into it (no offsets).
+    /// The pose of `segment` at `u` frames into it (no offsets), its first `joints` joints
+    /// (1: the root alone, for where the body is going; bone offsets only for every joint).
+    #[allow(clippy::too_many_arguments)]
     fn sample_segment(
         &self,
         table: &PoseTable,
         rotations: &[Quat],
         segment: Segment,
         u: f64,
+        joints: usize,
         out: &mut Pose,
         scratch: &mut Pose,
     ) {
@@ -481,7 +485,7 @@ impl Player {
                 placement,
                 ..
             } => {
-                clip_pose(table, rotations, clip, first as f64 + u, out);
+                clip_pose(table, rotations, clip, first as f64 + u, joints, out);
                 align_pose_in_place(out, &placement);
             }
             Segment::Blend {
@@ -494,9 +498,9 @@ impl Player {
                 to,
                 ..
             } => {
-                clip_pose(table, rotations, a, a_first as f64 + u, out);
+                clip_pose(table, rotations, a, a_first as f64 + u, joints, out);
                 align_pose_in_place(out, &from);
-                clip_pose(table, rotations, b, b_first as f64 + u, scratch);
+                clip_pose(table, rotations, b, b_first as f64 + u, joints, scratch);
                 align_pose_in_place(scratch, &to);
                 let w = blend_weight_at(self.config.curve, u as f32, frames as usize);
                 blend_into(out, scratch, w);
@@ -536,28 +540,36 @@ fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
 }
 
 /// The clip's pose at fractional frame `x` (clamped to the clip), rotations from `rotations`
-/// (the table's, or its local ones).
-fn clip_pose(table: &PoseTable, rotations: &[Quat], clip: u32, x: f64, out: &mut Pose) {
+/// (the table's, or its local ones), its first `joints` joints (bone offsets only for all).
+fn clip_pose(
+    table: &PoseTable,
+    rotations: &[Quat],
+    clip: u32,
+    x: f64,
+    joints: usize,
+    out: &mut Pose,
+) {
     let f = x.floor();
     let t = (x - f) as f32;
     let r0 = table.row(clip, f as i64);
     let r1 = table.row(clip, f as i64 + 1);
     out.root_translation = table.roots[r0].lerp(table.roots[r1], t);
-    out.rotations.resize(table.joints, Quat::IDENTITY);
+    let n = joints.min(table.joints);
+    out.rotations.resize(n, Quat::IDENTITY);
     let j = table.joints;
     let (qa, qb) = (
-        &rotations[r0 * j..(r0 + 1) * j],
-        &rotations[r1 * j..(r1 + 1) * j],
+        &rotations[r0 * j..r0 * j + n],
+        &rotations[r1 * j..r1 * j + n],
     );
     if t == 0.0 || r0 == r1 {
         out.rotations.copy_from_slice(qa);
     } else {
-        for j in 0..table.joints {
+        for j in 0..n {
             out.rotations[j] = nlerp(qa[j], qb[j], t);
         }
     }
     out.offsets.clear();
-    if !table.offsets.is_empty() {
+    if !table.offsets.is_empty() && n == table.joints {
         let bones = table.joints - 1;
         out.offsets.extend(
             (0..bones)

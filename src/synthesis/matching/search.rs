@@ -193,6 +193,13 @@ impl MatchIndex {
     /// The nearest candidate to `query` (normalised features, [`MatchFeatures::dims`] long);
     /// `None` without candidates or for a query with a non-finite number.
     pub fn search(&self, query: &[f32]) -> Option<Match> {
+        self.search_below(query, f32::INFINITY)
+    }
+
+    /// [`Self::search`]'s answer if it costs less than `bound`, else `None`. A character
+    /// jumps only to a frame cheaper than playing on by a margin, and most searches find
+    /// none: starting from that bound, the tree proves it after a few boxes.
+    pub fn search_below(&self, query: &[f32], bound: f32) -> Option<Match> {
         let dims = self.features.dims;
         if query.len() != dims || !query.iter().all(|v| v.is_finite()) || self.tree.is_empty() {
             return None;
@@ -200,7 +207,7 @@ impl MatchIndex {
         let query = &self.project(query);
         let mut best = Match {
             row: usize::MAX,
-            cost: f32::INFINITY,
+            cost: bound,
         };
         let bounds = |n: u32| &self.bounds[n as usize * 2 * dims..(n as usize + 1) * 2 * dims];
         // Nodes still to visit, with their boxes' distances; the nearer child is popped first.
@@ -232,7 +239,8 @@ impl MatchIndex {
                 }
             }
         }
-        (best.row != usize::MAX).then_some(best)
+        // A frame at exactly `bound` may have been taken (a tie with no row): not below it.
+        (best.row != usize::MAX && best.cost < bound).then_some(best)
     }
 
     /// [`Self::search`] by comparing every candidate (the reference the tests hold it to).

@@ -220,14 +220,16 @@ pub fn steer(
     let trajectory: [f32; TRAJECTORY_DIMS] =
         predicted_trajectory(now, desired, config.halflife, features.facing_offset);
     features.normalise_trajectory(&trajectory, &mut query);
-    let Some(best) = index.search(&query) else {
+    // Only a frame cheaper than playing on by the margin is jumped to: the search looks for
+    // nothing else (and proves most often that there is none).
+    let playing_on = index.cost(&query, row);
+    let Some(best) = index.search_below(&query, playing_on * (1.0 - config.margin)) else {
         return Steered::PlayedOn;
     };
-    let playing_on = index.cost(&query, row);
     let clip = |r: usize| table.clip_start.partition_point(|&s| s <= r) - 1;
     let near = clip(best.row) == clip(row)
         && (best.row as f64 - row as f64).abs() <= config.near * table.fps;
-    if near || best.cost >= playing_on * (1.0 - config.margin) {
+    if near {
         return Steered::PlayedOn;
     }
     let Some(node) = index.node_of(best.row) else {

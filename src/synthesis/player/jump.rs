@@ -19,25 +19,27 @@ fn empty() -> Pose {
 }
 
 impl Player {
-    /// The pose shown `extra` frames from now (offsets included), in world coordinates.
-    fn shown_at(&self, table: &PoseTable, extra: f64, out: &mut Pose, scratch: &mut Pose) {
+    /// The root of the pose shown `extra` frames from now (offsets included), in world
+    /// coordinates: its translation and its rotation as `out.rotations[0]`, nothing else.
+    fn root_shown_at(&self, table: &PoseTable, extra: f64, out: &mut Pose, scratch: &mut Pose) {
         self.sample_segment(
             table,
             &table.rotations,
             self.segment,
             self.u + extra,
+            1,
             out,
             scratch,
         );
         self.inertia.apply(out, false, extra);
     }
 
-    /// Where the root is, how it moves and turns now (from the pose shown now and one frame
+    /// Where the root is, how it moves and turns now (from the root shown now and one frame
     /// on): what a predicted trajectory starts from.
     pub fn root_state(&self, table: &PoseTable) -> RootState {
         let (mut a, mut b, mut scratch) = (empty(), empty(), empty());
-        self.shown_at(table, 0.0, &mut a, &mut scratch);
-        self.shown_at(table, 1.0, &mut b, &mut scratch);
+        self.root_shown_at(table, 0.0, &mut a, &mut scratch);
+        self.root_shown_at(table, 1.0, &mut b, &mut scratch);
         let fps = table.fps;
         let (fa, fb) = (facing_angle(a.rotations[0]), facing_angle(b.rotations[0]));
         let (pa, pb) = (a.root_translation, b.root_translation);
@@ -176,7 +178,7 @@ impl Player {
         let mut four = |rotations: &[Quat], local: bool| {
             let mut at = |seg: Segment, u: f64, inertia: Option<f64>| {
                 let mut p = empty();
-                self.sample_segment(table, rotations, seg, u, &mut p, &mut scratch);
+                self.sample_segment(table, rotations, seg, u, table.joints, &mut p, &mut scratch);
                 if let Some(x) = inertia {
                     self.inertia.apply(&mut p, local, x);
                 }
