@@ -31,7 +31,9 @@ fn index(frames: usize) -> (MatchIndex, PoseTable) {
         .collect();
     let db = Database::new(skeleton, clips).unwrap();
     let table = PoseTable::new(&db);
+    let t = Instant::now();
     let features = MatchFeatures::new(&db.skeleton, &table, MatchWeights::default());
+    let computed = t.elapsed().as_secs_f64();
     let ahead = features.future_frames[2];
     let ranges = table
         .clip_start
@@ -43,7 +45,7 @@ fn index(frames: usize) -> (MatchIndex, PoseTable) {
     let t = Instant::now();
     let index = MatchIndex::over_ranges(features, ranges);
     eprintln!(
-        "{frames} frames: index (principal axes, tree) built in {:.2} s",
+        "{frames} frames: features computed in {computed:.2} s, index (principal axes, tree) built in {:.2} s",
         t.elapsed().as_secs_f64()
     );
     (index, table)

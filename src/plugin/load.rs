@@ -6,19 +6,20 @@ use super::components::{GraphFailed, GraphReady, GraphStatus, MotionDatabase};
 use super::error::BuildError;
 use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
-use super::resources::{MotionGraphs, ReadyGraph};
+use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip, same_rig};
 use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
 use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
+use crate::synthesis::matching::{MatchFeatures, MatchIndex, MatchWeights};
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedAssetId, UntypedHandle};
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, poll_once};
 use std::collections::HashMap;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// The asset server and the three asset collections a database is assembled from.
 #[derive(SystemParam)]
@@ -107,6 +108,7 @@ struct Built {
     database: Database,
     graph: MotionGraph,
     table: PoseTable,
+    matching: MatchIndex,
     skipped: Vec<String>,
     seconds: f64,
 }
@@ -124,8 +126,10 @@ pub(crate) fn drive_databases(
         Option<&mut DatabaseLoad>,
     )>,
     mut messages: BuildMessages,
+    config: Option<Res<PlaybackConfig>>,
 ) {
     let server = &assets.server;
+    let weights = config.map_or_else(MatchWeights::default, |c| c.matching.weights);
     for (entity, db, mut status, load) in &mut dbs {
         let Some(mut load) = load else {
             commands.entity(entity).insert(DatabaseLoad {
@@ -272,10 +276,18 @@ pub(crate) fn drive_databases(
                 )?,
             };
             let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);
+            // The matching index too, here and not at the first stick's frame: at 100,000
+            // frames its features and tree take about half a second.
+            let matching = MatchIndex::new(
+                MatchFeatures::new(&database.skeleton, &table, weights),
+                &graph,
+                &table,
+            );
             Ok(Built {
                 database,
                 graph,
                 table,
+                matching,
                 skipped,
                 seconds: t.elapsed().as_secs_f64(),
             })
@@ -437,7 +449,7 @@ impl ReadyGraph {
             skipped: b.skipped,
             build_seconds: b.seconds,
             database: b.database,
-            matching: Default::default(),
+            matching: OnceLock::from(b.matching),
             paces: Default::default(),
         }
     }

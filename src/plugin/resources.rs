@@ -25,17 +25,19 @@ pub struct ReadyGraph {
     pub skipped: Vec<String>,
     /// Seconds the build took.
     pub build_seconds: f64,
-    /// The motion-matching index, made when the first character asks for it.
+    /// The motion-matching index, made with the graph (with [`PlaybackConfig::matching`]'s
+    /// weights), or when first asked for if the graph was made elsewhere.
     pub(crate) matching: OnceLock<MatchIndex>,
     /// The cost-to-go tables of the target speeds asked so far, shared by its characters.
     pub(crate) paces: Arc<PaceCache>,
 }
 
 impl ReadyGraph {
-    /// The motion-matching index over this graph's frames ([`crate::synthesis::matching`]),
-    /// its features weighted by `weights` (the first call's: later calls get the same index),
-    /// computed on first use (forward kinematics over every frame: a few tens of
-    /// milliseconds for an hour of capture at 30 fps).
+    /// The motion-matching index over this graph's frames ([`crate::synthesis::matching`]).
+    /// The plugin makes it in the graph's build task, its features weighted by
+    /// [`PlaybackConfig::matching`]'s weights, so `weights` is not read then; a `ReadyGraph`
+    /// made without it computes it on first use with `weights` (later calls get the same
+    /// index): at 100,000 frames about half a second on one core, so not on a frame.
     pub fn match_index(&self, weights: MatchWeights) -> &MatchIndex {
         self.matching.get_or_init(|| {
             MatchIndex::new(
