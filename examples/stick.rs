@@ -6,7 +6,9 @@
 //! inertialization). The figures of `docs/measurements.md` ("A player's stick").
 //!
 //! `cargo run --release --example stick -- [--db DIR] [--bvh] [--minutes M] [--seeds N]
-//! [--walk-run] [--transitions blend|inertialize] [--write-stick FILE]` (default
+//! [--walk-run] [--transitions blend|inertialize] [--write-stick FILE]`, and the settings
+//! studied: `--weights TP,TD,FP,FV,HV --margin M --min-between S --adjust RAD_S --interval S
+//! --trajectory-halflife S --inertia-halflife S --root-halflife S` (default
 //! `$MOCAP_DIR/16`, else `../shared/mocap/cmu/16`).
 
 use bevy_motion_graph::database::Database;
@@ -69,6 +71,9 @@ fn main() {
     }
     if let Some(m) = arg("--interval") {
         config.interval = m.parse().expect("--interval");
+    }
+    if let Some(m) = arg("--trajectory-halflife") {
+        config.halflife = m.parse().expect("--trajectory-halflife");
     }
     let transitions = match arg("--transitions").as_deref() {
         Some("inertialize") => TransitionStyle::Inertialize,

@@ -18,13 +18,14 @@ use bevy_motion_graph::synthesis::{
 use rand::{Rng, SeedableRng};
 
 // Bounds near what is measured (see docs/measurements.md, "A player's stick").
-// Measured 2026-12-20: heading p50 0.99 s, pace p50 0.58 s, 0 of 30 turns missed, p99 joint
-// acceleration 2.38x the sample's (very smooth, procedural) source; the runtime's p50 0.97 s.
-const SAMPLE_HEADING_P50: f64 = 1.1;
-const SAMPLE_PACE_P50: f64 = 0.7;
+// Measured 2026-12-20 (trajectory half-life 0.2 s, adjustment 3 rad/s): heading p50 0.83 s,
+// pace p50 0.49 s, 0 of 30 turns missed, p99 joint acceleration 2.46x the sample's (very
+// smooth, procedural) source; the runtime's p50 0.80 s.
+const SAMPLE_HEADING_P50: f64 = 0.95;
+const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
 const SAMPLE_ACCEL: f32 = 2.7;
-const RUNTIME_P50: f64 = 1.2;
+const RUNTIME_P50: f64 = 1.0;
 // Measured 2026-12-20: root step 1.02x the source's p99.9, p99 joint acceleration 0.83x (blends:
 // 1.01x, 0.83x).
 const INERTIAL_STEP: f32 = 1.1;
@@ -339,9 +340,10 @@ fn a_movement_input_character_follows_the_stick_at_once() {
 }
 
 /// CMU 16 under random sticks (two seeds, two minutes each): every turn answered, and sooner
-/// than the graph alone answers (measured 2026-12-20 with matching: turns p50 0.78 s, p95
-/// 1.05 s, 0 of 30 missed; paces 6 of 48 missed; p99 joint acceleration 1.16x the source's;
-/// the graph alone: turns p50 2.17 s, 20 of 30 missed).
+/// than the graph alone answers (measured 2026-12-20 with matching, trajectory half-life
+/// 0.2 s and a 3 rad/s adjustment: turns p50 0.71 s, p95 0.88 s, 0 of 30 missed; paces 5 of 48
+/// missed; p99 joint acceleration 1.12x the source's; the graph alone: turns p50 2.17 s, 20 of
+/// 30 missed).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn cmu_16_answers_a_stick_within_a_second() {
@@ -354,16 +356,17 @@ fn cmu_16_answers_a_stick_within_a_second() {
     report("cmu 16, matching", &r, accel);
     let p = |v: &[f64], q| percentile(v, q).unwrap_or(f64::INFINITY);
     assert_eq!(r.heading_missed(), 0, "{r:?}");
-    assert!(p(&r.heading_times, 0.5) <= 0.9, "{r:?}");
-    assert!(p(&r.heading_times, 0.95) <= 1.2, "{r:?}");
-    assert!(r.pace_missed() <= 8, "{r:?}");
+    assert!(p(&r.heading_times, 0.5) <= 0.8, "{r:?}");
+    assert!(p(&r.heading_times, 0.95) <= 1.0, "{r:?}");
+    assert!(r.pace_missed() <= 7, "{r:?}");
     assert!(
-        accel <= 1.4,
+        accel <= 1.3,
         "p99 joint acceleration {accel:.2}x the source's"
     );
     // Looking around: a new heading every 1.5-3 s, the direction of travel within 30 degrees
-    // of the stick most of the time (measured 74 %, 19 % for the graph alone).
+    // of the stick most of the time (measured 75 %, 19 % for the graph alone).
     let (r, _) = play_stick(&db, &g, &t, &StickMix::looking_around(), 2.0, 1..=2, true);
     let share = r.on_heading / 2.0;
-    assert!(share >= 0.68, "on heading {share:.2}");
+    eprintln!("cmu 16, looking around: on heading {share:.3}");
+    assert!(share >= 0.72, "on heading {share:.2}");
 }

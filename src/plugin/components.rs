@@ -173,7 +173,7 @@ pub struct FollowPath(pub Vec<Vec3>);
 
 /// A player's stick: travel along `direction` (in the world; y and length ignored) at
 /// `speed` m/s; a zero (or non-finite) speed or direction stands. Answered within about a
-/// second (a turn in 0.76 s at the median on CMU 16): besides the graph's own transitions
+/// second (a turn in 0.70 s at the median on CMU 16): besides the graph's own transitions
 /// toward it, motion matching searches every frame the graph keeps every 0.1 s
 /// (and as soon as the input changes much) for the one whose pose and next second fit best,
 /// and jumps there when the graph would answer later, the jump hidden by inertialization

@@ -16,7 +16,9 @@ pub struct MatchConfig {
     pub interval: f64,
     /// A jump is taken only when its cost is below `1 − margin` times playing on's.
     pub margin: f32,
-    /// Half-life (s) of the springs that predict the asked-for trajectory.
+    /// Half-life (s) of the springs that predict the asked-for trajectory: 0.2 s asks for a
+    /// sharper change than Holden's 0.25 s and, with the 3 rad/s adjustment, answers turns and
+    /// paces sooner at the same joint acceleration (docs/measurements.md, "A player's stick").
     pub halflife: f64,
     /// A best frame within this many seconds of the one playing, in the same clip, is playing
     /// on: no jump.
@@ -44,13 +46,13 @@ impl Default for MatchConfig {
         Self {
             interval: 0.1,
             margin: 0.1,
-            halflife: 0.25,
+            halflife: 0.2,
             near: 0.2,
             urgent_change: 0.5,
             default_pace: 1.3,
             weights: super::MatchWeights::default(),
             min_between_jumps: 0.3,
-            adjust_rate: 2.0,
+            adjust_rate: 3.0,
             adjust_halflife: 0.3,
         }
     }
