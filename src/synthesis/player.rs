@@ -460,21 +460,19 @@ impl Player {
         out: &mut Pose,
         scratch: &mut Pose,
     ) {
-        let joints = table.joints;
-        self.sample_segment(table, rotations, self.segment, self.u, joints, out, scratch);
+        self.sample_segment::<false>(table, rotations, self.segment, self.u, out, scratch);
         self.inertia.apply(out, local, 0.0);
     }
 
-    /// The pose of `segment` at `u` frames into it (no offsets), its first `joints` joints
-    /// (1: the root alone, for where the body is going; bone offsets only for every joint).
-    #[allow(clippy::too_many_arguments)]
-    fn sample_segment(
+    /// The pose of `segment` at `u` frames into it (no offsets); with `ROOT_ONLY`, the root's
+    /// translation and rotation alone (where the body is going; a copy of the code, not a
+    /// branch, so the whole pose's sampling is as fast as it was).
+    fn sample_segment<const ROOT_ONLY: bool>(
         &self,
         table: &PoseTable,
         rotations: &[Quat],
         segment: Segment,
         u: f64,
-        joints: usize,
         out: &mut Pose,
         scratch: &mut Pose,
     ) {
@@ -485,7 +483,7 @@ impl Player {
                 placement,
                 ..
             } => {
-                clip_pose(table, rotations, clip, first as f64 + u, joints, out);
+                clip_pose::<ROOT_ONLY>(table, rotations, clip, first as f64 + u, out);
                 align_pose_in_place(out, &placement);
             }
             Segment::Blend {
@@ -498,9 +496,9 @@ impl Player {
                 to,
                 ..
             } => {
-                clip_pose(table, rotations, a, a_first as f64 + u, joints, out);
+                clip_pose::<ROOT_ONLY>(table, rotations, a, a_first as f64 + u, out);
                 align_pose_in_place(out, &from);
-                clip_pose(table, rotations, b, b_first as f64 + u, joints, scratch);
+                clip_pose::<ROOT_ONLY>(table, rotations, b, b_first as f64 + u, scratch);
                 align_pose_in_place(scratch, &to);
                 let w = blend_weight_at(self.config.curve, u as f32, frames as usize);
                 blend_into(out, scratch, w);
@@ -540,13 +538,13 @@ fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
 }
 
 /// The clip's pose at fractional frame `x` (clamped to the clip), rotations from `rotations`
-/// (the table's, or its local ones), its first `joints` joints (bone offsets only for all).
-fn clip_pose(
+/// (the table's, or its local ones); with `ROOT_ONLY`, the root's translation and rotation
+/// alone (no bone offsets).
+fn clip_pose<const ROOT_ONLY: bool>(
     table: &PoseTable,
     rotations: &[Quat],
     clip: u32,
     x: f64,
-    joints: usize,
     out: &mut Pose,
 ) {
     let f = x.floor();
@@ -554,7 +552,7 @@ fn clip_pose(
     let r0 = table.row(clip, f as i64);
     let r1 = table.row(clip, f as i64 + 1);
     out.root_translation = table.roots[r0].lerp(table.roots[r1], t);
-    let n = joints.min(table.joints);
+    let n = if ROOT_ONLY { 1 } else { table.joints };
     out.rotations.resize(n, Quat::IDENTITY);
     let j = table.joints;
     let (qa, qb) = (
@@ -564,12 +562,12 @@ fn clip_pose(
     if t == 0.0 || r0 == r1 {
         out.rotations.copy_from_slice(qa);
     } else {
-        for j in 0..n {
-            out.rotations[j] = nlerp(qa[j], qb[j], t);
+        for ((o, &a), &b) in out.rotations.iter_mut().zip(qa).zip(qb) {
+            *o = nlerp(a, b, t);
         }
     }
     out.offsets.clear();
-    if !table.offsets.is_empty() && n == table.joints {
+    if !table.offsets.is_empty() && !ROOT_ONLY {
         let bones = table.joints - 1;
         out.offsets.extend(
             (0..bones)

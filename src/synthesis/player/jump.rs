@@ -22,12 +22,11 @@ impl Player {
     /// The root of the pose shown `extra` frames from now (offsets included), in world
     /// coordinates: its translation and its rotation as `out.rotations[0]`, nothing else.
     fn root_shown_at(&self, table: &PoseTable, extra: f64, out: &mut Pose, scratch: &mut Pose) {
-        self.sample_segment(
+        self.sample_segment::<true>(
             table,
             &table.rotations,
             self.segment,
             self.u + extra,
-            1,
             out,
             scratch,
         );
@@ -178,7 +177,7 @@ impl Player {
         let mut four = |rotations: &[Quat], local: bool| {
             let mut at = |seg: Segment, u: f64, inertia: Option<f64>| {
                 let mut p = empty();
-                self.sample_segment(table, rotations, seg, u, table.joints, &mut p, &mut scratch);
+                self.sample_segment::<false>(table, rotations, seg, u, &mut p, &mut scratch);
                 if let Some(x) = inertia {
                     self.inertia.apply(&mut p, local, x);
                 }
