@@ -3,7 +3,7 @@
 //! the median of the dimension where they spread most, down to a few frames per leaf, and each
 //! node keeps the box around its frames (as Holden's motion-matching controller keeps boxes
 //! around blocks of frames, `orangeduck/Motion-Matching`, `database.h`; a tree of them over
-//! single frames rather than two flat levels over runs of 16 frames cuts the p99 by 4–8×,
+//! single frames rather than two flat levels over runs of 16 frames cuts the p99 by 8–17×,
 //! docs/measurements.md). The search descends nearer box first and skips a box farther than
 //! the best frame so far. A box's distance never exceeds any of its frames' (each term is at
 //! most the frame's and the sums run in the same order), and a frame replaces the best when
