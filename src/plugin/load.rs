@@ -277,7 +277,7 @@ pub(crate) fn drive_databases(
             };
             let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);
             // The matching index too, here and not at the first stick's frame: at 100,000
-            // frames its features and tree take about half a second.
+            // frames its features and tree take 0.3 s here (benches/matching.rs).
             let matching = MatchIndex::new(
                 MatchFeatures::new(&database.skeleton, &table, weights),
                 &graph,

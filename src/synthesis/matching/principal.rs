@@ -13,23 +13,21 @@ pub struct PrincipalAxes {
 }
 
 impl PrincipalAxes {
-    /// The principal axes of `rows` (each `dims` long), from their covariance (at most every
-    /// `rows.len() / 65,536`-th row: the axes need only be near the data's, not exact, for the
-    /// search to stay exact).
-    pub fn of<'a>(dims: usize, rows: impl ExactSizeIterator<Item = &'a [f32]>) -> Self {
+    /// The principal axes of `rows` (each `dims` long), from the covariance of every k-th row,
+    /// k = `rows.len() / 65,536` (at least 1): the axes need only be near the data's, not
+    /// exact, for the search to stay exact.
+    pub fn of(dims: usize, rows: &[&[f32]]) -> Self {
         let step = (rows.len() / 65_536).max(1);
+        let sampled: Vec<&[f32]> = rows.iter().step_by(step).copied().collect();
+        let n = sampled.len().max(1) as f64;
         let mut mean = vec![0.0f64; dims];
-        let mut cov = vec![0.0f64; dims * dims];
-        let mut n = 0.0f64;
-        let rows: Vec<&[f32]> = rows.step_by(step).collect();
-        for x in &rows {
+        for x in &sampled {
             for (m, &v) in mean.iter_mut().zip(*x) {
-                *m += v as f64;
+                *m += v as f64 / n;
             }
-            n += 1.0;
         }
-        mean.iter_mut().for_each(|m| *m /= n.max(1.0));
-        for x in &rows {
+        let mut cov = vec![0.0f64; dims * dims];
+        for x in &sampled {
             for i in 0..dims {
                 let a = x[i] as f64 - mean[i];
                 for j in i..dims {
@@ -87,8 +85,8 @@ fn jacobi_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
                     continue;
                 }
                 let theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
+                // signum(0) is 1: equal diagonal terms rotate by 45°.
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
                 for k in 0..n {
@@ -126,7 +124,8 @@ mod tests {
                 [t, 2.0 * t + wobble, -t]
             })
             .collect();
-        let axes = PrincipalAxes::of(3, rows.iter().map(|r| &r[..]));
+        let rows: Vec<&[f32]> = rows.iter().map(|r| &r[..]).collect();
+        let axes = PrincipalAxes::of(3, &rows);
         let line = [1.0f32, 2.0, -1.0].map(|v| v / 6.0f32.sqrt());
         let first = &axes.axes[..3];
         let along: f64 = first.iter().zip(line).map(|(a, l)| a * l as f64).sum();

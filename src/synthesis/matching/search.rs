@@ -100,13 +100,8 @@ impl MatchIndex {
     pub fn over_ranges(features: MatchFeatures, ranges: Vec<(u32, u32)>) -> Self {
         let dims = features.dims;
         let rows: Vec<u32> = ranges.iter().flat_map(|&(a, b)| a..b).collect();
-        let axes = PrincipalAxes::of(
-            dims,
-            rows.iter()
-                .map(|&r| features.row(r as usize))
-                .collect::<Vec<_>>()
-                .into_iter(),
-        );
+        let candidates: Vec<&[f32]> = rows.iter().map(|&r| features.row(r as usize)).collect();
+        let axes = PrincipalAxes::of(dims, &candidates);
         let mut projected = vec![0.0f32; rows.len() * dims];
         for (&r, out) in rows.iter().zip(projected.chunks_mut(dims)) {
             axes.project(features.row(r as usize), out);
