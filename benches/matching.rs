@@ -3,7 +3,9 @@
 //! the trajectory a random stick predicts from that frame's motion), on one thread; the exact
 //! search over the tree of boxes against the brute-force scan. Besides criterion's mean, each
 //! size prints the p50 and p99 of 1,000 single queries timed back to back (issue 25's bar is a
-//! p99: ≤ 50 µs at 100,000 frames, ≤ 150 µs at 500,000) and how long the index takes to build.
+//! p99: ≤ 50 µs at 100,000 frames, ≤ 150 µs at 500,000) and how long the index takes to build,
+//! with the default features and without the past trajectory (`MatchWeights::past_trajectory`
+//! 0, the four numbers left out).
 
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::facing_angle;
@@ -20,7 +22,7 @@ use std::time::Instant;
 
 /// An index over every frame of `frames` generated frames with a whole second ahead in its
 /// clip, and the table it was made from.
-fn index(frames: usize) -> (MatchIndex, PoseTable) {
+fn make_index(frames: usize, weights: MatchWeights) -> (MatchIndex, PoseTable) {
     let (skeleton, clips) = bevy_motion_graph::sample::generate_frames(frames, 30.0, 11);
     let clips = clips
         .into_iter()
@@ -32,7 +34,7 @@ fn index(frames: usize) -> (MatchIndex, PoseTable) {
     let db = Database::new(skeleton, clips).unwrap();
     let table = PoseTable::new(&db);
     let t = Instant::now();
-    let features = MatchFeatures::new(&db.skeleton, &table, MatchWeights::default());
+    let features = MatchFeatures::new(&db.skeleton, &table, weights);
     let computed = t.elapsed().as_secs_f64();
     let ahead = features.future_frames[2];
     let ranges = table
@@ -45,7 +47,8 @@ fn index(frames: usize) -> (MatchIndex, PoseTable) {
     let t = Instant::now();
     let index = MatchIndex::over_ranges(features, ranges);
     eprintln!(
-        "{frames} frames: features computed in {computed:.2} s, index (principal axes, tree) built in {:.2} s",
+        "{frames} frames, {} features: computed in {computed:.2} s, index (principal axes, tree) built in {:.2} s",
+        index.features.dims,
         t.elapsed().as_secs_f64()
     );
     (index, table)
@@ -96,32 +99,49 @@ fn queries(index: &MatchIndex, table: &PoseTable, n: usize, seed: u64) -> Vec<Ve
         .collect()
 }
 
+/// Times `qs` one by one, back to back, and prints their p50 and p99.
+fn single_queries(index: &MatchIndex, qs: &[Vec<f32>], frames: usize, what: &str) {
+    let mut times: Vec<f64> = qs
+        .iter()
+        .map(|q| {
+            let t = Instant::now();
+            black_box(index.search(q));
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    eprintln!(
+        "{} candidates ({frames} frames asked, {what}): p50 {:.1} µs, p99 {:.1} µs per query",
+        index.candidates(),
+        times[times.len() / 2] * 1e6,
+        times[times.len() * 99 / 100] * 1e6
+    );
+}
+
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("motion matching search, generated 30 fps");
     g.sample_size(20);
     for frames in [100_000, 500_000] {
-        let (index, table) = index(frames);
+        // Without the past trajectory first (its four numbers left out): single queries only.
+        let unweighted = MatchWeights {
+            past_trajectory: 0.0,
+            ..Default::default()
+        };
+        let (index, table) = make_index(frames, unweighted);
+        let qs = queries(&index, &table, 1000, 5);
+        for q in qs.iter().step_by(10) {
+            assert_eq!(index.search(q), index.search_brute_force(q));
+        }
+        single_queries(&index, &qs, frames, "without the past trajectory");
+        drop(index);
+        let (index, table) = make_index(frames, MatchWeights::default());
         let qs = queries(&index, &table, 1000, 5);
         // Every answer is the brute-force one; then the single-query times, back to back (as
         // criterion's mean is measured; the brute-force scans would evict the tree from cache).
         for q in &qs {
             assert_eq!(index.search(q), index.search_brute_force(q));
         }
-        let mut times: Vec<f64> = qs
-            .iter()
-            .map(|q| {
-                let t = Instant::now();
-                black_box(index.search(q));
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        eprintln!(
-            "{} candidates ({frames} frames asked): p50 {:.1} µs, p99 {:.1} µs per query",
-            index.candidates(),
-            times[times.len() / 2] * 1e6,
-            times[times.len() * 99 / 100] * 1e6
-        );
+        single_queries(&index, &qs, frames, "the defaults");
         let mut i = 0;
         g.bench_function(format!("{frames} frames, boxes"), |b| {
             b.iter(|| {

@@ -7,7 +7,7 @@
 //!
 //! `cargo run --release --example stick -- [--db DIR] [--bvh] [--minutes M] [--seeds N]
 //! [--walk-run] [--transitions blend|inertialize] [--write-stick FILE]`, and the settings
-//! studied: `--weights TP,TD,FP,FV,HV --margin M --min-between S --adjust RAD_S --interval S
+//! studied: `--weights TP,TD,FP,FV,HV[,PAST] --margin M --min-between S --adjust RAD_S --interval S
 //! --trajectory-halflife S --inertia-halflife S --root-halflife S` (default
 //! `$MOCAP_DIR/16`, else `../shared/mocap/cmu/16`).
 
@@ -43,7 +43,7 @@ fn main() {
     });
     let minutes: f64 = arg("--minutes").map_or(5.0, |m| m.parse().expect("--minutes"));
     let seeds: u64 = arg("--seeds").map_or(3, |m| m.parse().expect("--seeds"));
-    // `--weights TP,TD,FP,FV,HV` and `--margin M`: the matching settings studied.
+    // `--weights TP,TD,FP,FV,HV[,PAST]` and `--margin M`: the matching settings studied.
     let mut config = MatchConfig::default();
     if let Some(w) = arg("--weights") {
         let w: Vec<f32> = w
@@ -56,6 +56,7 @@ fn main() {
             foot_positions: w[2],
             foot_velocities: w[3],
             hip_velocity: w[4],
+            past_trajectory: w.get(5).copied().unwrap_or(1.0),
         };
     }
     if let Some(m) = arg("--margin") {
@@ -134,6 +135,9 @@ fn main() {
             let mut worst_slide: f32 = 0.0;
             let mut worst_step: f32 = 0.0;
             let mut worst_turn: f64 = 0.0;
+            // Each seed's p99.9 turning and p99 acceleration: a short seed's p99.9 is one or
+            // two events, so the median seed is printed beside the worst.
+            let (mut turns, mut accels) = (Vec::new(), Vec::new());
             let mut on = Vec::new();
             let t = Instant::now();
             for seed in 1..=seeds {
@@ -154,8 +158,10 @@ fn main() {
                 all.add(&r);
                 on.push(r.on_heading);
                 worst_turn = worst_turn.max(r.turn_rate_p999);
+                turns.push(r.turn_rate_p999 / source_turn);
                 let s = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), fps);
                 worst_accel = worst_accel.max(s.accel_p99);
+                accels.push((s.accel_p99 / source.accel_p99) as f64);
                 worst_slide = worst_slide.max(s.toe_slide);
                 worst_step = worst_step.max(s.root_step_max);
                 jumps += m.jumps;
@@ -168,7 +174,7 @@ fn main() {
             }
             let p = |v: &[f64], q| percentile(v, q).map_or("-".into(), |x| format!("{x:.2}"));
             println!(
-                "{label}, {mix_name} ({seeds} × {minutes} min, {:.1} s): heading p50 {} p95 {} s, missed {}/{}; pace p50 {} p95 {} s, missed {}/{}; on heading {:.0} % (worst seed {:.0} %); turning p99.9 {:.2}× source; accel p99 {:.2}× source, toe slide {:.2}×, largest root step {:.2}× source p99.9; {:.1} jumps and {:.1} graph transitions a minute",
+                "{label}, {mix_name} ({seeds} × {minutes} min, {:.1} s): heading p50 {} p95 {} s, missed {}/{}; pace p50 {} p95 {} s, missed {}/{}; on heading {:.0} % (worst seed {:.0} %); turning p99.9 {:.2}× source (median seed {:.2}×); accel p99 {:.2}× source (median seed {:.2}×), toe slide {:.2}×, largest root step {:.2}× source p99.9; {:.1} jumps and {:.1} graph transitions a minute",
                 t.elapsed().as_secs_f64(),
                 p(&all.heading_times, 0.5),
                 p(&all.heading_times, 0.95),
@@ -181,7 +187,9 @@ fn main() {
                 100.0 * on.iter().sum::<f64>() / on.len() as f64,
                 100.0 * on.iter().cloned().fold(1.0, f64::min),
                 worst_turn / source_turn,
+                percentile(&turns, 0.5).unwrap_or(0.0),
                 worst_accel / source.accel_p99,
+                percentile(&accels, 0.5).unwrap_or(0.0),
                 worst_slide / source.toe_slide,
                 worst_step / source.root_step_p999,
                 jumps as f64 / (frames as f64 / fps / 60.0),

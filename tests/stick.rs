@@ -5,7 +5,7 @@ mod common;
 
 use bevy::prelude::*;
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph, facing_angle};
 use bevy_motion_graph::prelude::*;
 use bevy_motion_graph::synthesis::matching::{
     DesiredMotion, MatchFeatures, MatchIndex, MatchWeights, RootState, TRAJECTORY_DIMS,
@@ -13,18 +13,19 @@ use bevy_motion_graph::synthesis::matching::{
 };
 use bevy_motion_graph::synthesis::{
     PoseTable, Stick, StickMix, StickResponse, SynthesisOptions, ground_track, motion_stats,
-    percentile, stick_response, synthesize,
+    percentile, stick_response, synthesize, turn_rates,
 };
 use rand::{Rng, SeedableRng};
 
 // Bounds near what is measured (see docs/measurements.md, "A player's stick").
-// Measured 2026-12-20 (trajectory half-life 0.2 s, adjustment 3 rad/s): heading p50 0.83 s,
-// pace p50 0.49 s, 0 of 30 turns missed, p99 joint acceleration 2.46x the sample's (very
-// smooth, procedural) source; the runtime's p50 0.80 s.
+// Measured 2026-12-20 (trajectory half-life 0.2 s, adjustment 3 rad/s, the past trajectory,
+// 60 candidates a second, settled searches every 0.3 s): heading p50 0.88 s, pace p50 0.53 s,
+// 0 of 30 turns missed, p99 joint acceleration 2.79x the sample's (very smooth, procedural)
+// source (2.46x before the past trajectory); the runtime's p50 0.80 s.
 const SAMPLE_HEADING_P50: f64 = 0.95;
 const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
-const SAMPLE_ACCEL: f32 = 2.7;
+const SAMPLE_ACCEL: f32 = 2.9;
 const RUNTIME_P50: f64 = 1.0;
 // Measured 2026-12-20: root step 1.02x the source's p99.9, p99 joint acceleration 0.83x (blends:
 // 1.01x, 0.83x).
@@ -36,6 +37,46 @@ fn sample() -> (Database, MotionGraph, PoseTable) {
     let g = build_graph(&db, &GraphParams::default()).unwrap();
     let t = PoseTable::new(&db);
     (db, g, t)
+}
+
+/// A frame's last four features are where the root was and faced a third of a second before,
+/// in the frame's own ground frame (root on the ground, turned to its facing): what lets a
+/// jump land at the same point of a turn as the motion playing.
+#[test]
+fn a_frames_features_end_with_where_the_root_was_a_third_of_a_second_before() {
+    let (db, _g, t) = sample();
+    let f = MatchFeatures::new(&db.skeleton, &t, MatchWeights::default());
+    assert_eq!(f.dims, TRAJECTORY_DIMS + 6 * t.feet.len() + 3 + 4);
+    // A weight of 0 leaves them out (a faster search); the rest is as it was.
+    let without = MatchWeights {
+        past_trajectory: 0.0,
+        ..Default::default()
+    };
+    let g = MatchFeatures::new(&db.skeleton, &t, without);
+    assert_eq!(g.dims, f.dims - 4);
+    let raw = |m: &MatchFeatures, row: usize, d: usize| m.row(row)[d] * m.scale[d] + m.mean[d];
+    for d in 0..g.dims {
+        assert!((raw(&f, 99, d) - raw(&g, 99, d)).abs() < 1e-4, "{d}");
+    }
+    let back = (t.fps / 3.0).round() as usize;
+    let facing = |row: usize| facing_angle(t.rotations(row)[0]) as f32;
+    let mut checked = 0;
+    for (&start, &len) in t.clip_start.iter().zip(&t.clip_len) {
+        for i in (back..len).step_by(37) {
+            let (row, was) = (start + i, start + i - back);
+            let raw = |d: usize| f.row(row)[d] * f.scale[d] + f.mean[d];
+            let to_local = Quat::from_rotation_y(-facing(row));
+            let (p, o) = (t.roots[was], t.roots[row]);
+            let d = to_local * Vec3::new(p.x - o.x, 0.0, p.z - o.z);
+            let dir = to_local * (Quat::from_rotation_y(facing(was)) * Vec3::Z);
+            let got = [f.dims - 4, f.dims - 3, f.dims - 2, f.dims - 1].map(raw);
+            for (g, w) in got.iter().zip([d.x, d.z, dir.x, dir.z]) {
+                assert!((g - w).abs() < 1e-4, "row {row}: {got:?} against {w}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 50, "{checked}");
 }
 
 /// Every search over the tree returns what comparing every frame returns, on 1,000 queries
@@ -87,6 +128,10 @@ fn the_search_over_boxes_is_the_brute_force_search() {
         let below = index.search_below(&q, bound);
         assert_eq!(below, Some(fast).filter(|m| m.cost < bound));
         bounded_found += usize::from(below.is_some());
+        // The same in one call, the query projected once.
+        let (playing, beating) = index.search_beating(&q, row, 0.9);
+        assert_eq!(playing, index.cost(&q, row));
+        assert_eq!(beating, below);
         assert_eq!(index.search_below(&q, fast.cost), None);
         assert_eq!(
             index.search_below(&q, fast.cost.next_up()),
@@ -95,6 +140,13 @@ fn the_search_over_boxes_is_the_brute_force_search() {
             fast.cost
         );
         assert!(index.is_candidate(fast.row));
+        // Candidates at most 60 a second of capture.
+        let stride = (t.fps / 60.0).round().max(1.0) as usize;
+        let node = index.node_of(fast.row);
+        assert!(
+            (1..stride)
+                .all(|k| !index.is_candidate(fast.row + k) || index.node_of(fast.row + k) != node)
+        );
         // The jump lands in the node that holds the frame.
         let n = g.nodes[index.node_of(fast.row).unwrap()];
         let c = t.clip_start.partition_point(|&s| s <= fast.row) - 1;
@@ -340,10 +392,13 @@ fn a_movement_input_character_follows_the_stick_at_once() {
 }
 
 /// CMU 16 under random sticks (two seeds, two minutes each): every turn answered, and sooner
-/// than the graph alone answers (measured 2026-12-20 with matching, trajectory half-life
-/// 0.2 s and a 3 rad/s adjustment: turns p50 0.71 s, p95 0.88 s, 0 of 30 missed; paces 5 of 48
-/// missed; p99 joint acceleration 1.12x the source's; the graph alone: turns p50 2.17 s, 20 of
-/// 30 missed).
+/// than the graph alone answers, turning no faster than the capture by much (measured
+/// 2026-12-20 with matching, trajectory half-life 0.2 s, a 3 rad/s adjustment, the past
+/// trajectory in the features, 60 candidates a second and settled searches every 0.3 s:
+/// turns p50 0.73 s, p95 0.98 s, 0 of 30 missed; paces 5 of 48 missed; p99 joint acceleration
+/// 1.13x the source's (1.38x without the past trajectory); turning p99.9 of seeds 4-6 over
+/// 3 minutes 1.32, 1.16 and 1.24x the source's (median 1.24x; in the example, seeds 1-3: 1.20x
+/// median, 1.36x without the past); the graph alone: turns p50 2.17 s, 20 of 30 missed).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn cmu_16_answers_a_stick_within_a_second() {
@@ -354,17 +409,38 @@ fn cmu_16_answers_a_stick_within_a_second() {
     let mix = StickMix::standing_and_running();
     let (r, accel) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, true);
     report("cmu 16, matching", &r, accel);
+    // Spin: the median of three 3-minute seeds (one seed's p99.9 is a few events).
+    let mut rates: Vec<f64> = db
+        .clips
+        .iter()
+        .flat_map(|c| turn_rates(&ground_track(&c.poses(&db.skeleton)), db.fps()))
+        .collect();
+    let source_turn = bevy_motion_graph::stats::quantile(&mut rates, 0.999).unwrap();
+    let spins: Vec<f64> = (4..=6)
+        .map(|seed| {
+            play_stick(&db, &g, &t, &mix, 3.0, seed..=seed, true)
+                .0
+                .turn_rate_p999
+        })
+        .map(|rate| rate / source_turn)
+        .collect();
+    let spin = percentile(&spins, 0.5).unwrap();
+    eprintln!("cmu 16, matching: turning p99.9 {spins:.2?}x the source's");
+    assert!(
+        spin <= 1.3,
+        "turning p99.9 {spin:.2}x the source's (median seed)"
+    );
     let p = |v: &[f64], q| percentile(v, q).unwrap_or(f64::INFINITY);
     assert_eq!(r.heading_missed(), 0, "{r:?}");
     assert!(p(&r.heading_times, 0.5) <= 0.8, "{r:?}");
     assert!(p(&r.heading_times, 0.95) <= 1.0, "{r:?}");
     assert!(r.pace_missed() <= 7, "{r:?}");
     assert!(
-        accel <= 1.3,
+        accel <= 1.25,
         "p99 joint acceleration {accel:.2}x the source's"
     );
     // Looking around: a new heading every 1.5-3 s, the direction of travel within 30 degrees
-    // of the stick most of the time (measured 75 %, 19 % for the graph alone).
+    // of the stick most of the time (measured 76 %, 19 % for the graph alone).
     let (r, _) = play_stick(&db, &g, &t, &StickMix::looking_around(), 2.0, 1..=2, true);
     let share = r.on_heading / 2.0;
     eprintln!("cmu 16, looking around: on heading {share:.3}");

@@ -337,6 +337,11 @@ fn drive_sticks(mut chars: Query<(&mut RandomStick, &mut MovementInput)>) {
         while next < commands.len() && commands[next].t <= t {
             next += 1;
         }
+        // A command is set when it starts (and on the first frame), as a game sets a
+        // stick's input when it moves.
+        if next == s.next && s.frame > 1 {
+            continue;
+        }
         let c = commands[next.saturating_sub(1)];
         s.next = next;
         let h = c.heading.unwrap_or(0.0) as f32;

@@ -34,6 +34,24 @@ const HALFLIVES_KEPT: f64 = 10.0;
 /// A joint's rotation offset below this (radians, 0.006°) is left out.
 const NEGLIGIBLE: f32 = 1e-4;
 
+/// The rotation of scaled axis `w`: [`Quat::from_scaled_axis`], by a few terms of the sine's
+/// and cosine's series below 0.2 rad (an error under 1e-7), where most decaying offsets are:
+/// a sine and a cosine per joint per frame were a tenth of a stick character's cost.
+fn rotation_of(w: Vec3) -> Quat {
+    let t2 = w.length_squared();
+    if t2 > SERIES_BELOW * SERIES_BELOW {
+        return Quat::from_scaled_axis(w);
+    }
+    // Half angle h = |w| / 2: sin h / |w| = (1 - h²/6 + h⁴/120) / 2, cos h = 1 - h²/2 + h⁴/24.
+    let h2 = t2 * 0.25;
+    let s = 0.5 * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0));
+    let c = 1.0 - h2 * 0.5 * (1.0 - h2 / 12.0);
+    Quat::from_xyzw(w.x * s, w.y * s, w.z * s, c)
+}
+
+/// Below this angle (radians) [`rotation_of`] uses the series.
+const SERIES_BELOW: f32 = 0.2;
+
 /// The rotation taking `b` to `a` (`a · b⁻¹`) as a scaled axis, the short way.
 fn log_between(a: Quat, b: Quat) -> Vec3 {
     let d = a * b.conjugate();
@@ -115,8 +133,10 @@ impl Inertia {
             let w = at(o);
             // An offset under NEGLIGIBLE is not worth a sine, a cosine and a product: most
             // joints' offsets are gone long before the ten half-lives the root's may need.
+            // Not renormalised: the product of two unit quaternions is one to rounding, and
+            // each frame's is made afresh from the sampled pose (nothing accumulates).
             if w.length_squared() >= NEGLIGIBLE * NEGLIGIBLE {
-                *q = (Quat::from_scaled_axis(w) * *q).normalize();
+                *q = rotation_of(w) * *q;
             }
         }
     }
@@ -131,6 +151,18 @@ mod tests {
             root_translation: root,
             rotations: vec![Quat::from_rotation_y(angle), Quat::from_rotation_x(angle)],
             offsets: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_series_rotation_is_the_exact_one() {
+        for k in 0..=400 {
+            let angle = k as f32 * 0.001;
+            for axis in [Vec3::X, Vec3::new(0.3, -0.8, 0.52).normalize()] {
+                let w = axis * angle;
+                let (a, b) = (rotation_of(w), Quat::from_scaled_axis(w));
+                assert!((a - b).length() < 2e-7, "{angle}: {a:?} against {b:?}");
+            }
         }
     }
 

@@ -126,6 +126,8 @@ pub struct Player {
     inertia: Inertia,
     /// What matching was last asked for.
     pub(crate) asked: Option<Ask>,
+    /// Whether the last search found playing on best (and nothing new was asked since).
+    pub(crate) settled: bool,
     /// The clock at the last motion-matching search, jump and orientation adjustment
     /// (−∞ before the first).
     searched_at: f64,
@@ -165,6 +167,7 @@ impl Player {
             clock: 0.0,
             inertia: Inertia::default(),
             asked: None,
+            settled: false,
             searched_at: f64::NEG_INFINITY,
             jumped_at: f64::NEG_INFINITY,
             adjusted_at: f64::NEG_INFINITY,
@@ -207,6 +210,7 @@ impl Player {
             clock: 0.0,
             inertia: Inertia::default(),
             asked: None,
+            settled: false,
             searched_at: f64::NEG_INFINITY,
             jumped_at: f64::NEG_INFINITY,
             adjusted_at: f64::NEG_INFINITY,

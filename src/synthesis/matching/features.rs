@@ -2,7 +2,11 @@
 //! Next-Gen Animation*, GDC 2016; Holden et al., *Learned Motion Matching*, SIGGRAPH 2020,
 //! §3): the root's future ground positions and facing directions at ⅓, ⅔ and 1 s, the feet's
 //! positions and velocities and the hips' velocity, all in the character's frame (root on
-//! the ground, turned to its facing), each group normalised by its spread and weighted.
+//! the ground, turned to its facing), each group normalised by its spread and weighted; and
+//! where the root was and faced ⅓ s before (Unreal's Pose Search queries hold history samples
+//! beside the predicted ones), so that a jump lands at the same point of a turn as the one
+//! playing, not halfway through another: the two halves would turn faster than anyone
+//! captured.
 
 use super::super::table::PoseTable;
 use crate::graph::facing_angle;
@@ -23,6 +27,11 @@ pub struct MatchWeights {
     pub foot_velocities: f32,
     /// The hips' (root's) velocity.
     pub hip_velocity: f32,
+    /// The root's ground position and facing ⅓ s before: with 1, the spin on CMU 16 under a
+    /// random stick (ten 5-minute seeds) falls from 1.45× the capture's to 1.30× (median seed
+    /// 1.32× → 1.24×); 0 leaves them out, for a faster search on a very large database
+    /// (docs/measurements.md, "A player's stick").
+    pub past_trajectory: f32,
 }
 
 impl Default for MatchWeights {
@@ -37,6 +46,7 @@ impl Default for MatchWeights {
             foot_positions: 0.75,
             foot_velocities: 1.0,
             hip_velocity: 1.0,
+            past_trajectory: 1.0,
         }
     }
 }
@@ -44,13 +54,21 @@ impl Default for MatchWeights {
 /// The future sample times (s): Holden's controller uses 20, 40 and 60 frames at 60 Hz.
 pub const FUTURE_TIMES: [f64; 3] = [1.0 / 3.0, 2.0 / 3.0, 1.0];
 
+/// The past sample time (s).
+const PAST_TIME: f64 = 1.0 / 3.0;
+
+/// Dimensions of the past trajectory part (a ground position and a direction), the last of
+/// a frame's features when compared.
+const PAST_DIMS: usize = 4;
+
 /// Dimensions of the trajectory part (3 ground positions, 3 directions, 2 numbers each).
 pub const TRAJECTORY_DIMS: usize = 12;
 
 /// Every frame's matching features, normalised: `values[row * dims + d]`.
 #[derive(Debug, Clone)]
 pub struct MatchFeatures {
-    /// Numbers per frame: 12 trajectory numbers, 6 per foot, 3 for the hips.
+    /// Numbers per frame: 12 trajectory numbers, 6 per foot, 3 for the hips, and 4 for the
+    /// past (a ground position and a direction) unless its weight is 0.
     pub dims: usize,
     /// The normalised features of every table row.
     pub values: Vec<f32>,
@@ -71,10 +89,12 @@ impl MatchFeatures {
     /// all rows, weighted by `weights`.
     pub fn new(skeleton: &Skeleton, table: &PoseTable, weights: MatchWeights) -> Self {
         let feet = table.feet.len();
-        let dims = TRAJECTORY_DIMS + 6 * feet + 3;
+        let past = has_past(weights);
+        let dims = TRAJECTORY_DIMS + 6 * feet + 3 + if past { PAST_DIMS } else { 0 };
         let rows = table.roots.len();
         let fps = table.fps;
         let future_frames = FUTURE_TIMES.map(|t| ((t * fps).round() as usize).max(1));
+        let past_frames = ((PAST_TIME * fps).round() as usize).max(1);
         let mut raw = vec![0.0f32; rows * dims];
         // Feet positions in the world, row by row (forward kinematics once per row).
         let mut foot_world = vec![Vec3::ZERO; rows * feet];
@@ -119,7 +139,15 @@ impl MatchFeatures {
                     out[base + 3..base + 6].copy_from_slice(&v.to_array());
                 }
                 let hips = to_local * ((table.roots[next] - table.roots[prev]) / span);
-                out[dims - 3..].copy_from_slice(&hips.to_array());
+                let h = TRAJECTORY_DIMS + 6 * feet;
+                out[h..h + 3].copy_from_slice(&hips.to_array());
+                if !past {
+                    continue;
+                }
+                let (p, a) = frame_of(table, start + i.saturating_sub(past_frames));
+                let d = to_local * (p - origin);
+                let dir = to_local * (Quat::from_rotation_y(a) * Vec3::Z);
+                out[dims - PAST_DIMS..].copy_from_slice(&[d.x, d.z, dir.x, dir.z]);
             }
         }
         let facing_offset = travel_minus_facing(table, fps);
@@ -187,6 +215,12 @@ fn frame_of(table: &PoseTable, row: usize) -> (Vec3, f32) {
     )
 }
 
+/// Whether the past trajectory is compared (a weight of 0 leaves its four numbers out, and
+/// the search is as fast as without them: on generated motion they slow it 1.3-2×).
+fn has_past(w: MatchWeights) -> bool {
+    w.past_trajectory > 0.0 && w.past_trajectory.is_finite()
+}
+
 /// The feature groups as (first dimension, dimensions, weight).
 fn groups(feet: usize, w: MatchWeights) -> Vec<(usize, usize, f32)> {
     let mut g = vec![
@@ -203,8 +237,12 @@ fn groups(feet: usize, w: MatchWeights) -> Vec<(usize, usize, f32)> {
         }
         g.extend(pos);
     }
-    let dims = TRAJECTORY_DIMS + 6 * feet + 3;
-    g.push((dims - 3, 3, w.hip_velocity));
+    let hips = TRAJECTORY_DIMS + 6 * feet;
+    g.push((hips, 3, w.hip_velocity));
+    if has_past(w) {
+        g.push((hips + 3, 2, w.past_trajectory));
+        g.push((hips + 5, 2, w.past_trajectory));
+    }
     g
 }
 

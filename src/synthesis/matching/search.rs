@@ -18,24 +18,30 @@ use crate::synthesis::PoseTable;
 /// At most this many frames in a leaf.
 const LEAF: usize = 8;
 
+/// The most candidate frames a second of capture gives (see [`MatchIndex::new`]).
+const MAX_CANDIDATE_RATE: f64 = 60.0;
+
 /// The frames matching may jump to, their features, and the tree of boxes over them.
 #[derive(Debug, Clone)]
 pub struct MatchIndex {
     /// Every row's features.
     pub features: MatchFeatures,
-    /// Candidate rows, as `(first, end)` row ranges (end exclusive), in row order.
+    /// Candidate rows, as `(first, end)` row ranges (end exclusive), in row order, every
+    /// `stride`th row of each from its first.
     ranges: Vec<(u32, u32)>,
+    stride: u32,
     /// The graph node each range lies in (empty for [`Self::over_ranges`]).
     nodes: Vec<u32>,
     /// The candidates' principal axes, in which the search measures.
     axes: PrincipalAxes,
     /// The candidates' table rows, in the order of the tree's leaves.
     rows: Vec<u32>,
-    /// The candidates' features along `axes`, in the same order (`dims` each).
+    /// The candidates' features along `axes`, in the same order ([`Self::width`] each: the
+    /// dimensions, then zeros to a whole number of lanes, so no sum has a scalar tail).
     projected: Vec<f32>,
     /// The tree, root first; a split's first child follows it.
     tree: Vec<TreeNode>,
-    /// Each tree node's box: `dims` minima, then `dims` maxima.
+    /// Each tree node's box: `width` minima, then `width` maxima.
     bounds: Vec<f32>,
 }
 
@@ -67,8 +73,8 @@ impl Match {
 
 impl MatchIndex {
     /// The index over the frames of `graph`'s nodes whose whole future trajectory (1 s) lies
-    /// inside their clip: a frame nearer its clip's end would be compared on a future the
-    /// capture does not hold.
+    /// inside their clip (a frame nearer its clip's end would be compared on a future the
+    /// capture does not hold), at most 60 of them a second of capture.
     pub fn new(features: MatchFeatures, graph: &MotionGraph, table: &PoseTable) -> Self {
         let horizon = features.future_frames[2];
         let mut ranges: Vec<(u32, u32, u32)> = graph
@@ -91,25 +97,42 @@ impl MatchIndex {
             .collect();
         ranges.sort_unstable();
         let nodes = ranges.iter().map(|r| r.2).collect();
-        let mut index = Self::over_ranges(features, ranges.iter().map(|r| (r.0, r.1)).collect());
+        // Candidates at most 60 a second (every second frame of 120 fps capture): Holden's
+        // controller's rate. A jump lands within 1/120 s of where it would have, and the
+        // search has half the frames to look through (on CMU 16 under a random stick: turns,
+        // paces, spin and acceleration as with every frame; docs/measurements.md).
+        let stride = (table.fps / MAX_CANDIDATE_RATE).round().max(1.0) as u32;
+        let ranges = ranges.iter().map(|r| (r.0, r.1)).collect();
+        let mut index = Self::over_strided_ranges(features, ranges, stride);
         index.nodes = nodes;
         index
     }
 
     /// The index over explicit row ranges (end exclusive, in row order, not overlapping).
     pub fn over_ranges(features: MatchFeatures, ranges: Vec<(u32, u32)>) -> Self {
+        Self::over_strided_ranges(features, ranges, 1)
+    }
+
+    /// The index over every `stride`th row of each range, from its first.
+    fn over_strided_ranges(features: MatchFeatures, ranges: Vec<(u32, u32)>, stride: u32) -> Self {
         let dims = features.dims;
-        let rows: Vec<u32> = ranges.iter().flat_map(|&(a, b)| a..b).collect();
+        let stride = stride.max(1);
+        let rows: Vec<u32> = ranges
+            .iter()
+            .flat_map(|&(a, b)| (a..b).step_by(stride as usize))
+            .collect();
         let candidates: Vec<&[f32]> = rows.iter().map(|&r| features.row(r as usize)).collect();
         let axes = PrincipalAxes::of(dims, &candidates);
-        let mut projected = vec![0.0f32; rows.len() * dims];
-        for (&r, out) in rows.iter().zip(projected.chunks_mut(dims)) {
+        let width = dims.next_multiple_of(LANES);
+        let mut projected = vec![0.0f32; rows.len() * width];
+        for (&r, out) in rows.iter().zip(projected.chunks_mut(width)) {
             axes.project(features.row(r as usize), out);
         }
         let mut order: Vec<u32> = (0..rows.len() as u32).collect();
         let mut index = MatchIndex {
             features,
             ranges,
+            stride,
             nodes: Vec::new(),
             axes,
             rows: Vec::new(),
@@ -118,12 +141,12 @@ impl MatchIndex {
             bounds: Vec::new(),
         };
         if !order.is_empty() {
-            index.build(&mut order, 0, &projected, dims);
+            index.build(&mut order, 0, &projected, width);
         }
         index.rows = order.iter().map(|&i| rows[i as usize]).collect();
         index.projected = order
             .iter()
-            .flat_map(|&i| &projected[i as usize * dims..(i as usize + 1) * dims])
+            .flat_map(|&i| &projected[i as usize * width..(i as usize + 1) * width])
             .copied()
             .collect();
         index
@@ -176,7 +199,8 @@ impl MatchIndex {
 
     /// Whether `row` is a candidate.
     pub fn is_candidate(&self, row: usize) -> bool {
-        self.range_of(row).is_some()
+        self.range_of(row)
+            .is_some_and(|i| (row - self.ranges[i].0 as usize).is_multiple_of(self.stride as usize))
     }
 
     /// The graph node a candidate `row` lies in (`None` for other rows, and for an index made
@@ -195,11 +219,38 @@ impl MatchIndex {
     /// jumps only to a frame cheaper than playing on by a margin, and most searches find
     /// none: starting from that bound, the tree proves it after a few boxes.
     pub fn search_below(&self, query: &[f32], bound: f32) -> Option<Match> {
-        let dims = self.features.dims;
-        if query.len() != dims || !query.iter().all(|v| v.is_finite()) || self.tree.is_empty() {
+        if !self.accepts(query) {
             return None;
         }
-        let query = &self.project(query);
+        self.search_projected_below(&self.project(query), bound)
+    }
+
+    /// Playing on's cost (`row`'s features against `query`, as [`Self::cost`]) and
+    /// [`Self::search_below`] that cost times `factor`: what a steering character asks, with
+    /// the query projected once. The cost is infinite for a query the search refuses.
+    pub fn search_beating(&self, query: &[f32], row: usize, factor: f32) -> (f32, Option<Match>) {
+        if !self.accepts(query) {
+            return (f32::INFINITY, None);
+        }
+        let query = self.project(query);
+        let playing = distance(&query, &self.project(self.features.row(row)), f32::INFINITY);
+        (
+            playing,
+            self.search_projected_below(&query, playing * factor),
+        )
+    }
+
+    /// Whether `query` can be searched for: as long as a frame's features, every number
+    /// finite, and candidates to compare.
+    fn accepts(&self, query: &[f32]) -> bool {
+        query.len() == self.features.dims
+            && query.iter().all(|v| v.is_finite())
+            && !self.tree.is_empty()
+    }
+
+    /// [`Self::search_below`] for a query already along the principal axes.
+    fn search_projected_below(&self, query: &[f32], bound: f32) -> Option<Match> {
+        let dims = self.width();
         let mut best = Match {
             row: usize::MAX,
             cost: bound,
@@ -269,14 +320,19 @@ impl MatchIndex {
 
     /// `x` along the principal axes.
     fn project(&self, x: &[f32]) -> Vec<f32> {
-        let mut out = vec![0.0; x.len()];
+        let mut out = vec![0.0; self.width()];
         self.axes.project(x, &mut out);
         out
     }
 
+    /// Numbers per projected candidate: the dimensions rounded up to whole lanes.
+    fn width(&self) -> usize {
+        self.features.dims.next_multiple_of(LANES)
+    }
+
     /// The projected features of the `k`th candidate in leaf order.
     fn point(&self, k: usize) -> &[f32] {
-        let dims = self.features.dims;
+        let dims = self.width();
         &self.projected[k * dims..(k + 1) * dims]
     }
 }

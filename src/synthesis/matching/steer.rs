@@ -14,6 +14,11 @@ use crate::synthesis::{Control, Controller, Player, PoseTable};
 pub struct MatchConfig {
     /// Seconds between searches while the input holds (Holden's controller: 0.1 s).
     pub interval: f64,
+    /// Seconds between searches once one found playing on best, until a jump or a new
+    /// request: a clip doing what is asked is searched against three times a second, not
+    /// ten (on CMU 16 under a random stick the answers are as quick, the searches 40 % fewer;
+    /// docs/measurements.md, "A player's stick").
+    pub settled_interval: f64,
     /// A jump is taken only when its cost is below `1 − margin` times playing on's.
     pub margin: f32,
     /// Half-life (s) of the springs that predict the asked-for trajectory: 0.2 s asks for a
@@ -45,6 +50,7 @@ impl Default for MatchConfig {
     fn default() -> Self {
         Self {
             interval: 0.1,
+            settled_interval: 0.3,
             margin: 0.1,
             halflife: 0.2,
             near: 0.2,
@@ -206,9 +212,15 @@ pub fn steer(
     if player.since_jump() < config.min_between_jumps * table.fps {
         return Steered::Waiting;
     }
-    if !urgent && player.since_search() < config.interval * table.fps {
+    let interval = if player.settled {
+        config.settled_interval
+    } else {
+        config.interval
+    };
+    if !urgent && player.since_search() < interval * table.fps {
         return Steered::Waiting;
     }
+    player.settled = false;
     let now = player.root_state(table);
     let Some(desired) = desired_motion(controller, now, config) else {
         player.asked = None;
@@ -218,14 +230,17 @@ pub fn steer(
     player.searched();
     let row = table.row_of(player.frame());
     let features = &index.features;
+    // The pose, the feet and the past ⅓ s are the playing frame's own: after a jump that past
+    // is the new clip's, not what was shown, but the jump matched it, and no history is kept.
     let mut query = features.row(row).to_vec();
     let trajectory: [f32; TRAJECTORY_DIMS] =
         predicted_trajectory(now, desired, config.halflife, features.facing_offset);
     features.normalise_trajectory(&trajectory, &mut query);
     // Only a frame cheaper than playing on by the margin is jumped to: the search looks for
     // nothing else (and proves most often that there is none).
-    let playing_on = index.cost(&query, row);
-    let Some(best) = index.search_below(&query, playing_on * (1.0 - config.margin)) else {
+    let (_, found) = index.search_beating(&query, row, 1.0 - config.margin);
+    let Some(best) = found else {
+        player.settled = true;
         return Steered::PlayedOn;
     };
     let clip = |r: usize| table.clip_start.partition_point(|&s| s <= r) - 1;
@@ -274,8 +289,8 @@ fn adjust(
     if controller.speed == Some(0.0) {
         return;
     }
-    let now = player.root_position(table);
-    let error = crate::ground::wrap_angle(h - facing_offset - player.facing_now(table));
+    let (now, facing) = player.placed_root(table);
+    let error = crate::ground::wrap_angle(h - facing_offset - facing);
     let seconds = dt / table.fps;
     let k = 1.0 - (-std::f64::consts::LN_2 * seconds / config.adjust_halflife.max(1e-3)).exp();
     let cap = config.adjust_rate * seconds;

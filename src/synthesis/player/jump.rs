@@ -67,16 +67,21 @@ impl Player {
     /// The facing angle of the frame being played (the target's during a blend), placed: a
     /// cheaper reading than [`Self::root_state`] (no pose is sampled).
     pub fn facing_now(&self, table: &PoseTable) -> f64 {
-        let (clip, first, placement) = self.playing();
-        let row = table.row(clip, first + self.u as i64);
-        wrap_angle(facing_angle(table.rotations(row)[0]) + placement.angle)
+        self.placed_root(table).1
     }
 
     /// The root's ground point now (the frame being played, placed; no offsets).
     pub fn root_position(&self, table: &PoseTable) -> [f64; 2] {
+        self.placed_root(table).0
+    }
+
+    /// [`Self::root_position`] and [`Self::facing_now`] from one reading of the frame.
+    pub(crate) fn placed_root(&self, table: &PoseTable) -> ([f64; 2], f64) {
         let (clip, first, placement) = self.playing();
-        let p = placement.apply(table.roots[table.row(clip, first + self.u as i64)]);
-        [p.x as f64, p.z as f64]
+        let row = table.row(clip, first + self.u as i64);
+        let p = placement.apply(table.roots[row]);
+        let facing = wrap_angle(facing_angle(table.rotations(row)[0]) + placement.angle);
+        ([p.x as f64, p.z as f64], facing)
     }
 
     /// Turns everything being played and queued by `delta` radians about the ground point
