@@ -15,9 +15,10 @@ pub struct MatchConfig {
     /// Seconds between searches while the input holds (Holden's controller: 0.1 s).
     pub interval: f64,
     /// Seconds between searches once one found playing on best, until a jump or a new
-    /// request: a clip doing what is asked is searched against three times a second, not
-    /// ten (on CMU 16 under a random stick the answers are as quick, the searches 40 % fewer;
-    /// docs/measurements.md, "A player's stick").
+    /// request (which searches at once): a clip doing what is asked is searched against
+    /// three times a second, not ten (on CMU 16 under a random stick the turns are answered
+    /// as soon, and the stick characters' play phase costs 0.4 µs less per frame;
+    /// docs/measurements.md, "Spin, searches and the past trajectory").
     pub settled_interval: f64,
     /// A jump is taken only when its cost is below `1 − margin` times playing on's.
     pub margin: f32,
