@@ -398,12 +398,6 @@ impl Controller {
         edge
     }
 
-    /// Forgets the nodes played so far (the previous and the recent ones).
-    pub fn forget(&mut self) {
-        self.previous = None;
-        self.recent.clear();
-    }
-
     fn record(&mut self, graph: &MotionGraph, node: usize, edge: usize) {
         self.previous = Some(node);
         self.variety.record(graph, graph.edges[edge].to as usize);

@@ -188,10 +188,7 @@ impl Player {
         placement: Alignment,
         config: PlayerConfig,
     ) -> Option<Self> {
-        let node = graph
-            .nodes
-            .iter()
-            .position(|n| n.clip == at.clip && n.start <= at.frame && at.frame <= n.end)?;
+        let node = graph.node_at(at)?;
         let entry = at.frame as i64;
         let here = placement.apply(table.roots[table.row(at.clip, entry)]);
         let mut player = Player {

@@ -39,12 +39,6 @@ impl<'g> RandomWalk<'g> {
         }
     }
 
-    /// Restarts the walk at `node`.
-    pub fn start_at(&mut self, node: usize) {
-        self.node = node.min(self.graph.nodes.len().saturating_sub(1));
-        self.controller.forget();
-    }
-
     /// The node being played.
     pub fn node(&self) -> usize {
         self.node
