@@ -345,6 +345,54 @@ fn two_databases_at_once_one_from_a_prebuilt_graph() {
     );
 }
 
+/// A graph `mograph build --db walks --db jogs --out both.mgraph` writes (the same call:
+/// `Database::load_subjects`) is the runtime's for a `MotionDatabase` of the same two folders:
+/// the same skeleton, the same clip order (folder by folder, then by name: here not the
+/// clips' name order, the jogs sorting first), so the same content hash and no rebuild.
+#[test]
+fn a_graph_built_by_the_cli_for_two_folders_is_the_runtimes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sample = common::sample_dir();
+    for (folder, starts) in [
+        (
+            "walks",
+            ["sample_walk", "sample_turn", "sample_veer"].as_slice(),
+        ),
+        ("jogs", ["sample_jog"].as_slice()),
+    ] {
+        let dir = tmp.path().join(folder);
+        std::fs::create_dir(&dir).unwrap();
+        for e in std::fs::read_dir(&sample).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            if name.ends_with(".asf") || starts.iter().any(|s| name.starts_with(s)) {
+                std::fs::copy(&p, dir.join(&name)).unwrap();
+            }
+        }
+    }
+    let dirs = [tmp.path().join("walks"), tmp.path().join("jogs")];
+    let db = bevy_motion_graph::database::Database::load_subjects(&dirs, None, 120.0).unwrap();
+    let names: Vec<&str> = db.clips.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names.first(), Some(&"sample_turn_left_01"), "{names:?}");
+    assert_eq!(names.last(), Some(&"sample_jog_to_walk_01"), "{names:?}");
+    let mut g = bevy_motion_graph::graph::build_graph(
+        &db,
+        &bevy_motion_graph::graph::GraphParams::default(),
+    )
+    .unwrap();
+    g.report.pairs_compared = 424242;
+    g.save(tmp.path().join("both.mgraph")).unwrap();
+    let mut app = app(tmp.path());
+    let mut both = MotionDatabase::new("both", "walks").and_folder("jogs");
+    both.prebuilt = Some("both.mgraph".into());
+    let e = app.world_mut().spawn(both).id();
+    wait_ready(&mut app, e);
+    let graphs = app.world().resource::<MotionGraphs>();
+    let ready = graphs.get("both").unwrap();
+    assert_eq!(ready.database.content_hash(), db.content_hash());
+    assert_eq!(ready.graph.report.pairs_compared, 424242);
+}
+
 /// A folder with the 4-joint test skeleton (`tests/fixtures/tiny.asf`) and two clips of
 /// periodic motion, enough for a graph.
 fn tiny_database(root: &Path, name: &str) -> std::path::PathBuf {

@@ -8,8 +8,11 @@ use bevy::prelude::*;
 /// A motion database to load and build a graph from: a folder of one `.asf` and its `.amc`
 /// clips, or of `.bvh` files (an asset path), under a name characters refer to; more folders
 /// (`more_folders`, [`MotionDatabase::and_folder`]) and folders holding several skeletons make
-/// one database of several subjects, every clip played on the skeleton most clips use (clips of
-/// other skeletons of the same rig carried onto it: [`crate::database::carry_clip`]). Spawn it
+/// one database of several subjects, assembled as `mograph build --db A --db B` assembles it
+/// ([`crate::database::Database::load_subjects`]: the first folder's skeleton plays every clip,
+/// clips in folder order, then by name; clips of other skeletons of the same rig carried onto
+/// it: [`crate::database::carry_clip`]), so a graph that command wrote is used as it is
+/// ([`MotionDatabase::prebuilt`]). Spawn it
 /// as an entity; its [`GraphStatus`] tells how loading and building go. Changing it rebuilds
 /// the graph.
 #[derive(Component, Reflect, Debug, Clone)]

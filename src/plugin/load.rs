@@ -69,19 +69,20 @@ fn list_folders(server: &AssetServer, db: &MotionDatabase) -> Vec<FolderFiles> {
     db.folders().map(|f| list_folder(server, f)).collect()
 }
 
-/// The files of every folder once all are listed (`None` before), or the first folder's error.
+/// The files of every folder, folder by folder, once all are listed (`None` before), or the
+/// first folder's error.
 fn all_files(
     server: &AssetServer,
     listings: &mut [FolderFiles],
     folders: &[&str],
-) -> Option<Result<Vec<UntypedHandle>, BuildError>> {
+) -> Option<Result<Vec<Vec<UntypedHandle>>, BuildError>> {
     let mut all = Vec::new();
     let mut pending = false;
     for (listing, folder) in listings.iter_mut().zip(folders) {
         match listing.poll(server, folder) {
             None => pending = true,
             Some(Err(e)) => return Some(Err(e.clone())),
-            Some(Ok(files)) => all.extend(files.iter().cloned()),
+            Some(Ok(files)) => all.push(files.to_vec()),
         }
     }
     (!pending).then_some(Ok(all))
@@ -217,7 +218,7 @@ pub(crate) fn drive_databases(
                 continue;
             }
         };
-        let settled = files.iter().all(|h| {
+        let settled = files.iter().flatten().all(|h| {
             matches!(server.load_state(h.id()), LoadState::Failed(_))
                 || !matches!(
                     server.recursive_dependency_load_state(h.id()),
@@ -304,19 +305,26 @@ struct LoadedFolder {
     ids: Vec<UntypedAssetId>,
 }
 
-/// A database from a loaded folder: the skeleton most clips use, every clip that loaded and
-/// fits it or is carried onto it (sorted by name); the others are reported.
+/// A database from loaded folders, assembled by `mograph build`'s rule
+/// ([`Database::load_subjects`]), so that a graph it wrote for the same folders is this
+/// database's: the skeleton of the first folder's first clip plays everything, clips in
+/// folder order, then by name within a folder; a clip of another skeleton of the same rig
+/// (another CMU subject) is carried onto it. Clips that fit nothing are reported.
 fn database_from_folder(
     assets: &MocapAssets,
     folder: &str,
-    files: &[UntypedHandle],
+    folders: &[Vec<UntypedHandle>],
 ) -> Result<LoadedFolder, BuildError> {
     let (server, clips, skeletons) = (&assets.server, &assets.clips, &assets.skeletons);
     let mut skipped = Vec::new();
     let mut ids = Vec::new();
-    let mut loaded: Vec<(&ClipAsset, AssetId<SkeletonAsset>)> = Vec::new();
-    let mut bvh: Vec<(String, &BvhAsset)> = Vec::new();
-    for h in files {
+    let mut loaded: Vec<(usize, &ClipAsset, AssetId<SkeletonAsset>)> = Vec::new();
+    let mut bvh: Vec<(usize, String, &BvhAsset)> = Vec::new();
+    let files = folders
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| f.iter().map(move |h| (i, h)));
+    for (at, h) in files {
         ids.push(h.id());
         if let LoadState::Failed(e) = server.load_state(h.id()) {
             skipped.push(first_line(&e.to_string()));
@@ -328,7 +336,7 @@ fn database_from_folder(
                     .path()
                     .file_stem()
                     .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-                bvh.push((name, b));
+                bvh.push((at, name, b));
             }
             continue;
         }
@@ -336,7 +344,7 @@ fn database_from_folder(
             match clips.get(&typed) {
                 Some(c) => {
                     ids.push(c.skeleton.id().untyped());
-                    loaded.push((c, c.skeleton.id()));
+                    loaded.push((at, c, c.skeleton.id()));
                 }
                 None => {
                     if let RecursiveDependencyLoadState::Failed(e) =
@@ -349,14 +357,12 @@ fn database_from_folder(
         }
     }
     if loaded.is_empty() && !bvh.is_empty() {
+        bvh.sort_by(|a, b| (a.0, &a.1).cmp(&(b.0, &b.1)));
+        let bvh = bvh.into_iter().map(|(_, n, b)| (n, b)).collect();
         return bvh_database(folder, bvh, skipped, ids);
     }
-    let mut counts: HashMap<AssetId<SkeletonAsset>, usize> = HashMap::new();
-    for (_, s) in &loaded {
-        *counts.entry(*s).or_default() += 1;
-    }
-    let Some((&skeleton_id, _)) = counts.iter().max_by_key(|(id, n)| (**n, format!("{id:?}")))
-    else {
+    loaded.sort_by(|a, b| (a.0, &a.1.clip.name).cmp(&(b.0, &b.1.clip.name)));
+    let Some(&(_, _, skeleton_id)) = loaded.first() else {
         let folder = folder.to_string();
         return Err(if skipped.is_empty() {
             BuildError::NoClips { folder }
@@ -371,11 +377,20 @@ fn database_from_folder(
         })?
         .0
         .clone();
-    let mut chosen: Vec<Clip> = Vec::new();
-    let mut to_carry: Vec<(Clip, Skeleton)> = Vec::new();
-    for (c, s) in loaded {
-        if s == skeleton_id && c.clip.fits(&skeleton) {
-            chosen.push(c.clip.clone());
+    // A skeleton the same as the chosen one, as `load_subjects` compares them (another
+    // folder's copy of the same `.asf`), plays its clips as they are.
+    let text = crate::formats::write_asf(&skeleton);
+    let mut same: HashMap<AssetId<SkeletonAsset>, bool> = HashMap::new();
+    let mut chosen: Vec<(Clip, Option<Skeleton>)> = Vec::new();
+    for (_, c, s) in loaded {
+        let same = *same.entry(s).or_insert_with(|| {
+            s == skeleton_id
+                || skeletons
+                    .get(s)
+                    .is_some_and(|o| crate::formats::write_asf(&o.0) == text)
+        });
+        if same && c.clip.fits(&skeleton) {
+            chosen.push((c.clip.clone(), None));
             continue;
         }
         // A clip of another subject of the same rig (every CMU subject) plays on the chosen
@@ -383,7 +398,7 @@ fn database_from_folder(
         let own = skeletons.get(s).map(|o| &o.0).filter(|_| s != skeleton_id);
         match own.map(|o| (o, same_rig(o, &skeleton))) {
             Some((own, Ok(()))) if c.clip.fits(own) => {
-                to_carry.push((c.clip.clone(), own.clone()));
+                chosen.push((c.clip.clone(), Some(own.clone())));
             }
             Some((own, Err(cause))) => skipped.push(format!(
                 "{}: {} is another rig than {} ({cause})",
@@ -397,13 +412,14 @@ fn database_from_folder(
     }
     let folder = folder.to_string();
     let assemble = move || {
-        chosen.extend(
-            to_carry
-                .iter()
-                .map(|(clip, own)| carry_clip(clip, own, &skeleton)),
-        );
-        chosen.sort_by(|a, b| a.name.cmp(&b.name));
-        Database::new(skeleton, chosen).map_err(|source| BuildError::Database { folder, source })
+        let clips = chosen
+            .into_iter()
+            .map(|(clip, own)| match own {
+                Some(own) => carry_clip(&clip, &own, &skeleton),
+                None => clip,
+            })
+            .collect();
+        Database::new(skeleton, clips).map_err(|source| BuildError::Database { folder, source })
     };
     Ok(LoadedFolder {
         assemble: Box::new(assemble),
@@ -412,15 +428,14 @@ fn database_from_folder(
     })
 }
 
-/// A database from a folder's loaded BVH files (sorted by name), read at the first file's
-/// unit (its `.bvh.meta` scale, else the guess the loader logged).
+/// A database from the folders' loaded BVH files (in folder order, then by name), read at the
+/// first file's unit (its `.bvh.meta` scale, else the guess the loader logged).
 fn bvh_database(
     folder: &str,
-    mut files: Vec<(String, &BvhAsset)>,
+    files: Vec<(String, &BvhAsset)>,
     skipped: Vec<String>,
     ids: Vec<UntypedAssetId>,
 ) -> Result<LoadedFolder, BuildError> {
-    files.sort_by(|a, b| a.0.cmp(&b.0));
     let scale = files[0].1.metres_per_unit;
     let motions = files.into_iter().map(|(n, b)| (n, b.bvh.clone())).collect();
     let folder = folder.to_string();
