@@ -129,9 +129,7 @@ fn the_search_over_boxes_is_the_brute_force_search() {
         assert_eq!(below, Some(fast).filter(|m| m.cost < bound));
         bounded_found += usize::from(below.is_some());
         // The same in one call, the query projected once.
-        let (playing, beating) = index.search_beating(&q, row, 0.9);
-        assert_eq!(playing, index.cost(&q, row));
-        assert_eq!(beating, below);
+        assert_eq!(index.search_beating(&q, row, 0.9), below);
         assert_eq!(index.search_below(&q, fast.cost), None);
         assert_eq!(
             index.search_below(&q, fast.cost.next_up()),

@@ -6,6 +6,7 @@ mod bvh;
 mod subjects;
 
 pub use bvh::BvhDatabaseError;
+pub(crate) use subjects::same_skeleton;
 pub use subjects::{carry_clip, leg_length, same_rig};
 
 use crate::clip::Clip;

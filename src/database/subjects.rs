@@ -40,7 +40,7 @@ impl Database {
         };
         let mut clips = Vec::new();
         for (path, own, files) in &subjects {
-            let same = crate::formats::write_asf(own) == crate::formats::write_asf(&target);
+            let same = same_skeleton(own, &target);
             if !same && let Err(cause) = same_rig(own, &target) {
                 return Err(ReadError::OtherRig {
                     path: path.clone(),
@@ -127,6 +127,13 @@ fn subjects_in(
             Ok(out)
         }
     }
+}
+
+/// Whether `a` and `b` are the same skeleton (the same `.asf` text when written): its clips
+/// then play on the other as they are, without [`carry_clip`]. The CLI's and the runtime's
+/// databases both decide it so.
+pub(crate) fn same_skeleton(a: &Skeleton, b: &Skeleton) -> bool {
+    crate::formats::write_asf(a) == crate::formats::write_asf(b)
 }
 
 /// Whether `a` is the same rig as `b`: bone names, parents and dofs in the same order, the

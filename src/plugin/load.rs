@@ -8,7 +8,7 @@ use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
-use crate::database::{Database, carry_clip, same_rig};
+use crate::database::{Database, carry_clip, same_rig, same_skeleton};
 use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
 use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
@@ -379,7 +379,6 @@ fn database_from_folder(
         .clone();
     // A skeleton the same as the chosen one, as `load_subjects` compares them (another
     // folder's copy of the same `.asf`), plays its clips as they are.
-    let text = crate::formats::write_asf(&skeleton);
     let mut same: HashMap<AssetId<SkeletonAsset>, bool> = HashMap::new();
     let mut chosen: Vec<(Clip, Option<Skeleton>)> = Vec::new();
     for (_, c, s) in loaded {
@@ -387,7 +386,7 @@ fn database_from_folder(
             s == skeleton_id
                 || skeletons
                     .get(s)
-                    .is_some_and(|o| crate::formats::write_asf(&o.0) == text)
+                    .is_some_and(|o| same_skeleton(&o.0, &skeleton))
         });
         if same && c.clip.fits(&skeleton) {
             chosen.push((c.clip.clone(), None));

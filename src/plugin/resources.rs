@@ -37,7 +37,8 @@ impl ReadyGraph {
     /// The plugin makes it in the graph's build task, its features weighted by
     /// [`PlaybackConfig::matching`]'s weights, so `weights` is not read then; a `ReadyGraph`
     /// made without it computes it on first use with `weights` (later calls get the same
-    /// index): at 100,000 frames 0.3 s on one core here (features 0.12 s, tree 0.2 s), too long for a frame.
+    /// index): at 100,000 frames 0.3 s on one core here (features 0.12 s, tree 0.2 s), too
+    /// long for a frame.
     pub fn match_index(&self, weights: MatchWeights) -> &MatchIndex {
         self.matching.get_or_init(|| {
             MatchIndex::new(

@@ -225,19 +225,15 @@ impl MatchIndex {
         self.search_projected_below(&self.project(query), bound)
     }
 
-    /// Playing on's cost (`row`'s features against `query`, as [`Self::cost`]) and
-    /// [`Self::search_below`] that cost times `factor`: what a steering character asks, with
-    /// the query projected once. The cost is infinite for a query the search refuses.
-    pub fn search_beating(&self, query: &[f32], row: usize, factor: f32) -> (f32, Option<Match>) {
+    /// [`Self::search_below`] `factor` times playing on's cost ([`Self::cost`] of `row`): what
+    /// a steering character asks, with the query projected once.
+    pub fn search_beating(&self, query: &[f32], row: usize, factor: f32) -> Option<Match> {
         if !self.accepts(query) {
-            return (f32::INFINITY, None);
+            return None;
         }
         let query = self.project(query);
         let playing = distance(&query, &self.project(self.features.row(row)), f32::INFINITY);
-        (
-            playing,
-            self.search_projected_below(&query, playing * factor),
-        )
+        self.search_projected_below(&query, playing * factor)
     }
 
     /// Whether `query` can be searched for: as long as a frame's features, every number

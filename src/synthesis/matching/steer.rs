@@ -239,8 +239,7 @@ pub fn steer(
     features.normalise_trajectory(&trajectory, &mut query);
     // Only a frame cheaper than playing on by the margin is jumped to: the search looks for
     // nothing else (and proves most often that there is none).
-    let (_, found) = index.search_beating(&query, row, 1.0 - config.margin);
-    let Some(best) = found else {
+    let Some(best) = index.search_beating(&query, row, 1.0 - config.margin) else {
         player.settled = true;
         return Steered::PlayedOn;
     };
