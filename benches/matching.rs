@@ -2,8 +2,9 @@
 //! 500,000 frames, queries made as the runtime makes them (a playing frame's features with
 //! the trajectory a random stick predicts from that frame's motion), on one thread; the exact
 //! search over the tree of boxes against the brute-force scan. Besides criterion's mean, each
-//! size prints the p50 and p99 of 1,000 single queries timed back to back (issue 25's bar is a
-//! p99: ≤ 50 µs at 100,000 frames, ≤ 150 µs at 500,000) and how long the index takes to build,
+//! size prints the p50 and p99 of 1,000 single queries timed back to back, in one pass and
+//! as each query's fastest of five (issue 25's bar is a p99: ≤ 50 µs at 100,000 frames,
+//! ≤ 150 µs at 500,000) and how long the index takes to build,
 //! with the default features and without the past trajectory (`MatchWeights::past_trajectory`
 //! 0, the four numbers left out).
 
@@ -99,22 +100,36 @@ fn queries(index: &MatchIndex, table: &PoseTable, n: usize, seed: u64) -> Vec<Ve
         .collect()
 }
 
-/// Times `qs` one by one, back to back, and prints their p50 and p99.
+/// Times `qs` one by one, back to back, five times over, and prints the p50 and p99 of the
+/// first pass and of each query's fastest pass (on a shared machine a pass's tail holds the
+/// interruptions of other work as well as the hard queries; the fastest of five keeps the
+/// hard queries and drops most interruptions).
 fn single_queries(index: &MatchIndex, qs: &[Vec<f32>], frames: usize, what: &str) {
-    let mut times: Vec<f64> = qs
-        .iter()
-        .map(|q| {
+    let mut first = Vec::new();
+    let mut fastest = vec![f64::INFINITY; qs.len()];
+    for pass in 0..5 {
+        for (q, best) in qs.iter().zip(&mut fastest) {
             let t = Instant::now();
             black_box(index.search(q));
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
+            let took = t.elapsed().as_secs_f64();
+            *best = best.min(took);
+            if pass == 0 {
+                first.push(took);
+            }
+        }
+    }
+    let quantiles = |mut times: Vec<f64>| {
+        times.sort_by(f64::total_cmp);
+        (
+            times[times.len() / 2] * 1e6,
+            times[times.len() * 99 / 100] * 1e6,
+        )
+    };
+    let ((p50, p99), (f50, f99)) = (quantiles(first), quantiles(fastest));
     eprintln!(
-        "{} candidates ({frames} frames asked, {what}): p50 {:.1} µs, p99 {:.1} µs per query",
+        "{} candidates ({frames} frames asked, {what}): p50 {p50:.1} µs, p99 {p99:.1} µs per \
+         query (one pass); fastest of five passes: p50 {f50:.1} µs, p99 {f99:.1} µs",
         index.candidates(),
-        times[times.len() / 2] * 1e6,
-        times[times.len() * 99 / 100] * 1e6
     );
 }
 

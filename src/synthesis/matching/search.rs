@@ -15,8 +15,9 @@ use super::principal::PrincipalAxes;
 use crate::graph::MotionGraph;
 use crate::synthesis::PoseTable;
 
-/// At most this many frames in a leaf.
-const LEAF: usize = 8;
+/// At most this many frames in a leaf (4, 8 and 16 measured: 16 has the lowest p99;
+/// docs/measurements.md, "A cheaper box").
+const LEAF: usize = 16;
 
 /// The most candidate frames a second of capture gives (see [`MatchIndex::new`]).
 const MAX_CANDIDATE_RATE: f64 = 60.0;
@@ -50,8 +51,8 @@ pub struct MatchIndex {
 enum TreeNode {
     /// The candidates `first..end` (in leaf order).
     Leaf { first: u32, end: u32 },
-    /// Two children: the next node, and `second`.
-    Split { second: u32 },
+    /// Two children: `first` and the node after it.
+    Split { first: u32 },
 }
 
 /// The nearest candidate frame to a query.
@@ -141,7 +142,7 @@ impl MatchIndex {
             bounds: Vec::new(),
         };
         if !order.is_empty() {
-            index.build(&mut order, 0, &projected, width);
+            index.build(&mut order, &projected, width);
         }
         index.rows = order.iter().map(|&i| rows[i as usize]).collect();
         index.projected = order
@@ -152,35 +153,43 @@ impl MatchIndex {
         index
     }
 
-    /// Appends the subtree over the candidates `order` (which start at `offset` in leaf
-    /// order; `points` holds their projected features by candidate number), reordering
-    /// `order` as its leaves hold it.
-    fn build(&mut self, order: &mut [u32], offset: usize, points: &[f32], dims: usize) {
+    /// The tree over the candidates `order` (`points` holds their projected features by
+    /// candidate number, `dims` each), reordering `order` as its leaves hold it. Nodes are
+    /// numbered breadth first, so a split's two children, whose boxes the search reads
+    /// together, lie side by side in memory.
+    fn build(&mut self, order: &mut [u32], points: &[f32], dims: usize) {
         let point = |i: u32| &points[i as usize * dims..(i as usize + 1) * dims];
-        let me = self.tree.len();
-        let bounds = bounds_of(order.iter().map(|&i| point(i)), dims);
-        // The dimension whose frames spread most.
-        let widest = (0..dims)
-            .max_by(|&i, &j| {
-                (bounds[dims + i] - bounds[i]).total_cmp(&(bounds[dims + j] - bounds[j]))
-            })
-            .unwrap_or(0);
-        self.bounds.extend_from_slice(&bounds);
-        if order.len() <= LEAF {
-            self.tree.push(TreeNode::Leaf {
-                first: offset as u32,
-                end: (offset + order.len()) as u32,
-            });
-            return;
+        // Each node's candidates, as a range of `order` (which is leaf order).
+        let mut spans = vec![(0usize, order.len())];
+        let mut n = 0;
+        while n < spans.len() {
+            let (a, b) = spans[n];
+            let bounds = bounds_of(order[a..b].iter().map(|&i| point(i)), dims);
+            self.bounds.extend(interleaved(&bounds, dims));
+            if b - a <= LEAF {
+                self.tree.push(TreeNode::Leaf {
+                    first: a as u32,
+                    end: b as u32,
+                });
+            } else {
+                // Halves at the median of the dimension whose frames spread most.
+                let widest = (0..dims)
+                    .max_by(|&i, &j| {
+                        (bounds[dims + i] - bounds[i]).total_cmp(&(bounds[dims + j] - bounds[j]))
+                    })
+                    .unwrap_or(0);
+                let half = (b - a) / 2;
+                order[a..b].select_nth_unstable_by(half, |&x, &y| {
+                    point(x)[widest].total_cmp(&point(y)[widest])
+                });
+                self.tree.push(TreeNode::Split {
+                    first: spans.len() as u32,
+                });
+                spans.push((a, a + half));
+                spans.push((a + half, b));
+            }
+            n += 1;
         }
-        self.tree.push(TreeNode::Split { second: 0 });
-        let half = order.len() / 2;
-        order.select_nth_unstable_by(half, |&a, &b| point(a)[widest].total_cmp(&point(b)[widest]));
-        let (left, right) = order.split_at_mut(half);
-        self.build(left, offset, points, dims);
-        let second = self.tree.len() as u32;
-        self.tree[me] = TreeNode::Split { second };
-        self.build(right, offset + half, points, dims);
     }
 
     /// Candidate frames.
@@ -269,9 +278,9 @@ impl MatchIndex {
                         }
                     }
                 }
-                TreeNode::Split { second } => {
-                    let a = (n + 1, box_distance(query, bounds(n + 1), best.cost));
-                    let b = (second, box_distance(query, bounds(second), best.cost));
+                TreeNode::Split { first } => {
+                    let a = (first, box_distance(query, bounds(first), best.cost));
+                    let b = (first + 1, box_distance(query, bounds(first + 1), best.cost));
                     let (near, far) = if a.1 <= b.1 { (a, b) } else { (b, a) };
                     for child in [far, near] {
                         if child.1 <= best.cost {
@@ -367,20 +376,21 @@ fn distance(q: &[f32], x: &[f32], limit: f32) -> f32 {
     total(&acc)
 }
 
-/// Squared distance from `q` to the box `bounds` (minima, then maxima): a lower bound on the
+/// Squared distance from `q` to the box `bounds` ([`interleaved`]): a lower bound on the
 /// distance to every point in it. Each term is at most the point's (rounding is monotone),
 /// and the terms are summed as [`distance`] sums them, so it never exceeds the point's.
 fn box_distance(q: &[f32], bounds: &[f32], limit: f32) -> f32 {
-    let (lo, hi) = bounds.split_at(q.len());
-    // At most one of the two gaps is positive (lo ≤ hi), so their sum is that gap, exactly.
-    let gap = |v: f32, lo: f32, hi: f32| (lo - v).max(0.0) + (v - hi).max(0.0);
+    // The positive one of the two gaps (at most one is, lo ≤ hi), or 0. Written as
+    // comparisons, which compile to the processor's max (`f32::max` adds NaN handling, and no
+    // number here is NaN).
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let gap = |v: f32, lo: f32, hi: f32| max(max(lo - v, v - hi), 0.0);
     let mut acc = [0.0f32; LANES];
-    let (qs, qr) = q.as_chunks::<LANES>();
-    let (ls, lr) = lo.as_chunks::<LANES>();
-    let (hs, hr) = hi.as_chunks::<LANES>();
-    for ((a, l), h) in qs.iter().zip(ls).zip(hs) {
+    let (qs, _) = q.as_chunks::<LANES>();
+    let (bs, _) = bounds.as_chunks::<{ 2 * LANES }>();
+    for (a, b) in qs.iter().zip(bs) {
         for j in 0..LANES {
-            let g = gap(a[j], l[j], h[j]);
+            let g = gap(a[j], b[j], b[LANES + j]);
             acc[j] += g * g;
         }
         let sum = total(&acc);
@@ -388,11 +398,19 @@ fn box_distance(q: &[f32], bounds: &[f32], limit: f32) -> f32 {
             return sum;
         }
     }
-    for (j, ((&v, &l), &h)) in qr.iter().zip(lr).zip(hr).enumerate() {
-        let g = gap(v, l, h);
-        acc[j] += g * g;
-    }
     total(&acc)
+}
+
+/// A box (`dims` minima, then `dims` maxima; `dims` a whole number of lanes) as the search
+/// reads it: each lane's worth of minima followed by the same dimensions' maxima, so a
+/// distance that stops after its first lanes reads one stretch of memory.
+fn interleaved(bounds: &[f32], dims: usize) -> impl Iterator<Item = f32> + '_ {
+    (0..dims).step_by(LANES).flat_map(move |c| {
+        bounds[c..c + LANES]
+            .iter()
+            .chain(&bounds[dims + c..dims + c + LANES])
+            .copied()
+    })
 }
 
 /// The box around `points` (each `dims` long): `dims` minima, then `dims` maxima.
