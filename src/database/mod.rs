@@ -6,8 +6,7 @@ mod bvh;
 mod subjects;
 
 pub use bvh::BvhDatabaseError;
-pub(crate) use subjects::same_skeleton;
-pub use subjects::{carry_clip, leg_length, same_rig};
+pub use subjects::{carry_clip, leg_length};
 
 use crate::clip::Clip;
 use crate::formats::bvh::BvhMapping;

@@ -40,8 +40,8 @@ impl Database {
         };
         let mut clips = Vec::new();
         for (path, own, files) in &subjects {
-            let same = same_skeleton(own, &target);
-            if !same && let Err(cause) = same_rig(own, &target) {
+            let difference = own.difference(&target);
+            if let Some(cause) = difference.as_ref().filter(|d| !d.same_rig()) {
                 return Err(ReadError::OtherRig {
                     path: path.clone(),
                     cause: format!(
@@ -50,6 +50,7 @@ impl Database {
                     ),
                 });
             }
+            let same = difference.is_none();
             for file in files {
                 let clip = read_amc(file, own, fps)?;
                 clips.push(if same {
@@ -129,41 +130,6 @@ fn subjects_in(
     }
 }
 
-/// Whether `a` and `b` are the same skeleton (the same `.asf` text when written): its clips
-/// then play on the other as they are, without [`carry_clip`]. The CLI's and the runtime's
-/// databases both decide it so.
-pub(crate) fn same_skeleton(a: &Skeleton, b: &Skeleton) -> bool {
-    crate::formats::write_asf(a) == crate::formats::write_asf(b)
-}
-
-/// Whether `a` is the same rig as `b`: bone names, parents and dofs in the same order, the
-/// root's channels the same. The first difference is the error.
-pub fn same_rig(a: &Skeleton, b: &Skeleton) -> Result<(), String> {
-    if a.root.order != b.root.order {
-        return Err("its root channels differ".into());
-    }
-    if a.joint_count() != b.joint_count() {
-        return Err(format!(
-            "it has {} joints, not {}",
-            a.joint_count(),
-            b.joint_count()
-        ));
-    }
-    for j in 1..a.joint_count() {
-        let (na, nb) = (a.joint_name(j), b.joint_name(j));
-        if na != nb {
-            return Err(format!("its bone {j} is `{na}`, not `{nb}`"));
-        }
-        if a.joint_parent(j) != b.joint_parent(j) {
-            return Err(format!("its bone `{na}` hangs from another parent"));
-        }
-        if a.bones[j - 1].dof != b.bones[j - 1].dof {
-            return Err(format!("its bone `{na}` has other dofs"));
-        }
-    }
-    Ok(())
-}
-
 /// A skeleton's leg length (metres): the mean over its legs of thigh plus shin (hip to ankle
 /// along the bones, whatever the rest pose), or, without legs [`crate::skeleton::Foot::find`]
 /// knows, the height of the root above the lowest joint at rest. The root's translation is
@@ -189,9 +155,10 @@ pub fn leg_length(skeleton: &Skeleton) -> f64 {
     (fk.positions[0].y - lowest) as f64
 }
 
-/// `clip`, read against `from`, played on `to` (the same rig, [`same_rig`]): each bone's
-/// rotation relative to its parent kept (`C · R · C⁻¹` the same, `C` the bone's axis frame),
-/// the root's rotation kept, its translation scaled by `leg_length(to) / leg_length(from)`.
+/// `clip`, read against `from`, played on `to` (the same rig:
+/// [`crate::skeleton::SkeletonDifference::same_rig`]): each bone's rotation relative to its
+/// parent kept (`C · R · C⁻¹` the same, `C` the bone's axis frame), the root's rotation kept,
+/// its translation scaled by `leg_length(to) / leg_length(from)`.
 pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     let ratio = leg_length(to) / leg_length(from);
     let ratio = if ratio.is_finite() && ratio > 0.0 {

@@ -9,7 +9,7 @@ use super::resume::{nearest_in, resume_in};
 use super::rig::{CharacterRig, RigBinding, RigUnbound, read_rig};
 use crate::graph::Alignment;
 use crate::ground::facing_angle;
-use crate::skeleton::Pose;
+use crate::skeleton::{Pose, SkeletonDifference};
 use crate::synthesis::{Controller, Player, PlayerConfig};
 use bevy::ecs::query::QueryData;
 use bevy::ecs::system::SystemParam;
@@ -202,14 +202,11 @@ const WARN_AFTER_FRAMES: u32 = 120;
 /// A rig's binding and its entities, hips first.
 type BoundRig = (Arc<RigBinding>, Vec<Entity>);
 
-/// Whether `new` is `old`'s database rebuilt on the same skeleton (joint names and parents),
-/// so a character carries on with its joints and buffers.
+/// Whether `new` is `old`'s database rebuilt on the same joints (names and parents), so a
+/// character carries on with its joints and buffers.
 fn rebuilt_same_rig(old: &ReadyGraph, new: &ReadyGraph) -> bool {
     let (a, b) = (&old.database.skeleton, &new.database.skeleton);
-    old.name == new.name
-        && a.joint_count() == b.joint_count()
-        && (0..a.joint_count())
-            .all(|j| a.joint_name(j) == b.joint_name(j) && a.joint_parent(j) == b.joint_parent(j))
+    old.name == new.name && !matches!(a.difference(b), Some(SkeletonDifference::Hierarchy(_)))
 }
 
 /// Binds `entity` to `graph`: finds its joints among its descendants by name or spawns them,

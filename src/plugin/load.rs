@@ -8,7 +8,7 @@ use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
-use crate::database::{Database, carry_clip, same_rig, same_skeleton};
+use crate::database::{Database, carry_clip};
 use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
 use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
@@ -386,7 +386,7 @@ fn database_from_folder(
             s == skeleton_id
                 || skeletons
                     .get(s)
-                    .is_some_and(|o| same_skeleton(&o.0, &skeleton))
+                    .is_some_and(|o| o.0.difference(&skeleton).is_none())
         });
         if same && c.clip.fits(&skeleton) {
             chosen.push((c.clip.clone(), None));
@@ -395,11 +395,11 @@ fn database_from_folder(
         // A clip of another subject of the same rig (every CMU subject) plays on the chosen
         // skeleton, as `Database::load_subjects` carries it.
         let own = skeletons.get(s).map(|o| &o.0).filter(|_| s != skeleton_id);
-        match own.map(|o| (o, same_rig(o, &skeleton))) {
-            Some((own, Ok(()))) if c.clip.fits(own) => {
+        match own.map(|o| (o, o.difference(&skeleton))) {
+            Some((own, Some(d))) if d.same_rig() && c.clip.fits(own) => {
                 chosen.push((c.clip.clone(), Some(own.clone())));
             }
-            Some((own, Err(cause))) => skipped.push(format!(
+            Some((own, Some(cause))) if !cause.same_rig() => skipped.push(format!(
                 "{}: {} is another rig than {} ({cause})",
                 c.clip.name, own.name, skeleton.name
             )),

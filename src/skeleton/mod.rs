@@ -2,11 +2,13 @@
 //!
 //! Plain Rust on `glam`: nothing here needs a Bevy `App`.
 
+mod compare;
 mod euler;
 mod fk;
 mod foot;
 mod pose;
 
+pub use compare::SkeletonDifference;
 pub use euler::{closest_euler, quat_to_euler};
 pub use fk::{JointTransforms, forward_kinematics};
 pub use foot::{Foot, is_thigh};
