@@ -54,12 +54,12 @@ impl Clip {
         data: Vec<f64>,
         fps: f64,
         unit: AngleUnit,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, NotWholeFrames> {
         if channels_per_frame == 0 || !data.len().is_multiple_of(channels_per_frame) {
-            return Err(format!(
-                "{} values are not a whole number of {channels_per_frame}-channel frames",
-                data.len()
-            ));
+            return Err(NotWholeFrames {
+                values: data.len(),
+                channels_per_frame,
+            });
         }
         Ok(Self {
             name: name.into(),
@@ -135,4 +135,14 @@ impl Clip {
             .map(|i| self.pose(skeleton, i))
             .collect()
     }
+}
+
+/// Why [`Clip::from_channels`] refused its data: not a whole number of frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{values} values are not a whole number of {channels_per_frame}-channel frames")]
+pub struct NotWholeFrames {
+    /// The values given.
+    pub values: usize,
+    /// The channels a frame was said to hold.
+    pub channels_per_frame: usize,
 }

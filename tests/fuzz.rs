@@ -191,7 +191,7 @@ fn mutated_graph_files_load_or_fail_cleanly() {
             Err(e) => return clean(&e.to_string()),
         };
         if let Err(e) = g.check_database(&db) {
-            return clean(&e);
+            return clean(&e.to_string());
         }
         let walk = synthesize_random(&db, &g, 240, Some(1), BlendCurve::Sine);
         for (f, pose) in walk.poses.iter().enumerate() {

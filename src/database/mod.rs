@@ -105,10 +105,7 @@ impl Database {
         }
         let skeleton_path = match skeleton {
             Some(p) => p.to_path_buf(),
-            None => only_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
-                path: dir.to_path_buf(),
-                cause,
-            })?,
+            None => only_asf_in(dir)?,
         };
         let skeleton = read_asf(&skeleton_path)?;
         let files = files_with_extension(dir, "amc").map_err(|source| ReadError::Io {

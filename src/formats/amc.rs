@@ -277,7 +277,7 @@ pub fn parse_amc(
         options.fps,
         unit.unwrap_or(AngleUnit::Degrees),
     )
-    .map_err(|e| ParseError::new(last_line, ParseErrorKind::Value, e))?;
+    .map_err(|e| ParseError::new(last_line, ParseErrorKind::Value, e.to_string()))?;
     clip.first_frame = first_frame;
     clip.fully_specified = fully_specified;
     clip.comments = comments;
@@ -308,10 +308,20 @@ fn parse_value(token: &str, line: usize, bone: &str) -> Result<f64, ParseError> 
     }
 }
 
+/// Why a clip cannot be written for a skeleton: its frames hold another number of channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("clip has {clip} channels per frame but the skeleton has {skeleton}")]
+pub struct ClipDoesNotFit {
+    /// The clip's channels per frame.
+    pub clip: usize,
+    /// The skeleton's.
+    pub skeleton: usize,
+}
+
 /// Writes `clip` as `.amc` text for `skeleton`, values at full precision (lossless).
 ///
 /// Errors when the clip's channel layout does not fit the skeleton.
-pub fn write_amc(clip: &Clip, skeleton: &Skeleton) -> Result<String, String> {
+pub fn write_amc(clip: &Clip, skeleton: &Skeleton) -> Result<String, ClipDoesNotFit> {
     write_amc_with(clip, skeleton, None)
 }
 
@@ -321,13 +331,12 @@ pub fn write_amc_with(
     clip: &Clip,
     skeleton: &Skeleton,
     decimals: Option<usize>,
-) -> Result<String, String> {
+) -> Result<String, ClipDoesNotFit> {
     if !clip.fits(skeleton) {
-        return Err(format!(
-            "clip has {} channels per frame but the skeleton has {}",
-            clip.channels_per_frame(),
-            skeleton.channel_count()
-        ));
+        return Err(ClipDoesNotFit {
+            clip: clip.channels_per_frame(),
+            skeleton: skeleton.channel_count(),
+        });
     }
     let mut s = String::with_capacity(clip.data().len() * 10 + 1024);
     for c in &clip.comments {

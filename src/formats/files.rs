@@ -109,14 +109,23 @@ pub fn find_skeleton_for(clip: &Path) -> Result<PathBuf, ReadError> {
     if candidate.is_file() {
         return Ok(candidate);
     }
-    only_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
+    single_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
         path: clip.to_path_buf(),
         cause: format!("no {} beside the clip, and {cause}", candidate.display()),
     })
 }
 
+/// The single `.asf` file in `dir` ([`ReadError::NoSkeleton`] for the folder when there is
+/// none or more than one).
+pub fn only_asf_in(dir: &Path) -> Result<PathBuf, ReadError> {
+    single_asf_in(dir).map_err(|cause| ReadError::NoSkeleton {
+        path: dir.to_path_buf(),
+        cause,
+    })
+}
+
 /// The single `.asf` file in `dir`, or why there is none.
-pub fn only_asf_in(dir: &Path) -> Result<PathBuf, String> {
+fn single_asf_in(dir: &Path) -> Result<PathBuf, String> {
     let mut found = files_with_extension(dir, "asf").map_err(|e| e.to_string())?;
     match found.len() {
         1 => Ok(found.remove(0)),

@@ -70,7 +70,7 @@ impl MotionGraph {
     /// [`MotionGraph::check_structure`] refuses is not written (it could not be read back).
     pub fn to_bytes(&self) -> Result<Vec<u8>, CacheError> {
         self.check_structure()
-            .map_err(|e| CacheError::Inconsistent(one_line(&e)))?;
+            .map_err(|e| CacheError::Inconsistent(one_line(&e.to_string())))?;
         let env = Envelope {
             magic: MAGIC.into(),
             version: FORMAT_VERSION,
@@ -104,7 +104,7 @@ impl MotionGraph {
             return Err(CacheError::Format("hashes do not match the content".into()));
         }
         g.check_structure()
-            .map_err(|e| CacheError::Inconsistent(one_line(&e)))?;
+            .map_err(|e| CacheError::Inconsistent(one_line(&e.to_string())))?;
         Ok(g)
     }
 

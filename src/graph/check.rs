@@ -12,12 +12,30 @@ const MAX_ANGLE: f64 = 4.0 * std::f64::consts::PI;
 /// The farthest an alignment may move a clip on the ground (m).
 const MAX_TRANSLATION: f64 = 1e7;
 
+/// What [`MotionGraph::check_structure`] or [`MotionGraph::check_database`] found wrong: the
+/// first problem, in words ("edge 12 leaves node 40 of 38").
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct GraphInconsistency(String);
+
 impl MotionGraph {
     /// Checks the structure every use of a graph relies on: node ranges inside their clips,
     /// edges between existing nodes and frames, every node with a way out, probabilities
     /// finite and summing to 1 per node, costs and alignments finite, descriptors for every
-    /// node and frame. The first problem found, in words.
-    pub fn check_structure(&self) -> Result<(), String> {
+    /// node and frame. The error is the first problem found.
+    pub fn check_structure(&self) -> Result<(), GraphInconsistency> {
+        self.structure_problem().map_err(GraphInconsistency)
+    }
+
+    /// Whether this graph can be played on `db`: the same clips, by name and frame count, in
+    /// order. The database hash a graph records says which data it was built from; this says
+    /// that its frame references stay inside that data even when the file was altered after.
+    pub fn check_database(&self, db: &Database) -> Result<(), GraphInconsistency> {
+        self.database_problem(db).map_err(GraphInconsistency)
+    }
+
+    /// [`Self::check_structure`]'s first problem, in words.
+    fn structure_problem(&self) -> Result<(), String> {
         let nodes = self.nodes.len();
         if nodes == 0 {
             return Err("the graph has no nodes".into());
@@ -127,10 +145,8 @@ impl MotionGraph {
         Ok(())
     }
 
-    /// Whether this graph can be played on `db`: the same clips, by name and frame count, in
-    /// order. The database hash a graph records says which data it was built from; this says
-    /// that its frame references stay inside that data even when the file was altered after.
-    pub fn check_database(&self, db: &Database) -> Result<(), String> {
+    /// [`Self::check_database`]'s first problem, in words.
+    fn database_problem(&self, db: &Database) -> Result<(), String> {
         if self.clips.len() != db.clips.len() {
             return Err(format!(
                 "the graph has {} clips, the database {}",

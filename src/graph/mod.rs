@@ -33,6 +33,7 @@
 mod build;
 mod cache;
 mod check;
+pub use check::GraphInconsistency;
 mod distance;
 mod features;
 #[cfg(feature = "heatmap")]

@@ -270,7 +270,8 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
         root,
         bones,
         hierarchy,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     skeleton.set_scale(1.0);
     let joint = (0..n)
         .map(|k| if k == 0 { 0 } else { bone_of[k] + 1 })

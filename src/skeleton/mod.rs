@@ -315,11 +315,31 @@ struct Derived {
     has_bone_translation: bool,
 }
 
+/// Why [`Skeleton::new`] refused its parts: the first problem with the hierarchy, in words
+/// ("bone `lfemur` has two parents").
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidSkeleton(String);
+
 impl Skeleton {
     /// Builds a skeleton from its parts, checking the hierarchy (every bone reachable from the
     /// root exactly once) and computing the derived FK data. `bones[i].parent` is filled in from
     /// `hierarchy`.
     pub fn new(
+        version: String,
+        name: String,
+        units: Units,
+        documentation: String,
+        root: Root,
+        bones: Vec<Bone>,
+        hierarchy: Vec<(Option<usize>, Vec<usize>)>,
+    ) -> Result<Self, InvalidSkeleton> {
+        Self::checked(version, name, units, documentation, root, bones, hierarchy)
+            .map_err(InvalidSkeleton)
+    }
+
+    /// [`Self::new`], its error in words.
+    fn checked(
         version: String,
         name: String,
         units: Units,

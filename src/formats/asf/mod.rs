@@ -512,7 +512,7 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
         bones,
         hierarchy,
     )
-    .map_err(|cause| ParseError::new(err_line, ParseErrorKind::Hierarchy, cause))
+    .map_err(|cause| ParseError::new(err_line, ParseErrorKind::Hierarchy, cause.to_string()))
 }
 
 #[cfg(test)]

@@ -49,7 +49,7 @@ pub enum ToAcclaimError {
     MovingJoint(String),
     /// Names the Acclaim skeleton cannot hold (`root`, duplicates with the link names).
     #[error("the hierarchy does not make an Acclaim skeleton: {0}")]
-    Skeleton(String),
+    Skeleton(#[from] crate::skeleton::InvalidSkeleton),
     /// A clip does not have this skeleton's channels.
     #[error("the clip has {clip} channels per frame, the skeleton {skeleton}")]
     Mismatch {
@@ -242,7 +242,7 @@ impl BvhMapping {
             bones,
             hierarchy,
         )
-        .map_err(ToAcclaimError::Skeleton)?;
+?;
         skeleton.set_scale(scale);
         let mut sources: Vec<Source> = constant
             .iter()
