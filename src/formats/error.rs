@@ -106,7 +106,7 @@ pub fn decode_utf8(bytes: &[u8]) -> Result<&str, ParseError> {
 /// below it (a million millimetres is a kilometre; a million degrees is meaningless already);
 /// beyond it finite values overflow forward kinematics (a bone `length 1e308` posed NaN, a root
 /// value of `1e41` posed infinity).
-pub const MAX_FILE_VALUE: f64 = 1e7;
+pub(crate) const MAX_FILE_VALUE: f64 = 1e7;
 
 /// Parses one number token, rejecting NaN, infinities (which no pose or bone can hold) and
 /// magnitudes beyond [`MAX_FILE_VALUE`].

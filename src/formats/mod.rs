@@ -14,7 +14,7 @@ pub(crate) mod text;
 pub use amc::{AmcOptions, ClipDoesNotFit, parse_amc, parse_amc_bytes, write_amc, write_amc_with};
 pub use asf::{parse_asf, parse_asf_bytes, write_asf};
 pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
-pub use error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8};
+pub use error::{ParseError, ParseErrorKind, decode_utf8};
 mod files;
 pub use files::{
     ReadError, default_skeleton_name, files_with_extension, find_skeleton_for, only_asf_in,

@@ -175,25 +175,25 @@ pub struct GraphParams {
 }
 
 /// The default [`GraphParams::coarse_rate`] (fps).
-pub const COARSE_RATE: f64 = 30.0;
+pub(crate) const COARSE_RATE: f64 = 30.0;
 
 /// The default [`GraphParams::coarse_above`] (frames).
-pub const COARSE_ABOVE: usize = 30_000;
+pub(crate) const COARSE_ABOVE: usize = 30_000;
 
 /// The default [`GraphParams::minima_per_row`].
-pub const MINIMA_PER_ROW: usize = 32;
+pub(crate) const MINIMA_PER_ROW: usize = 32;
 
 /// The default [`GraphParams::search_frames`].
-pub const SEARCH_FRAMES: usize = 200_000;
+pub(crate) const SEARCH_FRAMES: usize = 200_000;
 
 /// The fewest frames a window scaled to a lower frame rate keeps ([`GraphParams::at_rate`]):
 /// below that a blend is a handful of poses and the window compares too little motion to tell
 /// gait phases apart (on Bandai's 30 fps capture, 8-frame windows give 92,000 transitions on
 /// 8,000 nodes of 2–3 frames, 10-frame windows 75,000 on 7,800).
-pub const MIN_SCALED_WINDOW: usize = 10;
+pub(crate) const MIN_SCALED_WINDOW: usize = 10;
 
 /// The default [`GraphParams::bridge_cap`].
-pub const BRIDGE_CAP: f64 = 16.0;
+pub(crate) const BRIDGE_CAP: f64 = 16.0;
 
 impl Default for GraphParams {
     fn default() -> Self {
@@ -248,7 +248,7 @@ impl GraphParams {
     }
 
     /// These parameters in frames of a database playing at `fps`: the frame counts scaled
-    /// from [`GraphParams::frame_rate`] (rounded; windows at least [`MIN_SCALED_WINDOW`]
+    /// from [`GraphParams::frame_rate`] (rounded; windows at least 10
     /// frames, or the unscaled window if shorter), `frame_rate` then `None`. What a built
     /// graph records.
     pub fn at_rate(&self, fps: f64) -> GraphParams {

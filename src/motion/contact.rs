@@ -11,16 +11,16 @@
 use glam::Vec3;
 
 /// Toe height (m) above the piece's lowest toe position under which a foot can be planted.
-pub const CONTACT_HEIGHT: f32 = 0.06;
+pub(crate) const CONTACT_HEIGHT: f32 = 0.06;
 /// Toe speed (m/s) under which a foot can be planted.
-pub const CONTACT_SPEED: f32 = 1.2;
+pub(crate) const CONTACT_SPEED: f32 = 1.2;
 /// Shortest run of frames that counts as a plant (shorter ones are noise).
-pub const MIN_CONTACT_FRAMES: usize = 4;
+pub(crate) const MIN_CONTACT_FRAMES: usize = 4;
 
 /// Which frames of one piece of motion have each foot planted, from its toe end positions
 /// (`toes[frame * feet + foot]`, world metres, `fps` frames per second): the toe is less than
-/// [`CONTACT_HEIGHT`] above the lowest it gets in the piece and moves slower than
-/// [`CONTACT_SPEED`] (central difference), for at least [`MIN_CONTACT_FRAMES`] frames in a row.
+/// 6 cm above the lowest it gets in the piece and moves slower than
+/// 1.2 m/s (central difference), for at least 4 frames in a row.
 /// The result is laid out like `toes`.
 pub fn detect_contacts(toes: &[Vec3], feet: usize, fps: f32) -> Vec<bool> {
     if feet == 0 {

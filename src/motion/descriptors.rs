@@ -11,18 +11,18 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Ground speed (m/s) under which a frame counts as standing still.
-pub const STILL_SPEED: f32 = 0.3;
+pub(crate) const STILL_SPEED: f32 = 0.3;
 /// The span (s) ground speed and turn rate are measured over: half a second, about a step each
 /// side, so a gait's sway within a step does not count as speed.
-pub const SPEED_SPAN_S: f64 = 0.5;
+pub(crate) const SPEED_SPAN_S: f64 = 0.5;
 /// The longest airborne stretch (s) that a node must hold to count as a jump: longer than the
 /// flight phases of running (about 0.1 s at 4 m/s on CMU subject 16).
-pub const JUMP_FLIGHT_S: f32 = 0.2;
+pub(crate) const JUMP_FLIGHT_S: f32 = 0.2;
 
 /// What one frame of the database does.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FrameMotion {
-    /// Root ground speed (m/s), over [`SPEED_SPAN_S`] centred on the frame.
+    /// Root ground speed (m/s), over 0.5 s centred on the frame.
     pub speed: f32,
     /// Turn rate of the facing direction (rad/s, positive turning left, about +Y), over the
     /// same span.
@@ -31,9 +31,9 @@ pub struct FrameMotion {
     /// still frames (of all frames when none is still).
     pub height: f32,
     /// Both feet off the ground: every foot's ankle and toe above the lowest they get in the
-    /// clip by more than [`CONTACT_HEIGHT`].
+    /// clip by more than 6 cm.
     pub airborne: bool,
-    /// Standing still: slower than [`STILL_SPEED`] and not airborne.
+    /// Standing still: slower than 0.3 m/s and not airborne.
     pub still: bool,
 }
 
@@ -73,7 +73,7 @@ impl NodeMotion {
         }
     }
 
-    /// Holds a jump: an airborne stretch of at least [`JUMP_FLIGHT_S`].
+    /// Holds a jump: an airborne stretch of at least 0.2 s.
     pub fn is_jump(&self) -> bool {
         self.flight >= JUMP_FLIGHT_S
     }

@@ -7,9 +7,7 @@ mod contact;
 mod descriptors;
 
 pub(crate) use contact::contact_runs;
-pub use contact::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
+pub use contact::detect_contacts;
 pub(crate) use descriptors::FrameMotionBuilder;
-pub use descriptors::{
-    FrameMotion, JUMP_FLIGHT_S, NodeMotion, SPEED_SPAN_S, STILL_SPEED, frame_motion,
-    frame_motion_of, speed_histogram,
-};
+pub(crate) use descriptors::STILL_SPEED;
+pub use descriptors::{FrameMotion, NodeMotion, frame_motion, frame_motion_of, speed_histogram};

@@ -18,7 +18,7 @@ use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::{Quat, Vec3};
 
 /// Frames over which a lock eases in before a plant and out after it.
-pub const CLEANUP_RAMP: usize = 8;
+pub(crate) const CLEANUP_RAMP: usize = 8;
 
 /// How far (m) inside the leg's full reach a corrected ankle stays.
 const REACH_MARGIN: f32 = 0.004;

@@ -17,11 +17,11 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 /// How many of the last nodes entered count as recent for [`Controller::random_edge`].
-pub const RECENT_NODES: usize = 24;
+pub(crate) const RECENT_NODES: usize = 24;
 /// Target speeds whose cost-to-go a controller keeps.
 const PACE_CACHE: usize = 4;
 /// The weight factor of an edge into a recent node.
-pub const RECENT_WEIGHT: f64 = 0.2;
+pub(crate) const RECENT_WEIGHT: f64 = 0.2;
 
 /// What chooses a character's next edge.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -163,8 +163,8 @@ impl Controller {
 
     /// A random edge out of `node` by probability, never straight back to the previous node
     /// when there is another way out, with edges into recently played nodes weighted down by
-    /// [`RECENT_WEIGHT`] (fewer loops), and each edge weighted by how seldom its target node
-    /// and its kind of motion have been played (`variety.rs`: [`NOVELTY`], [`BALANCE`]), so a
+    /// 0.2 (fewer loops), and each edge weighted by how seldom its target node and its kind of
+    /// motion have been played (`variety.rs`), so a
     /// walk reaches the runs and jumps a graph holds behind a few bridges.
     pub fn random_edge(&mut self, graph: &MotionGraph, node: usize) -> usize {
         let start = graph.edge_start[node] as usize;

@@ -23,29 +23,26 @@ mod table;
 mod variety;
 mod walk;
 
-pub use crate::motion::{CONTACT_HEIGHT, CONTACT_SPEED, MIN_CONTACT_FRAMES, detect_contacts};
+pub use crate::motion::detect_contacts;
 pub use crate::skeleton::quat_to_euler;
 pub use crate::skeleton::{Foot, is_thigh};
 pub use blend::{
     BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
     blend_weight_at,
 };
-pub use cleanup::{CLEANUP_RAMP, clean_foot_skate, clean_foot_skate_raised};
-pub use controller::{Action, ActionOutcome, Control, Controller, RECENT_NODES, RECENT_WEIGHT};
+pub use cleanup::{clean_foot_skate, clean_foot_skate_raised};
+pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use export::poses_to_clip;
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };
-pub use pace::{PACE_HORIZON_S, PACE_TOLERANCE, PaceCache, PaceValues};
-pub use plan::{
-    Goal, GroundPath, MAX_PATH_COORDINATE, PathError, Plan, PlanConfig, PlanStart, SPEED_WEIGHT,
-    plan, plan_path,
-};
+pub use pace::{PaceCache, PaceValues};
+pub use plan::{Goal, GroundPath, PathError, Plan, PlanConfig, PlanStart, plan, plan_path};
 pub use player::{Player, PlayerConfig, TakenEdge, TransitionStyle};
 pub use response::{StickResponse, ground_track, percentile, stick_response, turn_rates};
 pub use route::route_to;
-pub use stick::{MAX_STICK_SPEED, Stick, StickCommand, StickError, StickMix};
+pub use stick::{Stick, StickCommand, StickError, StickMix};
 pub use table::PoseTable;
-pub use variety::{BALANCE, NOVELTY, kind_of};
+pub use variety::kind_of;
 pub use walk::{RandomWalk, Step};

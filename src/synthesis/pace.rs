@@ -10,10 +10,10 @@
 use crate::graph::MotionGraph;
 
 /// The time (s) a speed error counts over: errors further ahead are discounted by `e^(−t/T)`.
-pub const PACE_HORIZON_S: f64 = 4.0;
+pub(crate) const PACE_HORIZON_S: f64 = 4.0;
 /// Edges whose cost-to-go is within this share of the best are drawn among at random (the walk
 /// keeps the speed without repeating one loop forever).
-pub const PACE_TOLERANCE: f64 = 0.05;
+pub(crate) const PACE_TOLERANCE: f64 = 0.05;
 
 /// Cost-to-go tables shared by the characters of one graph: each target speed's is computed
 /// once (a value iteration over the graph), not once per character.
@@ -99,7 +99,7 @@ impl PaceValues {
     }
 
     /// The edges out of `node` (indices into the graph's edges) whose target's cost-to-go is
-    /// within [`PACE_TOLERANCE`] of the best.
+    /// within 5 % of the best.
     pub fn best_edges(&self, graph: &MotionGraph, node: usize) -> Vec<usize> {
         let base = graph.edge_start[node] as usize;
         let out = graph.out_edges(node);

@@ -27,7 +27,7 @@ pub struct GroundPath {
 
 /// The farthest a path point may lie from the origin (m): far beyond any game level, and
 /// near enough that lengths and projections stay finite (`1e308` overflows them).
-pub const MAX_PATH_COORDINATE: f64 = 1e6;
+pub(crate) const MAX_PATH_COORDINATE: f64 = 1e6;
 
 /// Why a path was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -38,7 +38,7 @@ pub enum PathError {
     /// A coordinate is NaN or infinite.
     #[error("path point {0} is not finite")]
     NotFinite(usize),
-    /// A coordinate lies farther than [`MAX_PATH_COORDINATE`] from the origin.
+    /// A coordinate lies farther than 10⁶ m from the origin.
     #[error("path point {0} lies more than 1,000 km from the origin")]
     TooFar(usize),
     /// A speed is negative, NaN or infinite, or there is not one per point.
@@ -245,14 +245,14 @@ pub struct Plan {
 pub struct Goal<'a> {
     /// Follow this path (its point at the walk's arc length, squared ground distance, m²).
     pub path: Option<&'a GroundPath>,
-    /// Keep this ground speed (m/s): each sample adds [`SPEED_WEIGHT`] × the squared speed
+    /// Keep this ground speed (m/s): each sample adds the squared speed
     /// error, so a 1 m/s error weighs as a 1 m position error. A path's own speeds
     /// ([`GroundPath::with_speeds`]) take precedence.
     pub speed: Option<f64>,
 }
 
 /// The weight (s²) of a squared speed error against a squared position error (m²).
-pub const SPEED_WEIGHT: f64 = 1.0;
+pub(crate) const SPEED_WEIGHT: f64 = 1.0;
 
 /// How far a walk prefix has come: its cost so far, the path arc length it has reached, its
 /// last sampled ground position, the error of its last sample and the frames it has played.

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The fastest pace a command may ask (m/s): beyond a sprint, surely a unit mistake.
-pub const MAX_STICK_SPEED: f64 = 15.0;
+pub(crate) const MAX_STICK_SPEED: f64 = 15.0;
 
 /// One command: from `t` on, travel along `heading` at `speed` (either `None`: no wish).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -39,7 +39,7 @@ pub struct StickError {
 
 impl Stick {
     /// Checks every command: times finite, from 0, not decreasing; headings finite; speeds
-    /// finite, between 0 and [`MAX_STICK_SPEED`]. At least one command.
+    /// finite, between 0 and 15 m/s. At least one command.
     pub fn new(commands: Vec<StickCommand>) -> Result<Self, StickError> {
         let bad = |entry: usize, reason: String| Err(StickError { entry, reason });
         if commands.is_empty() {

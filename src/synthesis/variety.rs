@@ -14,13 +14,13 @@ use std::collections::HashMap;
 
 /// How strongly a walk favours the nodes it has played least: an edge's weight is multiplied
 /// by `((1 + mean visits) / (1 + its target's visits))^NOVELTY`, within ¼ to 4.
-pub const NOVELTY: f64 = 1.0;
+pub(crate) const NOVELTY: f64 = 1.0;
 /// How strongly a walk favours the kinds of motion it has played less than the graph holds:
 /// the weight is multiplied by `(share in the graph / share played)^BALANCE`, within ¼ to 8.
-pub const BALANCE: f64 = 1.0;
+pub(crate) const BALANCE: f64 = 1.0;
 /// A kind counts as starved when the walk has played less than this share of what the graph
 /// holds of it; the walk then heads for the nearest node of that kind ([`super::route_to`]).
-pub const STARVED: f64 = 0.25;
+pub(crate) const STARVED: f64 = 0.25;
 /// Seconds of motion the played shares start from (at the graph's own shares), so the first
 /// nodes of a walk do not swing the balance.
 const PRIOR_S: f64 = 10.0;

@@ -24,7 +24,7 @@ mod write;
 pub use from_acclaim::{ToBvhError, acclaim_to_bvh};
 pub use resample::resample;
 pub use to_acclaim::{BvhMapping, ToAcclaimError, hierarchy_difference};
-pub use units::{BVH_UNITS, BvhUnit};
+pub use units::BvhUnit;
 pub use write::write_bvh;
 
 use super::error::{ParseError, ParseErrorKind, decode_utf8, parse_finite};

@@ -16,7 +16,7 @@ pub struct BvhUnit {
 }
 
 /// The units the guess chooses among.
-pub const BVH_UNITS: [BvhUnit; 5] = [
+pub(crate) const BVH_UNITS: [BvhUnit; 5] = [
     BvhUnit {
         name: "metres",
         metres: 1.0,
@@ -64,8 +64,8 @@ impl Bvh {
         if hi >= lo { hi - lo } else { 0.0 }
     }
 
-    /// The unit among [`BVH_UNITS`] that makes the first frame's pose closest to a standing
-    /// adult's height (by ratio); `None` when that pose has no height (a single joint, a
+    /// The unit among those it knows (metres, centimetres, millimetres, inches, CMU units)
+    /// that makes the first frame's pose closest to a standing adult's height (by ratio); `None` when that pose has no height (a single joint, a
     /// skeleton lying flat), where only a stated scale will do.
     pub fn guess_unit(&self) -> Option<BvhUnit> {
         let h = self.pose_height();

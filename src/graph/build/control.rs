@@ -20,7 +20,7 @@ pub(super) struct Control<'a> {
 }
 
 impl<'a> Control<'a> {
-    pub fn new(threads: usize, progress: &'a mut dyn FnMut(f32), cancel: &'a AtomicBool) -> Self {
+    pub(crate) fn new(threads: usize, progress: &'a mut dyn FnMut(f32), cancel: &'a AtomicBool) -> Self {
         Self {
             threads: threads.max(1),
             stream_memory: super::STREAM_MEMORY,
@@ -31,29 +31,29 @@ impl<'a> Control<'a> {
     }
 
     /// Reports `p` (0 to 1) of the whole build.
-    pub fn report(&mut self, p: f32) {
+    pub(crate) fn report(&mut self, p: f32) {
         (self.progress)(p.clamp(0.0, 1.0));
     }
 
     /// Enters the stage spanning `from..to` of the whole build.
-    pub fn stage(&mut self, from: f32, to: f32) {
+    pub(crate) fn stage(&mut self, from: f32, to: f32) {
         self.span = (from, to - from);
         self.report(from);
     }
 
     /// Reports `p` (0 to 1) of the current stage.
-    pub fn within(&mut self, p: f32) {
+    pub(crate) fn within(&mut self, p: f32) {
         let (start, len) = self.span;
         self.report(start + len * p.clamp(0.0, 1.0));
     }
 
     /// The flag whose setting stops the build (the stream checks it between chunks).
-    pub fn cancel_flag(&self) -> &'a AtomicBool {
+    pub(crate) fn cancel_flag(&self) -> &'a AtomicBool {
         self.cancel
     }
 
     /// `Err(Cancelled)` once the flag is set.
-    pub fn check(&self) -> Result<(), GraphError> {
+    pub(crate) fn check(&self) -> Result<(), GraphError> {
         if self.cancel.load(Ordering::Relaxed) {
             Err(GraphError::Cancelled)
         } else {

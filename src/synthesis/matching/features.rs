@@ -52,7 +52,7 @@ impl Default for MatchWeights {
 }
 
 /// The future sample times (s): Holden's controller uses 20, 40 and 60 frames at 60 Hz.
-pub const FUTURE_TIMES: [f64; 3] = [1.0 / 3.0, 2.0 / 3.0, 1.0];
+pub(crate) const FUTURE_TIMES: [f64; 3] = [1.0 / 3.0, 2.0 / 3.0, 1.0];
 
 /// The past sample time (s).
 const PAST_TIME: f64 = 1.0 / 3.0;

@@ -16,7 +16,7 @@ mod search;
 mod steer;
 mod trajectory;
 
-pub use features::{FUTURE_TIMES, MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
+pub use features::{MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
 pub use search::{Match, MatchIndex};
 pub(crate) use steer::Ask;
 pub use steer::{MatchConfig, Steered, desired_motion, steer};

@@ -7,7 +7,7 @@
 /// An orthonormal basis: `axes[k * dims + d]` is axis `k`'s component along dimension `d`,
 /// axes by decreasing variance.
 #[derive(Debug, Clone)]
-pub struct PrincipalAxes {
+pub(crate) struct PrincipalAxes {
     pub dims: usize,
     axes: Vec<f64>,
 }
@@ -16,7 +16,7 @@ impl PrincipalAxes {
     /// The principal axes of `rows` (each `dims` long), from the covariance of every k-th row,
     /// k = `rows.len() / 65,536` (at least 1): the axes need only be near the data's, not
     /// exact, for the search to stay exact.
-    pub fn of(dims: usize, rows: &[&[f32]]) -> Self {
+    pub(crate) fn of(dims: usize, rows: &[&[f32]]) -> Self {
         let step = (rows.len() / 65_536).max(1);
         let sampled: Vec<&[f32]> = rows.iter().step_by(step).copied().collect();
         let n = sampled.len().max(1) as f64;
@@ -53,7 +53,7 @@ impl PrincipalAxes {
     }
 
     /// `x` in the axes' coordinates.
-    pub fn project(&self, x: &[f32], out: &mut [f32]) {
+    pub(crate) fn project(&self, x: &[f32], out: &mut [f32]) {
         for (k, o) in out.iter_mut().enumerate().take(self.dims) {
             let axis = &self.axes[k * self.dims..(k + 1) * self.dims];
             *o = axis.iter().zip(x).map(|(a, &v)| a * v as f64).sum::<f64>() as f32;

@@ -38,7 +38,7 @@ fn spring_y(halflife: f64) -> f64 {
     2.0 * std::f64::consts::LN_2 / halflife.max(1e-3)
 }
 
-/// The predicted ground offsets and facings at [`FUTURE_TIMES`], in the frame of `now`
+/// The predicted ground offsets and facings at ⅓, ⅔ and 1 s, in the frame of `now`
 /// (its position at the origin, its facing along +Z): the raw trajectory features
 /// (`x, z` of each position, then `x, z` of each facing direction).
 ///
