@@ -7,7 +7,7 @@
 //! (`$MOCAP_DIR`, default `../shared/mocap/cmu`) is absent.
 
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{GraphParams, build_graph, build_graph_threaded};
+use bevy_motion_graph::graph::{BuildOptions, GraphParams, build_graph, build_graph_with};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::path::PathBuf;
 
@@ -34,10 +34,17 @@ fn benches(c: &mut Criterion) {
         g.bench_function("CMU 16: parse + full build, one thread", |b| {
             b.iter(|| {
                 let db = Database::load_dir(&dir, None, 120.0).unwrap();
-                build_graph_threaded(&db, &params, 1, &mut |_| {})
-                    .unwrap()
-                    .nodes
-                    .len()
+                build_graph_with(
+                    &db,
+                    &params,
+                    BuildOptions {
+                        threads: 1,
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+                .nodes
+                .len()
             })
         });
         // Three subjects, each on its own skeleton, played on 16's (`Database::load_subjects`):
@@ -81,10 +88,17 @@ fn benches(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         let db = Database::load_dir(&bandai, None, 120.0).unwrap();
-                        build_graph_threaded(&db, &params, 1, &mut |_| {})
-                            .unwrap()
-                            .nodes
-                            .len()
+                        build_graph_with(
+                            &db,
+                            &params,
+                            BuildOptions {
+                                threads: 1,
+                                ..Default::default()
+                            },
+                        )
+                        .unwrap()
+                        .nodes
+                        .len()
                     })
                 },
             );

@@ -6,9 +6,8 @@
 //! commands in `docs/measurements.md` ("Generated motion at scale").
 
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{BuildResources, GraphParams, build_graph_within};
+use bevy_motion_graph::graph::{BuildOptions, GraphParams, build_graph_with};
 use criterion::{Criterion, criterion_group, criterion_main};
-use std::sync::atomic::AtomicBool;
 
 fn benches(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
@@ -21,8 +20,7 @@ fn benches(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("graph build, generated");
     g.sample_size(10);
-    let cancel = AtomicBool::new(false);
-    let default = BuildResources::default();
+    let default = BuildOptions::default();
     let runs = [
         ("one thread, whole rows", 1, default.stream_memory),
         ("one thread, 4 MiB: tiles", 1, 4 << 20),
@@ -33,17 +31,15 @@ fn benches(c: &mut Criterion) {
         ),
     ];
     for (name, threads, stream_memory) in runs {
-        let resources = BuildResources {
-            threads,
-            stream_memory,
-        };
         let label = format!("{frames} frames at 30 fps, coarse 10 fps, {name}");
         g.bench_function(label, |b| {
             b.iter(|| {
-                build_graph_within(&db, &params, resources, &mut |_| {}, &cancel)
-                    .unwrap()
-                    .nodes
-                    .len()
+                let options = BuildOptions {
+                    threads,
+                    stream_memory,
+                    ..Default::default()
+                };
+                build_graph_with(&db, &params, options).unwrap().nodes.len()
             })
         });
     }

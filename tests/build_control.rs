@@ -8,7 +8,7 @@ mod common;
 use bevy::prelude::*;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    GraphError, GraphParams, Threshold, build_graph, build_graph_cancellable, build_graph_threaded,
+    BuildOptions, GraphError, GraphParams, Threshold, build_graph, build_graph_with,
 };
 use bevy_motion_graph::prelude::*;
 use common::app::{headless_app, wait_ready};
@@ -24,7 +24,16 @@ fn progress_rises_through_every_stage_to_one() {
     let db = sample();
     for threads in [1, 2] {
         let mut seen = Vec::new();
-        build_graph_threaded(&db, &GraphParams::default(), threads, &mut |p| seen.push(p)).unwrap();
+        build_graph_with(
+            &db,
+            &GraphParams::default(),
+            BuildOptions {
+                threads,
+                progress: Some(&mut |p| seen.push(p)),
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
         assert_eq!(seen.last(), Some(&1.0));
         assert!(seen.iter().all(|p| (0.0..=1.0).contains(p)));
@@ -37,23 +46,33 @@ fn a_cancelled_build_stops_with_an_error() {
     for threads in [1, 2] {
         let cancel = AtomicBool::new(false);
         let mut last = 0.0f32;
-        let result = build_graph_cancellable(
+        let result = build_graph_with(
             &db,
             &GraphParams::default(),
-            threads,
-            &mut |p| {
-                last = p;
-                if p > 0.1 {
-                    cancel.store(true, Ordering::Relaxed);
-                }
+            BuildOptions {
+                threads,
+                progress: Some(&mut |p| {
+                    last = p;
+                    if p > 0.1 {
+                        cancel.store(true, Ordering::Relaxed);
+                    }
+                }),
+                cancel: Some(&cancel),
+                ..Default::default()
             },
-            &cancel,
         );
         assert!(matches!(result, Err(GraphError::Cancelled)), "{result:?}");
         assert!(last < 1.0, "it ran to the end: {last}");
         // Set before the start: nothing is streamed.
-        let result =
-            build_graph_cancellable(&db, &GraphParams::default(), threads, &mut |_| {}, &cancel);
+        let result = build_graph_with(
+            &db,
+            &GraphParams::default(),
+            BuildOptions {
+                threads,
+                cancel: Some(&cancel),
+                ..Default::default()
+            },
+        );
         assert!(matches!(result, Err(GraphError::Cancelled)));
     }
 }

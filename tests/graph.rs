@@ -6,8 +6,8 @@ mod common;
 use bevy_motion_graph::Clip;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    BuildResources, CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams,
-    Metric, MotionGraph, Threshold, build_graph, build_graph_threaded, build_graph_within,
+    BuildOptions, CacheError, DistanceField, EdgeKind, GraphError, GraphMode, GraphParams, Metric,
+    MotionGraph, Threshold, build_graph, build_graph_with,
 };
 
 fn sample() -> Database {
@@ -154,9 +154,25 @@ fn the_graph_is_the_same_on_one_thread_or_several() {
     let db = sample();
     assert!(db.frame_count() > 3 * 2048, "{} frames", db.frame_count());
     let params = GraphParams::default();
-    let one = build_graph_threaded(&db, &params, 1, &mut |_| {}).unwrap();
+    let one = build_graph_with(
+        &db,
+        &params,
+        BuildOptions {
+            threads: 1,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     for threads in [2, 3] {
-        let many = build_graph_threaded(&db, &params, threads, &mut |_| {}).unwrap();
+        let many = build_graph_with(
+            &db,
+            &params,
+            BuildOptions {
+                threads,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(many.nodes, one.nodes, "{threads} threads");
         assert_eq!(many.edges, one.edges, "{threads} threads");
         assert_eq!(many.report.local_minima, one.report.local_minima);
@@ -172,16 +188,25 @@ fn the_graph_is_the_same_whatever_the_stream_memory() {
     let db = sample();
     assert!(db.frame_count() > 2 * 4096, "{} frames", db.frame_count());
     let params = GraphParams::default();
-    let whole = build_graph_threaded(&db, &params, 2, &mut |_| {}).unwrap();
+    let whole = build_graph_with(
+        &db,
+        &params,
+        BuildOptions {
+            threads: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     for (threads, stream_memory) in [(1, 1), (2, 1), (2, 12 << 20)] {
-        let resources = BuildResources {
+        let options = BuildOptions {
             threads,
             stream_memory,
+            ..Default::default()
         };
-        let cancel = std::sync::atomic::AtomicBool::new(false);
-        let tiled = build_graph_within(&db, &params, resources, &mut |_| {}, &cancel).unwrap();
-        assert_eq!(tiled.nodes, whole.nodes, "{resources:?}");
-        assert_eq!(tiled.edges, whole.edges, "{resources:?}");
+        let what = format!("{options:?}");
+        let tiled = build_graph_with(&db, &params, options).unwrap();
+        assert_eq!(tiled.nodes, whole.nodes, "{what}");
+        assert_eq!(tiled.edges, whole.edges, "{what}");
         assert_eq!(tiled.report.local_minima, whole.report.local_minima);
         assert_eq!(tiled.report.pairs_compared, whole.report.pairs_compared);
         assert_eq!(tiled.report.threshold, whole.report.threshold);

@@ -45,10 +45,8 @@ mod stream;
 mod test_data;
 
 pub use crate::ground::{Alignment, facing_angle};
-pub use build::{
-    BuildResources, STREAM_MEMORY, available_threads, build_graph, build_graph_cancellable,
-    build_graph_threaded, build_graph_with_progress, build_graph_within,
-};
+pub(crate) use build::STREAM_MEMORY;
+pub use build::{BuildOptions, build_graph, build_graph_with};
 pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;
 #[cfg(feature = "heatmap")]
@@ -548,7 +546,7 @@ pub enum GraphError {
         transitions: usize,
     },
     /// The build was stopped through its cancellation flag
-    /// ([`build_graph_cancellable`]).
+    /// ([`BuildOptions::cancel`]).
     #[error("the graph build was cancelled")]
     Cancelled,
 }

@@ -9,7 +9,7 @@ use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip};
-use crate::graph::{GraphError, MotionGraph, available_threads, build_graph_cancellable};
+use crate::graph::{BuildOptions, GraphError, MotionGraph, build_graph_with};
 use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
 use crate::synthesis::matching::{MatchFeatures, MatchIndex, MatchWeights};
@@ -268,12 +268,14 @@ pub(crate) fn drive_databases(
             });
             let graph = match pre {
                 Some(g) => g,
-                None => build_graph_cancellable(
+                None => build_graph_with(
                     &database,
                     &params,
-                    available_threads(),
-                    &mut |p| progress.store(p.to_bits(), Ordering::Relaxed),
-                    &cancel,
+                    BuildOptions {
+                        progress: Some(&mut |p| progress.store(p.to_bits(), Ordering::Relaxed)),
+                        cancel: Some(&cancel),
+                        ..Default::default()
+                    },
                 )?,
             };
             let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);

@@ -3,8 +3,7 @@
 use crate::{Failure, GraphArgs};
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{
-    BuildResources, HeatmapOptions, MotionGraph, STREAM_MEMORY, available_threads,
-    build_graph_within, write_heatmap,
+    BuildOptions, HeatmapOptions, MotionGraph, build_graph_with, write_heatmap,
 };
 use bevy_motion_graph::motion::speed_histogram;
 use std::io::IsTerminal;
@@ -29,21 +28,17 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
     let db = args.load()?;
     let parse = t.elapsed().as_secs_f64();
     let bar = progress_bar("building");
-    let resources = BuildResources {
-        threads: args.threads.map_or_else(available_threads, usize::from),
-        stream_memory: args
-            .stream_memory
-            .map_or(STREAM_MEMORY, |mib| mib as usize * (1 << 20)),
+    let mut options = BuildOptions {
+        progress: Some(&mut |p| bar.set_position((p * 1000.0) as u64)),
+        ..Default::default()
     };
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let graph = build_graph_within(
-        &db,
-        &args.params(db.fps()),
-        resources,
-        &mut |p| bar.set_position((p * 1000.0) as u64),
-        &cancel,
-    )
-    .map_err(|e| {
+    if let Some(threads) = args.threads {
+        options.threads = usize::from(threads);
+    }
+    if let Some(mib) = args.stream_memory {
+        options.stream_memory = mib as usize * (1 << 20);
+    }
+    let graph = build_graph_with(&db, &args.params(db.fps()), options).map_err(|e| {
         Failure(format!(
             "{}: {e}",
             args.db()

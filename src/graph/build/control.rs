@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub(super) struct Control<'a> {
     /// Threads the stream and the descents may use (at least 1).
     pub threads: usize,
-    /// Bytes the stream's buffers may take over all threads ([`super::BuildResources`]).
+    /// Bytes the stream's buffers may take over all threads ([`super::BuildOptions`]).
     pub stream_memory: usize,
     progress: &'a mut dyn FnMut(f32),
     cancel: &'a AtomicBool,
@@ -20,7 +20,11 @@ pub(super) struct Control<'a> {
 }
 
 impl<'a> Control<'a> {
-    pub(crate) fn new(threads: usize, progress: &'a mut dyn FnMut(f32), cancel: &'a AtomicBool) -> Self {
+    pub(crate) fn new(
+        threads: usize,
+        progress: &'a mut dyn FnMut(f32),
+        cancel: &'a AtomicBool,
+    ) -> Self {
         Self {
             threads: threads.max(1),
             stream_memory: super::STREAM_MEMORY,

@@ -27,94 +27,98 @@ use control::Control;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-/// Builds the graph of `db` (see the module docs for how edges are drawn and weighted).
+/// Builds the graph of `db` (see the module docs for how edges are drawn and weighted), on
+/// every core, reporting nothing: [`build_graph_with`] and the default [`BuildOptions`].
 pub fn build_graph(db: &Database, params: &GraphParams) -> Result<MotionGraph, GraphError> {
-    build_graph_with_progress(db, params, &mut |_| {})
-}
-
-/// [`build_graph`], reporting progress in `[0, 1]` as it goes.
-pub fn build_graph_with_progress(
-    db: &Database,
-    params: &GraphParams,
-    progress: &mut dyn FnMut(f32),
-) -> Result<MotionGraph, GraphError> {
-    build_graph_threaded(db, params, available_threads(), progress)
+    build_graph_with(db, params, BuildOptions::default())
 }
 
 /// The threads a build uses by default: every core the machine offers.
-pub fn available_threads() -> usize {
+pub(crate) fn available_threads() -> usize {
     std::thread::available_parallelism().map_or(1, usize::from)
 }
 
-/// [`build_graph_with_progress`] on at most `threads` threads (the distance matrix's row
-/// chunks are independent). The graph is the same for every thread count; 1 is the
-/// single-threaded reference.
-pub fn build_graph_threaded(
-    db: &Database,
-    params: &GraphParams,
-    threads: usize,
-    progress: &mut dyn FnMut(f32),
-) -> Result<MotionGraph, GraphError> {
-    build_graph_cancellable(db, params, threads, progress, &AtomicBool::new(false))
-}
-
-/// [`build_graph_threaded`] that another thread can stop: once `cancel` is set, the build
-/// returns [`GraphError::Cancelled`] at its next check (between stages, between the stream's
-/// chunks of 2,048 rows and between batches of descents: well under a second on CMU-sized
-/// databases). The runtime sets it when a database's build is no longer wanted.
-pub fn build_graph_cancellable(
-    db: &Database,
-    params: &GraphParams,
-    threads: usize,
-    progress: &mut dyn FnMut(f32),
-    cancel: &AtomicBool,
-) -> Result<MotionGraph, GraphError> {
-    let resources = BuildResources {
-        threads,
-        ..BuildResources::default()
-    };
-    build_graph_within(db, params, resources, progress, cancel)
-}
-
-/// What a build may take of the machine. Neither setting changes the graph (tested): only how
-/// fast it is built and how much memory the build needs besides the per-frame data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct BuildResources {
-    /// Threads for the distance stream and the descents (1 is the single-threaded reference).
+/// How a build runs: on how many threads, in how much memory, reporting its progress to
+/// whom, stopped by what. None of it changes the graph (tested: the graph is the same for
+/// every thread count and memory bound), only how fast it is built and what the build needs
+/// besides the per-frame data.
+///
+/// ```
+/// # use bevy_motion_graph::graph::{BuildOptions, GraphParams, build_graph_with};
+/// # let (skeleton, clips) = bevy_motion_graph::sample::generate_sample(2002);
+/// # let db = bevy_motion_graph::database::Database::new(skeleton, clips).unwrap();
+/// let mut shown = 0.0;
+/// let graph = build_graph_with(
+///     &db,
+///     &GraphParams::default(),
+///     BuildOptions {
+///         threads: 1, // the single-threaded reference
+///         progress: Some(&mut |p| shown = p),
+///         ..Default::default()
+///     },
+/// );
+/// assert!(graph.is_ok());
+/// assert_eq!(shown, 1.0);
+/// ```
+pub struct BuildOptions<'a> {
+    /// Threads for the distance stream and the descents (default: every core; 1 is the
+    /// single-threaded reference).
     pub threads: usize,
     /// The most bytes the distance stream's buffers take over all threads together: each
     /// thread streams the matrix in tiles of diagonals as wide as fit, and fewer threads run
-    /// when even 4,096-diagonal tiles would not fit ([`STREAM_MEMORY`] by default; one thread
-    /// with 4,096-diagonal tiles, ~6 MB at CMU's window, whatever is asked).
+    /// when even 4,096-diagonal tiles would not fit (default 128 MiB; whatever is asked, one
+    /// thread with 4,096-diagonal tiles, ~6 MB at CMU's window). On CMU 16 (17,691 frames) one
+    /// thread's buffers take 28 MB, so whole rows fit on 4 threads; at 500,000 searched frames
+    /// a thread's whole row would take 790 MB. Narrower tiles cost little (2,000,000 frames at
+    /// 120 fps: 160 s at 64 MiB against 155 s at 256 MiB, the same graph), and at 128 MiB the
+    /// two-million-frame build stays under 2 × 10⁹ bytes (`docs/measurements.md`).
     pub stream_memory: usize,
+    /// Told the build's progress in `[0, 1]` as it goes, never going back, ending at 1.
+    pub progress: Option<&'a mut dyn FnMut(f32)>,
+    /// Once set (by another thread), the build returns [`GraphError::Cancelled`] at its next
+    /// check: between stages, between the stream's chunks of 2,048 rows and between batches
+    /// of descents, well under a second on CMU-sized databases. The runtime sets it when a
+    /// database's build is no longer wanted.
+    pub cancel: Option<&'a AtomicBool>,
 }
 
-/// The default [`BuildResources::stream_memory`]: 128 MiB. On CMU 16 (17,691 frames) one
-/// thread's buffers take 28 MB, so whole rows fit on 4 threads; at 500,000 searched frames a
-/// thread's whole row would take 790 MB. Narrower tiles cost little (2,000,000 frames at
-/// 120 fps: 160 s at 64 MiB against 155 s at 256 MiB, the same graph), and at 128 MiB the
-/// two-million-frame build stays under 2 × 10⁹ bytes (`docs/measurements.md`).
-pub const STREAM_MEMORY: usize = 128 << 20;
-
-impl Default for BuildResources {
+impl Default for BuildOptions<'_> {
     fn default() -> Self {
         Self {
             threads: available_threads(),
             stream_memory: STREAM_MEMORY,
+            progress: None,
+            cancel: None,
         }
     }
 }
 
-/// [`build_graph_cancellable`] within `resources` (threads and the stream's memory).
-pub fn build_graph_within(
+impl std::fmt::Debug for BuildOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BuildOptions")
+            .field("threads", &self.threads)
+            .field("stream_memory", &self.stream_memory)
+            .field("progress", &self.progress.is_some())
+            .field("cancel", &self.cancel)
+            .finish()
+    }
+}
+
+/// The default [`BuildOptions::stream_memory`]: 128 MiB.
+pub(crate) const STREAM_MEMORY: usize = 128 << 20;
+
+/// [`build_graph`] as `options` say.
+pub fn build_graph_with(
     db: &Database,
     params: &GraphParams,
-    resources: BuildResources,
-    progress: &mut dyn FnMut(f32),
-    cancel: &AtomicBool,
+    options: BuildOptions,
 ) -> Result<MotionGraph, GraphError> {
-    let mut control = Control::new(resources.threads, progress, cancel);
-    control.stream_memory = resources.stream_memory;
+    let mut quiet = |_: f32| {};
+    let progress = options.progress.unwrap_or(&mut quiet);
+    let never = AtomicBool::new(false);
+    let cancel = options.cancel.unwrap_or(&never);
+    let mut control = Control::new(options.threads, progress, cancel);
+    control.stream_memory = options.stream_memory;
     let params = &params.at_rate(db.fps());
     validate(db, params)?;
     let t0 = Instant::now();

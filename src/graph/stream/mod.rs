@@ -66,7 +66,7 @@ pub(crate) struct Screen<'a> {
     /// returned, and the caller discards it).
     pub cancel: Option<&'a AtomicBool>,
     /// The most bytes the threads' stream buffers take together
-    /// ([`crate::graph::BuildResources::stream_memory`]): the tiles of diagonals are as wide as
+    /// ([`crate::graph::BuildOptions::stream_memory`]): the tiles of diagonals are as wide as
     /// fits, and no more threads run than fit with tiles of at least [`plan::MIN_TILE`] diagonals.
     pub memory: usize,
     /// A fixed tile width in diagonals instead of the one the budget gives (tests: the result
