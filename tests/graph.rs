@@ -147,6 +147,15 @@ fn transition_graph_of_the_sample_keeps_its_invariants() {
     );
 }
 
+/// `db`'s graph built on `threads` threads.
+fn on_threads(db: &Database, params: &GraphParams, threads: usize) -> MotionGraph {
+    let options = BuildOptions {
+        threads,
+        ..Default::default()
+    };
+    build_graph_with(db, params, options).unwrap()
+}
+
 /// The distance matrix is streamed in row chunks on several threads: the graph must not
 /// depend on how many (the sample has several chunks' worth of rows).
 #[test]
@@ -154,25 +163,9 @@ fn the_graph_is_the_same_on_one_thread_or_several() {
     let db = sample();
     assert!(db.frame_count() > 3 * 2048, "{} frames", db.frame_count());
     let params = GraphParams::default();
-    let one = build_graph_with(
-        &db,
-        &params,
-        BuildOptions {
-            threads: 1,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let one = on_threads(&db, &params, 1);
     for threads in [2, 3] {
-        let many = build_graph_with(
-            &db,
-            &params,
-            BuildOptions {
-                threads,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let many = on_threads(&db, &params, threads);
         assert_eq!(many.nodes, one.nodes, "{threads} threads");
         assert_eq!(many.edges, one.edges, "{threads} threads");
         assert_eq!(many.report.local_minima, one.report.local_minima);
@@ -188,15 +181,7 @@ fn the_graph_is_the_same_whatever_the_stream_memory() {
     let db = sample();
     assert!(db.frame_count() > 2 * 4096, "{} frames", db.frame_count());
     let params = GraphParams::default();
-    let whole = build_graph_with(
-        &db,
-        &params,
-        BuildOptions {
-            threads: 2,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let whole = on_threads(&db, &params, 2);
     for (threads, stream_memory) in [(1, 1), (2, 1), (2, 12 << 20)] {
         let options = BuildOptions {
             threads,
