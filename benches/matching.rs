@@ -9,7 +9,7 @@
 //! 0, the four numbers left out).
 
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::facing_angle;
+use bevy_motion_graph::ground::facing_angle;
 use bevy_motion_graph::synthesis::PoseTable;
 use bevy_motion_graph::synthesis::matching::{
     DesiredMotion, MatchFeatures, MatchIndex, MatchWeights, RootState, TRAJECTORY_DIMS,

@@ -523,7 +523,7 @@ fn the_point_cloud_alignment_reproduces_the_minimum() {
     let total: f64 = weights.iter().sum();
     let (a, b) = (100, 3000);
     let (d, al) = field.distance(a, b);
-    let cost = |al: &bevy_motion_graph::graph::Alignment| {
+    let cost = |al: &bevy_motion_graph::ground::Alignment| {
         let mut sum = 0.0;
         for f in 0..10 {
             for j in 0..jc {

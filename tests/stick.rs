@@ -5,7 +5,8 @@ mod common;
 
 use bevy::prelude::*;
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph, facing_angle};
+use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::ground::facing_angle;
 use bevy_motion_graph::prelude::*;
 use bevy_motion_graph::synthesis::matching::{
     DesiredMotion, MatchFeatures, MatchIndex, MatchWeights, RootState, TRAJECTORY_DIMS,

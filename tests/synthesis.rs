@@ -5,8 +5,8 @@
 mod common;
 
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::graph::Alignment;
 use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::ground::Alignment;
 use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
 use bevy_motion_graph::synthesis::{
     Controller, GroundPath, Player, PlayerConfig, PoseTable, SynthesisOptions, Synthesized,

@@ -44,7 +44,8 @@ mod stream;
 #[cfg(test)]
 mod test_data;
 
-pub use crate::ground::{Alignment, facing_angle};
+use crate::ground::Alignment;
+
 pub(crate) use build::STREAM_MEMORY;
 pub use build::{BuildOptions, build_graph, build_graph_with};
 pub use cache::{CacheError, FORMAT_VERSION};

@@ -7,7 +7,7 @@ use super::playback::{SampleBuffers, sample_into};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use super::resume::{nearest_in, resume_in};
 use super::rig::{CharacterRig, RigBinding, RigUnbound, read_rig};
-use crate::graph::Alignment;
+use crate::ground::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::{Pose, SkeletonDifference};
 use crate::synthesis::{Controller, Player, PlayerConfig};

@@ -4,7 +4,8 @@
 //! window.
 
 use super::resources::ReadyGraph;
-use crate::graph::{Alignment, FrameRef};
+use crate::graph::FrameRef;
+use crate::ground::Alignment;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
 use crate::synthesis::{BlendCurve, Controller, Player, blend_weight_at};

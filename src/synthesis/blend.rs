@@ -1,6 +1,7 @@
 //! Ease-in/ease-out blend weights, and blending of aligned poses.
 
-use crate::graph::{Alignment, MotionGraph};
+use crate::graph::MotionGraph;
+use crate::ground::Alignment;
 use crate::skeleton::Pose;
 use serde::{Deserialize, Serialize};
 

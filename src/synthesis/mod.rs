@@ -23,9 +23,6 @@ mod table;
 mod variety;
 mod walk;
 
-pub use crate::motion::detect_contacts;
-pub use crate::skeleton::quat_to_euler;
-pub use crate::skeleton::{Foot, is_thigh};
 pub use blend::{
     BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
     blend_weight_at,

@@ -10,7 +10,8 @@ use super::player::{Player, PlayerConfig, TransitionStyle};
 use super::stick::Stick;
 use super::table::PoseTable;
 use crate::database::Database;
-use crate::graph::{Alignment, MotionGraph};
+use crate::graph::MotionGraph;
+use crate::ground::Alignment;
 use crate::skeleton::Pose;
 use serde::Serialize;
 

@@ -12,8 +12,9 @@ use super::inertia::Inertia;
 use super::matching::Ask;
 use super::plan::PlanStart;
 use super::table::PoseTable;
-use crate::graph::{Alignment, EdgeKind, FrameRef, MotionGraph, facing_angle};
+use crate::graph::{EdgeKind, FrameRef, MotionGraph};
 use crate::ground::ground_distance;
+use crate::ground::{Alignment, facing_angle};
 use crate::skeleton::Pose;
 use glam::Quat;
 

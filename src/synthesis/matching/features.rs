@@ -9,7 +9,7 @@
 //! captured.
 
 use super::super::table::PoseTable;
-use crate::graph::facing_angle;
+use crate::ground::facing_angle;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::{Quat, Vec3};
 

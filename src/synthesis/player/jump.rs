@@ -2,8 +2,9 @@
 //! advancing, a jump to any frame with inertialization, and the orientation adjustment.
 
 use super::{Player, Segment};
-use crate::graph::{Alignment, MotionGraph, facing_angle};
+use crate::graph::MotionGraph;
 use crate::ground::wrap_angle;
+use crate::ground::{Alignment, facing_angle};
 use crate::skeleton::Pose;
 use crate::synthesis::matching::RootState;
 use crate::synthesis::{Controller, PoseTable};
