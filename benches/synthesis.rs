@@ -8,7 +8,7 @@ use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::write_amc_with;
 use bevy_motion_graph::graph::{GraphParams, build_graph};
 use bevy_motion_graph::synthesis::{
-    GroundPath, PaceValues, PoseTable, SynthesisOptions, poses_to_clip, synthesize,
+    GroundPath, PaceValues, PoseTable, SynthesisOptions, synthesize,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::path::PathBuf;
@@ -40,7 +40,8 @@ fn benches(c: &mut Criterion) {
                         ..Default::default()
                     };
                     let m = synthesize(&db, &graph, &table, &o);
-                    let clip = poses_to_clip(&db.skeleton, &m.poses, 120.0, "bench");
+                    let clip =
+                        bevy_motion_graph::Clip::from_poses(&db.skeleton, &m.poses, 120.0, "bench");
                     write_amc_with(&clip, &db.skeleton, Some(6)).unwrap().len()
                 })
             },

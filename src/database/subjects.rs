@@ -11,7 +11,6 @@ use super::Database;
 use crate::clip::Clip;
 use crate::formats::{ReadError, files_with_extension, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics, pose_from_channels};
-use crate::synthesis::poses_to_clip;
 use std::path::{Path, PathBuf};
 
 impl Database {
@@ -181,5 +180,5 @@ pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
             out
         })
         .collect();
-    poses_to_clip(to, &poses, clip.fps, &clip.name)
+    Clip::from_poses(to, &poses, clip.fps, &clip.name)
 }

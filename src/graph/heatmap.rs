@@ -1,9 +1,10 @@
 //! The picture of the frame distance matrix (Kovar 2002, Figure 2), with transitions marked
 //! (red) and bridges between otherwise separate parts of the graph (green).
 
+use super::build::STREAM_MEMORY;
 use super::features::Features;
 use super::stream::{SAMPLE, Screen, stream};
-use super::{EdgeKind, GraphParams, MotionGraph, STREAM_MEMORY};
+use super::{EdgeKind, GraphParams, MotionGraph};
 use crate::database::Database;
 use crate::stats::quantile;
 use std::path::Path;

@@ -46,7 +46,6 @@ mod test_data;
 
 use crate::ground::Alignment;
 
-pub(crate) use build::STREAM_MEMORY;
 pub use build::{BuildOptions, build_graph, build_graph_with};
 pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;

@@ -3,13 +3,13 @@
 //!
 //! [`Player`] plays a walk incrementally (the Bevy runtime calls it every frame);
 //! [`synthesize`] uses it offline: random walks or path following ([`plan_path`], branch and
-//! bound), foot-skate cleanup ([`clean_foot_skate`]), and export to AMC ([`poses_to_clip`]).
+//! bound), foot-skate cleanup ([`clean_foot_skate`]); [`crate::Clip::from_poses`] writes the
+//! result as AMC channels.
 
 mod blend;
 mod cleanup;
 mod controller;
 mod evaluate;
-mod export;
 mod inertia;
 pub mod matching;
 mod motion;
@@ -30,7 +30,6 @@ pub use blend::{
 pub use cleanup::{clean_foot_skate, clean_foot_skate_raised};
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
-pub use export::poses_to_clip;
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };

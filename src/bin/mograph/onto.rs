@@ -10,7 +10,6 @@ use bevy_motion_graph::retarget::{
     GroundOptions, JointMap, Retarget, planted_toe_height, reference_pose, retarget_motion,
 };
 use bevy_motion_graph::skeleton::{Pose, Skeleton};
-use bevy_motion_graph::synthesis::poses_to_clip;
 use std::path::Path;
 
 /// A skeleton that receives motion: its database (for writing in its format and units), the
@@ -116,7 +115,7 @@ pub(crate) fn onto(
             "the retargeted motion is not finite; nothing written".into(),
         ));
     }
-    let clip = poses_to_clip(target, &motion.poses, fps, name);
+    let clip = bevy_motion_graph::Clip::from_poses(target, &motion.poses, fps, name);
     let said = format!(
         "onto `{}`: {mapped} of {} bones mapped, root travel x{:.3} (leg lengths), feet {}",
         target.name,

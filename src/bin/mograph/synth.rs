@@ -15,8 +15,7 @@ const MAX_FRAMES: usize = 1_000_000;
 
 pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failure> {
     use bevy_motion_graph::synthesis::{
-        BlendCurve, PoseTable, SynthesisOptions, TransitionStyle, matching::MatchConfig,
-        poses_to_clip, synthesize,
+        BlendCurve, PoseTable, SynthesisOptions, TransitionStyle, matching::MatchConfig, synthesize,
     };
     let seconds = opts.seconds;
     if !(seconds.is_finite() && seconds > 0.0) {
@@ -173,7 +172,8 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
             )
         }
         None => {
-            let mut clip = poses_to_clip(&db.skeleton, &motion.poses, fps, &name);
+            let mut clip =
+                bevy_motion_graph::Clip::from_poses(&db.skeleton, &motion.poses, fps, &name);
             clip.comments.push(comment);
             let w = crate::write::write_motion(&db, &clip, &opts.out, Some(6))?;
             (w, String::new())

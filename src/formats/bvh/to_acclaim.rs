@@ -305,7 +305,7 @@ impl BvhMapping {
     }
 
     /// An Acclaim clip of this skeleton (in degrees, as [`BvhMapping::clip`] and
-    /// [`crate::synthesis::poses_to_clip`] make them) as BVH in the source hierarchy and units:
+    /// [`crate::Clip::from_poses`] make them) as BVH in the source hierarchy and units:
     /// the root trajectory on the joint that carried it, constant channels as they were.
     pub fn to_bvh(&self, clip: &Clip) -> Result<Bvh, ToAcclaimError> {
         let width = self.width;

@@ -367,7 +367,7 @@ mod tests {
                 sample_every: crate::graph::stream::SAMPLE,
                 row_cap: usize::MAX,
                 cancel: None,
-                memory: crate::graph::STREAM_MEMORY,
+                memory: crate::graph::build::STREAM_MEMORY,
                 tile: None,
             },
             1,

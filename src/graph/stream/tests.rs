@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::graph::GraphParams;
-use crate::graph::STREAM_MEMORY;
+use crate::graph::build::STREAM_MEMORY;
 use crate::graph::features::Features;
 use crate::graph::test_data::small_db;
 

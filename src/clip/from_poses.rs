@@ -1,6 +1,7 @@
-//! Poses back to AMC channels, so synthesized motion can be written as a standard `.amc`.
+//! Poses back to AMC channels, so synthesized (or carried) motion can be written as a standard
+//! `.amc`.
 
-use crate::clip::Clip;
+use super::Clip;
 use crate::skeleton::{
     AngleUnit, Axis, Dof, Pose, RotationOrder, Skeleton, closest_euler, quat_to_euler,
 };
@@ -16,12 +17,18 @@ fn order_of(dofs: &[Dof]) -> RotationOrder {
     RotationOrder([axes[0], axes[1], axes[2]])
 }
 
-/// Converts poses of `skeleton` into a clip of AMC channels (degrees). Rotations are decomposed
-/// in each bone's dof order (the root's `order`); a bone with fewer than three rotation dofs
-/// keeps the angles of its own axes (exact for poses that came from such channels, and for
-/// blends of them up to the small out-of-plane part a SLERP adds). Bone offsets are not
-/// exported (the CMU skeleton has no translation dofs on bones).
-pub fn poses_to_clip(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
+impl Clip {
+    /// The clip of AMC channels (degrees) that plays `poses` of `skeleton`. Rotations are
+    /// decomposed in each bone's dof order (the root's `order`); a bone with fewer than three
+    /// rotation dofs keeps the angles of its own axes (exact for poses that came from such
+    /// channels, and for blends of them up to the small out-of-plane part a SLERP adds). Bone
+    /// offsets are not exported (the CMU skeleton has no translation dofs on bones).
+    pub fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
+        from_poses(skeleton, poses, fps, name)
+    }
+}
+
+fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
     let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
     let mut channels = vec![0.0f64; skeleton.channel_count()];
     let root_order = order_of(&skeleton.root.order);
@@ -110,7 +117,7 @@ mod tests {
         for name in ["sample_jog_01.amc", "sample_turn_left_01.amc"] {
             let c = crate::formats::read_amc(dir.join(name), &s, 120.0).unwrap();
             let poses = c.poses(&s);
-            let back = poses_to_clip(&s, &poses, 120.0, "back");
+            let back = Clip::from_poses(&s, &poses, 120.0, "back");
             for (f, original) in poses.iter().enumerate() {
                 let p = back.pose(&s, f);
                 assert!((p.root_translation - original.root_translation).length() < 1e-5);

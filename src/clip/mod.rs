@@ -1,5 +1,7 @@
 //! Motion clips: the frames of one `.amc` file, stored as raw channels.
 
+mod from_poses;
+
 use crate::skeleton::{AngleUnit, Pose, Skeleton, pose_from_channels};
 use serde::{Deserialize, Serialize};
 
@@ -33,16 +35,7 @@ pub struct Clip {
 impl Clip {
     /// An empty clip for `skeleton`, to be filled with [`Clip::push_frame`].
     pub fn new(name: impl Into<String>, skeleton: &Skeleton, fps: f64, unit: AngleUnit) -> Self {
-        Self {
-            name: name.into(),
-            fps,
-            first_frame: 1,
-            angle_unit: unit,
-            fully_specified: true,
-            comments: Vec::new(),
-            channels_per_frame: skeleton.channel_count(),
-            data: Vec::new(),
-        }
+        Self::of_frames(name.into(), skeleton.channel_count(), Vec::new(), fps, unit)
     }
 
     /// Builds a clip from raw channel data (`frames × channels_per_frame` values).
@@ -61,8 +54,25 @@ impl Clip {
                 channels_per_frame,
             });
         }
-        Ok(Self {
-            name: name.into(),
+        Ok(Self::of_frames(
+            name.into(),
+            channels_per_frame,
+            data,
+            fps,
+            unit,
+        ))
+    }
+
+    /// A clip of whole frames `data`, numbered from 1, without comments.
+    fn of_frames(
+        name: String,
+        channels_per_frame: usize,
+        data: Vec<f64>,
+        fps: f64,
+        unit: AngleUnit,
+    ) -> Self {
+        Self {
+            name,
             fps,
             first_frame: 1,
             angle_unit: unit,
@@ -70,7 +80,7 @@ impl Clip {
             comments: Vec::new(),
             channels_per_frame,
             data,
-        })
+        }
     }
 
     /// Appends one frame of channels (length [`Clip::channels_per_frame`]).
