@@ -413,3 +413,78 @@ impl Controller {
 fn arrived(distance: f64, standing: bool, radius: f64) -> bool {
     distance < radius || (distance < 1.5 * radius && standing)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::database::Database;
+    use crate::graph::{GraphParams, build_graph};
+    use std::collections::HashSet;
+
+    fn graph() -> MotionGraph {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = Database::load_dir(&dir, None, 120.0).unwrap();
+        build_graph(&db, &GraphParams::default()).unwrap()
+    }
+
+    /// A walk's first node, then each step's edge and the node it arrives at.
+    fn walk(g: &MotionGraph, seed: Option<u64>) -> (usize, impl Iterator<Item = (usize, usize)>) {
+        let mut controller = Controller::new(seed);
+        let mut node = controller.start_node(g);
+        let first = node;
+        let steps = std::iter::from_fn(move || {
+            let edge = controller.walk(g, node);
+            node = g.edges[edge].to as usize;
+            Some((edge, node))
+        });
+        (first, steps)
+    }
+
+    fn nodes(g: &MotionGraph, seed: Option<u64>, steps: usize) -> Vec<usize> {
+        walk(g, seed).1.take(steps).map(|(_, n)| n).collect()
+    }
+
+    /// [`Controller::walk`] as a plain random walk: seeded walks repeat, others differ.
+    #[test]
+    fn seeds_reproduce_and_unseeded_walks_differ() {
+        let g = graph();
+        assert_eq!(nodes(&g, Some(7), 500), nodes(&g, Some(7), 500));
+        assert_ne!(nodes(&g, Some(7), 500), nodes(&g, Some(8), 500));
+        assert_ne!(nodes(&g, None, 500), nodes(&g, None, 500));
+    }
+
+    /// Ten minutes of [`Controller::walk`] from one node to the next: along edges, never
+    /// straight back where there is another way, most of the graph seen.
+    #[test]
+    fn walks_follow_edges_without_ping_pong_and_cover_the_graph() {
+        let g = graph();
+        let (mut prev, mut steps) = walk(&g, Some(1));
+        let mut before: Option<usize> = None;
+        let mut seen = HashSet::from([prev]);
+        let mut frames = 0usize;
+        // Ten minutes of motion at 120 Hz, counting each node's frames.
+        while frames < 10 * 60 * 120 {
+            let (edge, node) = steps.next().unwrap();
+            let e = g.edges[edge];
+            assert_eq!(
+                e.from as usize, prev,
+                "the walk left along an edge of its node"
+            );
+            assert_eq!(e.to as usize, node);
+            if let Some(b) = before {
+                let has_other = g.out_edges(prev).iter().any(|e| e.to as usize != b);
+                assert!(!(has_other && node == b), "ping-pong {b} -> {prev} -> {b}");
+            }
+            frames += g.nodes[node].len();
+            seen.insert(node);
+            before = Some(prev);
+            prev = node;
+        }
+        let share = seen.len() as f64 / g.nodes.len() as f64;
+        assert!(
+            share >= 0.8,
+            "ten minutes visited {:.0} % of the nodes",
+            share * 100.0
+        );
+    }
+}

@@ -21,7 +21,6 @@ mod route;
 mod stick;
 mod table;
 mod variety;
-mod walk;
 
 pub use blend::{
     BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
@@ -41,4 +40,3 @@ pub use route::route_to;
 pub use stick::{Stick, StickCommand, StickError, StickMix};
 pub use table::PoseTable;
 pub use variety::kind_of;
-pub use walk::{RandomWalk, Step};
