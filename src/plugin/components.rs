@@ -132,7 +132,9 @@ pub struct MotionCharacter {
     pub database: String,
     /// Random seed (OS entropy when `None`: every run differs).
     pub seed: Option<u64>,
-    /// Playback speed (1 = as captured).
+    /// Playback rate (1 = as captured; 2 plays the capture twice as fast, feet and all). Not a
+    /// ground speed: for "walk at 1.5 m/s" use [`DesiredSpeed`], which picks slower or faster
+    /// motion from the graph instead.
     pub speed: f32,
 }
 
@@ -152,7 +154,7 @@ impl MotionCharacter {
         self
     }
 
-    /// With a speed.
+    /// With a playback rate ([`Self::speed`]; a ground speed is [`DesiredSpeed`]).
     pub fn with_speed(mut self, speed: f32) -> Self {
         self.speed = speed;
         self
@@ -160,16 +162,28 @@ impl MotionCharacter {
 }
 
 /// Walk toward this ground point (y ignored), re-planned at every node; removed on arrival.
+///
+/// Which control decides when several are on one character: [`MovementInput`], then
+/// [`FollowPath`], then [`SteerTarget`], then [`SteerHeading`]; with none, the walk is random.
+/// [`DesiredSpeed`] combines with the last three.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Component)]
 pub struct SteerTarget(pub Vec3);
 
 /// Walk along this heading (radians about +Y, 0 = +Z), re-planned at every node.
+///
+/// Which control decides when several are on one character: [`MovementInput`], then
+/// [`FollowPath`], then [`SteerTarget`], then [`SteerHeading`]; with none, the walk is random.
+/// [`DesiredSpeed`] combines with the last three.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Component)]
 pub struct SteerHeading(pub f32);
 
 /// Follow this ground path (y ignored; at least two distinct points); removed at its end.
+///
+/// Which control decides when several are on one character: [`MovementInput`], then
+/// [`FollowPath`], then [`SteerTarget`], then [`SteerHeading`]; with none, the walk is random.
+/// [`DesiredSpeed`] combines with the last three.
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
 pub struct FollowPath(pub Vec<Vec3>);
