@@ -17,6 +17,15 @@ fn cmu_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu"))
 }
 
+/// The graph of `db` built on one thread (the single-threaded reference): its node count.
+fn one_thread(db: &Database, params: &GraphParams) -> usize {
+    let options = BuildOptions {
+        threads: 1,
+        ..Default::default()
+    };
+    build_graph_with(db, params, options).unwrap().nodes.len()
+}
+
 fn benches(c: &mut Criterion) {
     let root = cmu_root();
     let params = GraphParams::default();
@@ -34,17 +43,7 @@ fn benches(c: &mut Criterion) {
         g.bench_function("CMU 16: parse + full build, one thread", |b| {
             b.iter(|| {
                 let db = Database::load_dir(&dir, None, 120.0).unwrap();
-                build_graph_with(
-                    &db,
-                    &params,
-                    BuildOptions {
-                        threads: 1,
-                        ..Default::default()
-                    },
-                )
-                .unwrap()
-                .nodes
-                .len()
+                one_thread(&db, &params)
             })
         });
         // Three subjects, each on its own skeleton, played on 16's (`Database::load_subjects`):
@@ -88,17 +87,7 @@ fn benches(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         let db = Database::load_dir(&bandai, None, 120.0).unwrap();
-                        build_graph_with(
-                            &db,
-                            &params,
-                            BuildOptions {
-                                threads: 1,
-                                ..Default::default()
-                            },
-                        )
-                        .unwrap()
-                        .nodes
-                        .len()
+                        one_thread(&db, &params)
                     })
                 },
             );

@@ -24,62 +24,59 @@ impl Clip {
     /// channels, and for blends of them up to the small out-of-plane part a SLERP adds). Bone
     /// offsets are not exported (the CMU skeleton has no translation dofs on bones).
     pub fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
-        from_poses(skeleton, poses, fps, name)
-    }
-}
-
-fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
-    let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
-    let mut channels = vec![0.0f64; skeleton.channel_count()];
-    let root_order = order_of(&skeleton.root.order);
-    let orders: Vec<RotationOrder> = skeleton.bones.iter().map(|b| order_of(&b.dof)).collect();
-    let mut previous: Vec<Option<[f64; 3]>> = vec![None; skeleton.joint_count()];
-    for pose in poses {
-        let mut at = 0;
-        let root_rot = skeleton.root_orientation().inverse() * pose.rotations[0];
-        let angles = closest_euler(quat_to_euler(root_rot, root_order), root_order, previous[0]);
-        previous[0] = Some(angles);
-        let t = pose.root_translation.as_dvec3() / skeleton.scale;
-        for &dof in &skeleton.root.order {
-            channels[at] = match (dof.rotation_axis(), dof.translation_axis()) {
-                (Some(a), _) => angles[a as usize].to_degrees(),
-                (_, Some(a)) => t[a as usize],
-                _ => 0.0,
-            };
-            at += 1;
-        }
-        for (i, bone) in skeleton.bones.iter().enumerate() {
-            let angles = if bone
-                .dof
-                .iter()
-                .filter(|d| d.rotation_axis().is_some())
-                .count()
-                == 3
-            {
-                let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
-                closest_euler(a, orders[i], previous[i + 1])
-            } else {
-                // Fewer axes: no second solution within them; unwrap by whole turns only.
-                let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
-                match previous[i + 1] {
-                    Some(p) => {
-                        let t = std::f64::consts::TAU;
-                        [0, 1, 2].map(|j| a[j] + ((p[j] - a[j]) / t).round() * t)
-                    }
-                    None => a,
-                }
-            };
-            previous[i + 1] = Some(angles);
-            for &dof in &bone.dof {
-                channels[at] = dof
-                    .rotation_axis()
-                    .map_or(0.0, |a| angles[a as usize].to_degrees());
+        let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
+        let mut channels = vec![0.0f64; skeleton.channel_count()];
+        let root_order = order_of(&skeleton.root.order);
+        let orders: Vec<RotationOrder> = skeleton.bones.iter().map(|b| order_of(&b.dof)).collect();
+        let mut previous: Vec<Option<[f64; 3]>> = vec![None; skeleton.joint_count()];
+        for pose in poses {
+            let mut at = 0;
+            let root_rot = skeleton.root_orientation().inverse() * pose.rotations[0];
+            let angles =
+                closest_euler(quat_to_euler(root_rot, root_order), root_order, previous[0]);
+            previous[0] = Some(angles);
+            let t = pose.root_translation.as_dvec3() / skeleton.scale;
+            for &dof in &skeleton.root.order {
+                channels[at] = match (dof.rotation_axis(), dof.translation_axis()) {
+                    (Some(a), _) => angles[a as usize].to_degrees(),
+                    (_, Some(a)) => t[a as usize],
+                    _ => 0.0,
+                };
                 at += 1;
             }
+            for (i, bone) in skeleton.bones.iter().enumerate() {
+                let angles = if bone
+                    .dof
+                    .iter()
+                    .filter(|d| d.rotation_axis().is_some())
+                    .count()
+                    == 3
+                {
+                    let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
+                    closest_euler(a, orders[i], previous[i + 1])
+                } else {
+                    // Fewer axes: no second solution within them; unwrap by whole turns only.
+                    let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
+                    match previous[i + 1] {
+                        Some(p) => {
+                            let t = std::f64::consts::TAU;
+                            [0, 1, 2].map(|j| a[j] + ((p[j] - a[j]) / t).round() * t)
+                        }
+                        None => a,
+                    }
+                };
+                previous[i + 1] = Some(angles);
+                for &dof in &bone.dof {
+                    channels[at] = dof
+                        .rotation_axis()
+                        .map_or(0.0, |a| angles[a as usize].to_degrees());
+                    at += 1;
+                }
+            }
+            clip.push_frame(&channels);
         }
-        clip.push_frame(&channels);
+        clip
     }
-    clip
 }
 
 #[cfg(test)]

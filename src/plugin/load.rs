@@ -10,7 +10,7 @@ use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip};
 use crate::graph::{BuildOptions, GraphError, MotionGraph, build_graph_with};
-use crate::skeleton::Skeleton;
+use crate::skeleton::{Skeleton, SkeletonDifference};
 use crate::synthesis::PoseTable;
 use crate::synthesis::matching::{MatchFeatures, MatchIndex, MatchWeights};
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedAssetId, UntypedHandle};
@@ -307,6 +307,9 @@ struct LoadedFolder {
     ids: Vec<UntypedAssetId>,
 }
 
+/// A clip's own skeleton, and how it differs from the database's (`None`: the same).
+type DifferenceFrom<'a> = (&'a Skeleton, Option<SkeletonDifference>);
+
 /// A database from loaded folders, assembled by `mograph build`'s rule
 /// ([`Database::load_subjects`]), so that a graph it wrote for the same folders is this
 /// database's: the skeleton of the first folder's first clip plays everything, clips in
@@ -379,27 +382,21 @@ fn database_from_folder(
         })?
         .0
         .clone();
-    // A skeleton the same as the chosen one, as `load_subjects` compares them (another
-    // folder's copy of the same `.asf`), plays its clips as they are.
-    let mut same: HashMap<AssetId<SkeletonAsset>, bool> = HashMap::new();
+    // How each clip's skeleton differs from the chosen one, as `load_subjects` compares them
+    // (`None` for a skeleton not loaded: its clips fit nothing). The same skeleton (another
+    // folder's copy of the `.asf`) plays its clips as they are; another subject of the same
+    // rig (every CMU subject) is carried onto it, as `Database::load_subjects` carries it.
+    let mut differences: HashMap<AssetId<SkeletonAsset>, Option<DifferenceFrom>> = HashMap::new();
     let mut chosen: Vec<(Clip, Option<Skeleton>)> = Vec::new();
     for (_, c, s) in loaded {
-        let same = *same.entry(s).or_insert_with(|| {
-            s == skeleton_id
-                || skeletons
-                    .get(s)
-                    .is_some_and(|o| o.0.difference(&skeleton).is_none())
+        let difference = differences.entry(s).or_insert_with(|| {
+            let own = &skeletons.get(s)?.0;
+            Some((own, own.difference(&skeleton)))
         });
-        if same && c.clip.fits(&skeleton) {
-            chosen.push((c.clip.clone(), None));
-            continue;
-        }
-        // A clip of another subject of the same rig (every CMU subject) plays on the chosen
-        // skeleton, as `Database::load_subjects` carries it.
-        let own = skeletons.get(s).map(|o| &o.0).filter(|_| s != skeleton_id);
-        match own.map(|o| (o, o.difference(&skeleton))) {
+        match difference {
+            Some((_, None)) if c.clip.fits(&skeleton) => chosen.push((c.clip.clone(), None)),
             Some((own, Some(d))) if d.same_rig() && c.clip.fits(own) => {
-                chosen.push((c.clip.clone(), Some(own.clone())));
+                chosen.push((c.clip.clone(), Some((*own).clone())));
             }
             Some((own, Some(cause))) if !cause.same_rig() => skipped.push(format!(
                 "{}: {} is another rig than {} ({cause})",

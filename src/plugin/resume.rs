@@ -5,8 +5,7 @@
 
 use super::resources::ReadyGraph;
 use crate::graph::FrameRef;
-use crate::ground::Alignment;
-use crate::ground::facing_angle;
+use crate::ground::{Alignment, facing_angle};
 use crate::skeleton::Pose;
 use crate::synthesis::{BlendCurve, Controller, Player, blend_weight_at};
 

@@ -11,8 +11,7 @@
 use super::blend::blend_frames;
 use super::table::PoseTable;
 use crate::graph::{EdgeKind, MotionGraph};
-use crate::ground::Alignment;
-use crate::ground::ground_distance;
+use crate::ground::{Alignment, ground_distance};
 use crate::motion::STILL_SPEED;
 use serde::{Deserialize, Serialize};
 

@@ -13,8 +13,7 @@ use super::matching::Ask;
 use super::plan::PlanStart;
 use super::table::PoseTable;
 use crate::graph::{EdgeKind, FrameRef, MotionGraph};
-use crate::ground::ground_distance;
-use crate::ground::{Alignment, facing_angle};
+use crate::ground::{Alignment, facing_angle, ground_distance};
 use crate::skeleton::Pose;
 use glam::Quat;
 

@@ -40,9 +40,9 @@ pub struct MatchIndex {
     /// The candidates' features along `axes`, in the same order ([`Self::width`] each: the
     /// dimensions, then zeros to a whole number of lanes, so no sum has a scalar tail).
     projected: Vec<f32>,
-    /// The tree, root first; a split's first child follows it.
+    /// The tree, root first, numbered breadth first (a split's children side by side).
     tree: Vec<TreeNode>,
-    /// Each tree node's box: `width` minima, then `width` maxima.
+    /// Each tree node's box, `2 × width` numbers laid out as [`interleaved`] says.
     bounds: Vec<f32>,
 }
 
@@ -296,7 +296,7 @@ impl MatchIndex {
 
     /// [`Self::search`] by comparing every candidate (the reference the tests hold it to).
     pub fn search_brute_force(&self, query: &[f32]) -> Option<Match> {
-        if query.len() != self.features.dims || !query.iter().all(|v| v.is_finite()) {
+        if !self.accepts(query) {
             return None;
         }
         let query = &self.project(query);

@@ -3,8 +3,7 @@
 
 use super::{Player, Segment};
 use crate::graph::MotionGraph;
-use crate::ground::wrap_angle;
-use crate::ground::{Alignment, facing_angle};
+use crate::ground::{Alignment, facing_angle, wrap_angle};
 use crate::skeleton::Pose;
 use crate::synthesis::matching::RootState;
 use crate::synthesis::{Controller, PoseTable};
