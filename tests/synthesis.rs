@@ -6,11 +6,9 @@ mod common;
 
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
-use bevy_motion_graph::ground::Alignment;
-use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use bevy_motion_graph::synthesis::{
-    Controller, GroundPath, Player, PlayerConfig, PoseTable, SynthesisOptions, Synthesized,
-    motion_stats, synthesize,
+    GroundPath, PoseTable, SynthesisOptions, Synthesized, motion_stats, synthesize,
 };
 use std::collections::HashSet;
 
@@ -243,48 +241,4 @@ fn shorter_and_longer_blends_stay_continuous() {
         );
         assert!(!m.transitions.is_empty());
     }
-}
-
-/// The runtime samples from the table kept in the joints' parent frames; conjugated back, that
-/// must be the Acclaim-frame pose, while playing and inside blends, at fractional times.
-#[test]
-fn sampling_in_parent_frames_is_the_pose_conjugated() {
-    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
-    let g = build_graph(&db, &GraphParams::default()).unwrap();
-    let table = PoseTable::new(&db).with_local_rotations(&db.skeleton);
-    let sk = &db.skeleton;
-    let mut controller = Controller::new(Some(4));
-    let origin = Alignment {
-        angle: 0.3,
-        translation: [1.0, -2.0],
-    };
-    let mut player = Player::new(
-        &g,
-        &table,
-        &mut controller,
-        None,
-        origin,
-        PlayerConfig::default(),
-    );
-    let [mut a, mut b, mut la, mut lb] = std::array::from_fn(|_| Pose::rest(sk));
-    let mut blends = 0;
-    for _ in 0..3000 {
-        player.advance(&g, &table, &mut controller, 1.37, |_| {});
-        blends += player.blending() as usize;
-        player.sample(&table, &mut a, &mut b);
-        player.sample_local(&table, &mut la, &mut lb);
-        assert!(la.root_translation.abs_diff_eq(a.root_translation, 1e-6));
-        assert!(la.rotations[0].abs_diff_eq(a.rotations[0], 1e-6));
-        for i in 0..sk.bones.len() {
-            let c = sk.bone_axis_rotation(i);
-            let want = c * a.rotations[i + 1] * c.conjugate();
-            let got = la.rotations[i + 1];
-            assert!(
-                got.abs_diff_eq(want, 1e-5) || got.abs_diff_eq(-want, 1e-5),
-                "bone {}: {got} vs {want}",
-                sk.bones[i].name
-            );
-        }
-    }
-    assert!(blends > 100, "{blends} blended samples");
 }

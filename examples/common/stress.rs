@@ -204,15 +204,10 @@ pub fn animation_player_app(folder: &Path, characters: usize) -> App {
         .collect();
     for (j, name) in names.iter().enumerate() {
         let id = AnimationTargetId::from_name(name);
-        let keys = poses.iter().enumerate().map(|(f, p)| {
-            let q = if j == 0 {
-                p.rotations[0]
-            } else {
-                let c = sk.bone_axis_rotation(j - 1);
-                c * p.rotations[j] * c.conjugate()
-            };
-            (f as f32 / 120.0, q)
-        });
+        let keys = poses
+            .iter()
+            .enumerate()
+            .map(|(f, p)| (f as f32 / 120.0, p.rotations[j]));
         anim.add_curve_to_target(
             id,
             AnimatableCurve::new(

@@ -45,6 +45,9 @@ impl Clip {
                 at += 1;
             }
             for (i, bone) in skeleton.bones.iter().enumerate() {
+                // The channels turn the bone in its `axis` frame C: R = C⁻¹ · L · C.
+                let c = skeleton.bone_axis_rotation(i);
+                let r = c.conjugate() * pose.rotations[i + 1] * c;
                 let angles = if bone
                     .dof
                     .iter()
@@ -52,11 +55,11 @@ impl Clip {
                     .count()
                     == 3
                 {
-                    let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
+                    let a = quat_to_euler(r, orders[i]);
                     closest_euler(a, orders[i], previous[i + 1])
                 } else {
                     // Fewer axes: no second solution within them; unwrap by whole turns only.
-                    let a = quat_to_euler(pose.rotations[i + 1], orders[i]);
+                    let a = quat_to_euler(r, orders[i]);
                     match previous[i + 1] {
                         Some(p) => {
                             let t = std::f64::consts::TAU;

@@ -156,7 +156,8 @@ pub fn leg_length(skeleton: &Skeleton) -> f64 {
 
 /// `clip`, read against `from`, played on `to` (the same rig:
 /// [`crate::skeleton::SkeletonDifference::same_rig`]): each bone's rotation relative to its
-/// parent kept (`C · R · C⁻¹` the same, `C` the bone's axis frame), the root's rotation kept,
+/// parent kept (what a [`Pose`] holds, whatever `axis` frames the two files write angles in),
+/// the root's rotation kept,
 /// its translation scaled by `leg_length(to) / leg_length(from)`.
 pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     let ratio = leg_length(to) / leg_length(from);
@@ -169,13 +170,10 @@ pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     let poses: Vec<Pose> = (0..clip.frame_count())
         .map(|f| {
             pose_from_channels(from, clip.frame(f), clip.angle_unit, &mut pose);
+            // Rotations relative to the parent mean the same on both skeletons, whatever
+            // frames their files write angles in.
             let mut out = pose.clone();
             out.root_translation *= ratio;
-            for i in 0..from.bones.len() {
-                let (c, c2) = (from.bone_axis_rotation(i), to.bone_axis_rotation(i));
-                out.rotations[i + 1] =
-                    (c2.inverse() * c * pose.rotations[i + 1] * c.inverse() * c2).normalize();
-            }
             out.offsets.clear();
             out
         })

@@ -278,7 +278,7 @@ pub(crate) fn drive_databases(
                     },
                 )?,
             };
-            let table = PoseTable::new(&database).with_local_rotations(&database.skeleton);
+            let table = PoseTable::new(&database);
             // The matching index too, here and not at the first stick's frame: at 100,000
             // frames its features and tree take 0.3 s here (benches/matching.rs).
             let matching = MatchIndex::new(

@@ -109,15 +109,12 @@ pub struct CharacterPose {
 }
 
 impl CharacterPose {
-    /// The current pose of a character on `skeleton` (its graph's), in world coordinates (the
-    /// Acclaim convention of [`Pose`], as `forward_kinematics` takes it). Not for a character
+    /// The current pose of a character on `skeleton` (its graph's), in world coordinates (as
+    /// `forward_kinematics` takes it). Not for a character
     /// with a [`super::CharacterRig`], whose joints are its rig's.
     pub fn pose(&self, skeleton: &Skeleton) -> Pose {
         let mut rotations = vec![self.root_rotation];
-        rotations.extend(self.out.iter().skip(1).enumerate().map(|(i, o)| {
-            let c = skeleton.bone_axis_rotation(i);
-            c.conjugate() * o.rotation * c
-        }));
+        rotations.extend(self.out.iter().skip(1).map(|o| o.rotation));
         let offsets = if skeleton.has_bone_translation() {
             self.out
                 .iter()

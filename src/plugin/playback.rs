@@ -260,7 +260,7 @@ pub(crate) fn sample_into(
         scratch,
         rig: rig_scratch,
     } = buffers;
-    player.sample_local(&graph.table, pose, scratch);
+    player.sample(&graph.table, pose, scratch);
     if let Some(fade) = &m.fade {
         fade.apply(player.config.curve, pose);
     }

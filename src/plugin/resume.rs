@@ -85,17 +85,17 @@ pub(crate) fn nearest_in(
 ) -> Option<(Player, Fade)> {
     let mut shown = Pose::rest(&old.database.skeleton);
     let mut scratch = shown.clone();
-    player.sample_local(&old.table, &mut shown, &mut scratch);
+    player.sample(&old.table, &mut shown, &mut scratch);
     let table = &new.table;
     let joints = table.joints;
-    if shown.rotations.len() != joints || table.local_rotations.len() < joints {
+    if shown.rotations.len() != joints || table.rotations.len() < joints {
         return None;
     }
     let mut best: Option<(f32, FrameRef)> = None;
     for n in &new.graph.nodes {
         for frame in n.start..=n.end {
             let row = table.row(n.clip, frame as i64);
-            let rotations = &table.local_rotations[row * joints..(row + 1) * joints];
+            let rotations = table.rotations(row);
             // 1 − |cos(half angle)| per joint; the root's own turn is the placement's.
             let mut d: f32 = rotations[1..]
                 .iter()

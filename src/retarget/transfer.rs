@@ -173,9 +173,7 @@ impl Retarget {
         out.rotations[0] = world[0];
         for &i in t.topological_order() {
             let parent = t.bones[i].parent.map_or(0, |p| p + 1);
-            let c = t.bone_axis_rotation(i);
-            out.rotations[i + 1] =
-                (c.inverse() * world[parent].inverse() * world[i + 1] * c).normalize();
+            out.rotations[i + 1] = (world[parent].inverse() * world[i + 1]).normalize();
         }
     }
 

@@ -1,4 +1,4 @@
-//! Forward kinematics in the Acclaim convention.
+//! Forward kinematics: each bone turned relative to its parent, a joint at its bone's end.
 
 use super::{Pose, Skeleton};
 use glam::{Quat, Vec3};
@@ -24,17 +24,17 @@ impl JointTransforms {
 
 /// Poses `skeleton` with `pose` and writes every joint's world transform into `out`.
 ///
-/// The convention (Acclaim ASF/AMC, as in the CMU viewer), for bone `j` with parent `p`:
-/// `M_j = M_p · C_j · R_j · C_j⁻¹` and `p_j = p_p + M_j · (length_j · direction_j)`, where `C_j`
-/// is the bone's `axis` rotation and `R_j` its pose rotation; the root has `M_0 = pose.rotations[0]`
-/// and `p_0 = pose.root_translation`.
+/// For bone `j` with parent `p`: `M_j = M_p · L_j` and `p_j = p_p + M_j · offset_j`, where `L_j`
+/// is the pose's rotation of the bone relative to its parent and `offset_j` the bone's rest
+/// vector (`length · direction` in Acclaim terms; a joint is the end of its bone, and a bone's
+/// rotation turns the bone itself, as in the CMU viewer); the root has
+/// `M_0 = pose.rotations[0]` and `p_0 = pose.root_translation`.
 pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut JointTransforms) {
     let n = skeleton.joint_count();
     out.positions.resize(n, Vec3::ZERO);
     out.rotations.resize(n, Quat::IDENTITY);
     out.positions[0] = pose.root_translation;
     out.rotations[0] = pose.rotations[0];
-    let c = &skeleton.derived.c;
     let offsets = if pose.offsets.is_empty() {
         &skeleton.derived.offset
     } else {
@@ -42,8 +42,7 @@ pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut JointTrans
     };
     for &i in &skeleton.derived.order {
         let parent = skeleton.bones[i].parent.map_or(0, |p| p + 1);
-        let ci = c[i];
-        let m = out.rotations[parent] * (ci * pose.rotations[i + 1] * ci.conjugate());
+        let m = out.rotations[parent] * pose.rotations[i + 1];
         out.rotations[i + 1] = m;
         out.positions[i + 1] = out.positions[parent] + m * offsets[i];
     }

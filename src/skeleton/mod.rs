@@ -303,7 +303,8 @@ pub struct Skeleton {
 struct Derived {
     /// Bone indices with every parent before its children.
     order: Vec<usize>,
-    /// The rotation of each bone's `axis` (C in `M = M_parent · C · R · C⁻¹`).
+    /// The rotation of each bone's `axis`: the frame C its AMC angles turn it in (`L = C · R ·
+    /// C⁻¹`).
     c: Vec<Quat>,
     /// Rest offset of each bone's end from its start, in metres (`length · direction · scale`).
     offset: Vec<Vec3>,
@@ -477,7 +478,8 @@ impl Skeleton {
         &self.derived.order
     }
 
-    /// The rotation of bone `i`'s `axis` frame (C).
+    /// The rotation of bone `i`'s `axis` frame C, in which its AMC channels' rotation R turns
+    /// it: relative to its parent the bone turns by `C · R · C⁻¹`.
     pub fn bone_axis_rotation(&self, i: usize) -> Quat {
         self.derived.c[i]
     }

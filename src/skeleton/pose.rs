@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 
 /// The configuration of a skeleton at one instant.
 ///
-/// `rotations[0]` is the root's world rotation; `rotations[1 + i]` is bone `i`'s local rotation
-/// `R_i`, expressed in the bone's `axis` frame, as in `M_i = M_parent · C_i · R_i · C_i⁻¹`.
+/// `rotations[0]` is the root's world rotation; `rotations[1 + i]` is bone `i`'s rotation
+/// relative to its parent's, `L_i = M_parent⁻¹ · M_i` (identity at rest), whatever frame a
+/// file format writes its angles in: a bone's world rotation is its parent's times its own,
+/// `M_i = M_parent · L_i`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     /// World position of the root, in metres.
@@ -91,7 +93,10 @@ pub fn pose_from_channels(skeleton: &Skeleton, channels: &[f64], unit: AngleUnit
                 Dof::L => stretch = v * scale,
             }
         }
-        pose.rotations[i + 1] = q;
+        // The AMC angles turn the bone in its `axis` frame C: relative to the parent that is
+        // C · R · C⁻¹.
+        let ci = skeleton.bone_axis_rotation(i);
+        pose.rotations[i + 1] = ci * q * ci.conjugate();
         if translated {
             let d = bone.direction;
             let len = bone.length * scale + stretch;

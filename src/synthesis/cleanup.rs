@@ -137,10 +137,7 @@ fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain 
             pose.offsets[i]
         }
     };
-    let local = |i: usize| {
-        let c = sk.bone_axis_rotation(i);
-        c * pose.rotations[i + 1] * c.conjugate()
-    };
+    let local = |i: usize| pose.rotations[i + 1];
     let m_femur = m_hip * local(f.femur);
     let knee = hip + m_femur * off(f.femur);
     let m_tibia = m_femur * local(f.tibia);
@@ -171,7 +168,10 @@ fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat
     // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
     // a little instead of the knee snapping straight.
     let ch = chain(sk, f, pose, hip, m_hip);
-    let w = (ch.m_femur * sk.bone_axis_rotation(f.tibia) * knee_axis_local).normalize();
+    // The knee's dof axis, in the thigh's frame (its `axis` frame C turns it there) and in
+    // the world.
+    let knee_axis = sk.bone_axis_rotation(f.tibia) * knee_axis_local;
+    let w = (ch.m_femur * knee_axis).normalize();
     let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
     let v_par = w * v.dot(w);
     let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
@@ -215,7 +215,7 @@ fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat
         let a = (d / r).clamp(-1.0, 1.0).acos();
         let (b1, b2) = (wrap_angle_f32(phi + a), wrap_angle_f32(phi - a));
         let beta = if b1.abs() <= b2.abs() { b1 } else { b2 };
-        pose.rotations[f.tibia + 1] = (Quat::from_axis_angle(knee_axis_local, beta)
+        pose.rotations[f.tibia + 1] = (Quat::from_axis_angle(knee_axis.normalize(), beta)
             * pose.rotations[f.tibia + 1])
             .normalize();
     }
@@ -229,13 +229,10 @@ fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat
     let swing = Quat::from_rotation_arc(from, to);
     let m_femur = swing * ch.m_femur;
     let m_tibia = swing * ch.m_tibia;
-    // R = C⁻¹ · M_parent⁻¹ · M · C for the thigh and the foot.
-    let local = |i: usize, parent: Quat, m: Quat| {
-        let c = sk.bone_axis_rotation(i);
-        (c.conjugate() * parent.conjugate() * m * c).normalize()
-    };
-    pose.rotations[f.femur + 1] = local(f.femur, m_hip, m_femur);
-    pose.rotations[f.foot + 1] = local(f.foot, m_tibia, m_foot);
+    // L = M_parent⁻¹ · M for the thigh and the foot.
+    let local = |parent: Quat, m: Quat| (parent.conjugate() * m).normalize();
+    pose.rotations[f.femur + 1] = local(m_hip, m_femur);
+    pose.rotations[f.foot + 1] = local(m_tibia, m_foot);
 }
 
 #[cfg(test)]

@@ -9,8 +9,7 @@
 use crate::skeleton::Pose;
 use glam::{Quat, Vec3};
 
-/// Offsets decaying after a jump, against one set of rotations (the table's, or its local
-/// ones: the offsets of each are computed from it, so sampling either stays exact).
+/// Offsets decaying after a jump.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Inertia {
     /// Frames since the jump.
@@ -24,8 +23,6 @@ pub(crate) struct Inertia {
     root: (Vec3, Vec3),
     /// Each joint's rotation offset (scaled axis, left-multiplied) and its velocity.
     rotations: Vec<(Vec3, Vec3)>,
-    /// The same against local rotations, when those are sampled.
-    local: Vec<(Vec3, Vec3)>,
 }
 
 /// How long an offset is kept: after ten half-lives what is left is under 1 % of it.
@@ -72,13 +69,11 @@ fn offsets(src: [&Pose; 2], dst: [&Pose; 2], out: &mut Vec<(Vec3, Vec3)>) {
 
 impl Inertia {
     /// Starts offsets from `src` (the pose shown now and one frame on, as it would have gone)
-    /// to `dst` (the new motion's, now and one frame on), decaying with `halflife` frames;
-    /// `local` gives the same pairs in local rotations when those are sampled too.
+    /// to `dst` (the new motion's, now and one frame on), decaying with `halflife` frames.
     pub(crate) fn start(
         &mut self,
         src: [&Pose; 2],
         dst: [&Pose; 2],
-        local: Option<([&Pose; 2], [&Pose; 2])>,
         halflife: f64,
         root_halflife: f64,
     ) {
@@ -90,10 +85,6 @@ impl Inertia {
             - (dst[1].root_translation - dst[0].root_translation);
         self.root = (x, v);
         offsets(src, dst, &mut self.rotations);
-        match local {
-            Some((s, d)) => offsets(s, d, &mut self.local),
-            None => self.local.clear(),
-        }
     }
 
     /// Whether an offset is still applied.
@@ -118,9 +109,8 @@ impl Inertia {
         ((-y * t).exp() as f32, t as f32, y as f32)
     }
 
-    /// Adds the offsets, `extra` frames from now, to `pose` (`local`: a pose of local
-    /// rotations).
-    pub(crate) fn apply(&self, pose: &mut Pose, local: bool, extra: f64) {
+    /// Adds the offsets, `extra` frames from now, to `pose`.
+    pub(crate) fn apply(&self, pose: &mut Pose, extra: f64) {
         if !self.active() {
             return;
         }
@@ -128,8 +118,7 @@ impl Inertia {
         pose.root_translation += at(self.decay(self.root_y, extra), self.root);
         let joints = self.decay(self.y, extra);
         let at = |o| at(joints, o);
-        let set = if local { &self.local } else { &self.rotations };
-        for (q, &o) in pose.rotations.iter_mut().zip(set) {
+        for (q, &o) in pose.rotations.iter_mut().zip(&self.rotations) {
             let w = at(o);
             // An offset under NEGLIGIBLE is not worth a sine, a cosine and a product: most
             // joints' offsets are gone long before the ten half-lives the root's may need.
@@ -178,10 +167,10 @@ mod tests {
             pose(Vec3::new(0.0, 0.9, 0.0), 0.1),
         ];
         let mut inertia = Inertia::default();
-        inertia.start([&src[0], &src[1]], [&dst[0], &dst[1]], None, 6.0, 6.0);
+        inertia.start([&src[0], &src[1]], [&dst[0], &dst[1]], 6.0, 6.0);
         let shown = |extra: f64| {
             let mut p = dst[0].clone();
-            inertia.apply(&mut p, false, extra);
+            inertia.apply(&mut p, extra);
             p
         };
         let now = shown(0.0);
@@ -196,7 +185,7 @@ mod tests {
         late.advance(61.0);
         assert!(!late.active());
         let mut p = dst[0].clone();
-        late.apply(&mut p, false, 0.0);
+        late.apply(&mut p, 0.0);
         assert_eq!(p, dst[0]);
         // Halfway through, the offset has shrunk but not flipped sign.
         let mid = shown(12.0);

@@ -438,31 +438,8 @@ impl Player {
     /// The pose now, in world coordinates, written into `out` (`scratch` holds the second
     /// pose of a blend).
     pub fn sample(&self, table: &PoseTable, out: &mut Pose, scratch: &mut Pose) {
-        self.sample_from(table, &table.rotations, false, out, scratch);
-    }
-
-    /// [`Self::sample`] with every bone rotation in its parent's frame, from
-    /// [`PoseTable::local_rotations`] (which must have been built): the rotations a joint
-    /// entity's `Transform` holds. Interpolation and blending give the same result in either
-    /// frame (conjugation keeps dot products), so this is [`Self::sample`] conjugated.
-    pub fn sample_local(&self, table: &PoseTable, out: &mut Pose, scratch: &mut Pose) {
-        assert!(
-            !table.local_rotations.is_empty() || table.rotations.is_empty(),
-            "sample_local needs PoseTable::with_local_rotations"
-        );
-        self.sample_from(table, &table.local_rotations, true, out, scratch);
-    }
-
-    fn sample_from(
-        &self,
-        table: &PoseTable,
-        rotations: &[Quat],
-        local: bool,
-        out: &mut Pose,
-        scratch: &mut Pose,
-    ) {
-        self.sample_segment::<false>(table, rotations, self.segment, self.u, out, scratch);
-        self.inertia.apply(out, local, 0.0);
+        self.sample_segment::<false>(table, self.segment, self.u, out, scratch);
+        self.inertia.apply(out, 0.0);
     }
 
     /// The pose of `segment` at `u` frames into it (no offsets); with `ROOT_ONLY`, the root's
@@ -471,7 +448,6 @@ impl Player {
     fn sample_segment<const ROOT_ONLY: bool>(
         &self,
         table: &PoseTable,
-        rotations: &[Quat],
         segment: Segment,
         u: f64,
         out: &mut Pose,
@@ -484,7 +460,7 @@ impl Player {
                 placement,
                 ..
             } => {
-                clip_pose::<ROOT_ONLY>(table, rotations, clip, first as f64 + u, out);
+                clip_pose::<ROOT_ONLY>(table, clip, first as f64 + u, out);
                 align_pose_in_place(out, &placement);
             }
             Segment::Blend {
@@ -497,9 +473,9 @@ impl Player {
                 to,
                 ..
             } => {
-                clip_pose::<ROOT_ONLY>(table, rotations, a, a_first as f64 + u, out);
+                clip_pose::<ROOT_ONLY>(table, a, a_first as f64 + u, out);
                 align_pose_in_place(out, &from);
-                clip_pose::<ROOT_ONLY>(table, rotations, b, b_first as f64 + u, scratch);
+                clip_pose::<ROOT_ONLY>(table, b, b_first as f64 + u, scratch);
                 align_pose_in_place(scratch, &to);
                 let w = blend_weight_at(self.config.curve, u as f32, frames as usize);
                 blend_into(out, scratch, w);
@@ -538,16 +514,9 @@ fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
     (a * (1.0 - t) + b * t).normalize()
 }
 
-/// The clip's pose at fractional frame `x` (clamped to the clip), rotations from `rotations`
-/// (the table's, or its local ones); with `ROOT_ONLY`, the root's translation and rotation
-/// alone (no bone offsets).
-fn clip_pose<const ROOT_ONLY: bool>(
-    table: &PoseTable,
-    rotations: &[Quat],
-    clip: u32,
-    x: f64,
-    out: &mut Pose,
-) {
+/// The clip's pose at fractional frame `x` (clamped to the clip); with `ROOT_ONLY`, the root's
+/// translation and rotation alone (no bone offsets).
+fn clip_pose<const ROOT_ONLY: bool>(table: &PoseTable, clip: u32, x: f64, out: &mut Pose) {
     let f = x.floor();
     let t = (x - f) as f32;
     let r0 = table.row(clip, f as i64);
@@ -555,7 +524,7 @@ fn clip_pose<const ROOT_ONLY: bool>(
     out.root_translation = table.roots[r0].lerp(table.roots[r1], t);
     let n = if ROOT_ONLY { 1 } else { table.joints };
     out.rotations.resize(n, Quat::IDENTITY);
-    let j = table.joints;
+    let (j, rotations) = (table.joints, &table.rotations);
     let (qa, qb) = (
         &rotations[r0 * j..r0 * j + n],
         &rotations[r1 * j..r1 * j + n],

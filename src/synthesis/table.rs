@@ -5,7 +5,7 @@
 use crate::database::Database;
 use crate::graph::FrameRef;
 use crate::motion::detect_contacts;
-use crate::skeleton::{Foot, JointTransforms, Pose, Skeleton, forward_kinematics};
+use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
 use glam::{Quat, Vec3};
 
 /// Every frame of a database, decoded once.
@@ -30,10 +30,6 @@ pub struct PoseTable {
     pub feet: Vec<Foot>,
     /// Whether each foot is planted at each row (`row * feet.len() + foot`).
     pub contacts: Vec<bool>,
-    /// [`Self::rotations`] in each bone's parent frame (`C · R · C⁻¹`, what a joint entity's
-    /// `Transform` holds; the root's as it is), when built with
-    /// [`Self::with_local_rotations`]; empty otherwise.
-    pub local_rotations: Vec<Quat>,
 }
 
 impl PoseTable {
@@ -61,7 +57,6 @@ impl PoseTable {
             offsets: Vec::new(),
             feet,
             contacts: Vec::new(),
-            local_rotations: Vec::new(),
         };
         let mut pose = Pose::rest(sk);
         let mut fk = JointTransforms::default();
@@ -90,26 +85,6 @@ impl PoseTable {
             t.contacts.extend(detect_contacts(&toes, nf, t.fps as f32));
         }
         t
-    }
-
-    /// Also keeps every rotation in its bone's parent frame ([`Self::local_rotations`]), for
-    /// playback that writes joint transforms (the Bevy runtime): twice the rotation memory,
-    /// two quaternion products less per joint and frame.
-    pub fn with_local_rotations(mut self, skeleton: &Skeleton) -> Self {
-        let j = self.joints;
-        self.local_rotations = self
-            .rotations
-            .iter()
-            .enumerate()
-            .map(|(k, &q)| match k % j {
-                0 => q,
-                b => {
-                    let c = skeleton.bone_axis_rotation(b - 1);
-                    c * q * c.conjugate()
-                }
-            })
-            .collect();
-        self
     }
 
     /// The row of a clip frame (clamped into the clip).

@@ -3,8 +3,7 @@
 //!
 //! One node per joint, named as the skeleton names it, metres, Y up: node 0 is the root (its
 //! translation and rotation animated), node `1 + i` is bone `i`, placed at the bone's start (its
-//! parent's end) and turned by the bone's rotation relative to its parent (`C · R · C⁻¹` in the
-//! Acclaim convention), so its children sit at the bone's rest vector in its frame and every
+//! parent's end) and turned by the bone's rotation relative to its parent ([`Pose`]'s), so its children sit at the bone's rest vector in its frame and every
 //! joint position of [`forward_kinematics`] is a node's origin or a bone vector from one. The
 //! animation has one key per motion frame for every rotation (and the root's translation),
 //! linearly interpolated. The mesh (the mannequin of [`crate::mannequin::mannequin`]) is skinned
@@ -18,9 +17,8 @@ use glam::{Mat4, Quat, Vec3};
 use serde_json::json;
 
 /// Bone `i`'s rotation relative to its parent's node in `pose`.
-fn local_rotation(skeleton: &Skeleton, pose: &Pose, i: usize) -> Quat {
-    let c = skeleton.bone_axis_rotation(i);
-    (c * pose.rotations[i + 1] * c.conjugate()).normalize()
+fn local_rotation(pose: &Pose, i: usize) -> Quat {
+    pose.rotations[i + 1].normalize()
 }
 
 /// Where bone `i`'s node sits in its parent's frame: the parent bone's vector (from the pose
@@ -70,7 +68,7 @@ pub fn write_glb(
             } else {
                 (
                     node_translation(skeleton, &rest, j - 1),
-                    local_rotation(skeleton, &rest, j - 1),
+                    local_rotation(&rest, j - 1),
                 )
             };
             let mut node = json!({
@@ -168,7 +166,7 @@ pub fn write_glb(
             let mut previous = Quat::IDENTITY;
             let r = poses
                 .iter()
-                .flat_map(|p| continuous(&mut previous, local_rotation(skeleton, p, i)).to_array())
+                .flat_map(|p| continuous(&mut previous, local_rotation(p, i)).to_array())
                 .collect();
             channel(&mut buffer, i + 1, "rotation", r);
             if skeleton.has_bone_translation() && skeleton.bones[i].parent.is_some() {

@@ -7,7 +7,6 @@ use crate::ground::{Alignment, facing_angle, wrap_angle};
 use crate::skeleton::Pose;
 use crate::synthesis::matching::RootState;
 use crate::synthesis::{Controller, PoseTable};
-use glam::Quat;
 
 /// A pose with nothing in it yet.
 fn empty() -> Pose {
@@ -22,15 +21,8 @@ impl Player {
     /// The root of the pose shown `extra` frames from now (offsets included), in world
     /// coordinates: its translation and its rotation as `out.rotations[0]`, nothing else.
     fn root_shown_at(&self, table: &PoseTable, extra: f64, out: &mut Pose, scratch: &mut Pose) {
-        self.sample_segment::<true>(
-            table,
-            &table.rotations,
-            self.segment,
-            self.u + extra,
-            out,
-            scratch,
-        );
-        self.inertia.apply(out, false, extra);
+        self.sample_segment::<true>(table, self.segment, self.u + extra, out, scratch);
+        self.inertia.apply(out, extra);
     }
 
     /// Where the root is, how it moves and turns now (from the root shown now and one frame
@@ -179,31 +171,26 @@ impl Player {
     ) {
         let halflife = self.config.inertia_halflife * table.fps;
         let mut scratch = empty();
-        let mut four = |rotations: &[Quat], local: bool| {
-            let mut at = |seg: Segment, u: f64, inertia: Option<f64>| {
-                let mut p = empty();
-                self.sample_segment::<false>(table, rotations, seg, u, &mut p, &mut scratch);
-                if let Some(x) = inertia {
-                    self.inertia.apply(&mut p, local, x);
-                }
-                p
-            };
-            [
-                at(old, old_u, Some(extra)),
-                at(old, old_u + 1.0, Some(extra + 1.0)),
-                at(new, 0.0, None),
-                at(new, 1.0, None),
-            ]
+        let mut at = |seg: Segment, u: f64, inertia: Option<f64>| {
+            let mut p = empty();
+            self.sample_segment::<false>(table, seg, u, &mut p, &mut scratch);
+            if let Some(x) = inertia {
+                self.inertia.apply(&mut p, x);
+            }
+            p
         };
-        let [s0, s1, d0, d1] = four(&table.rotations, false);
-        let local = (!table.local_rotations.is_empty()).then(|| four(&table.local_rotations, true));
-        let local = local.as_ref().map(|[a, b, c, d]| ([a, b], [c, d]));
+        let [s0, s1, d0, d1] = [
+            at(old, old_u, Some(extra)),
+            at(old, old_u + 1.0, Some(extra + 1.0)),
+            at(new, 0.0, None),
+            at(new, 1.0, None),
+        ];
         let mut inertia = std::mem::take(&mut self.inertia);
         let root = self
             .config
             .root_inertia_halflife
             .unwrap_or(self.config.inertia_halflife);
-        inertia.start([&s0, &s1], [&d0, &d1], local, halflife, root * table.fps);
+        inertia.start([&s0, &s1], [&d0, &d1], halflife, root * table.fps);
         self.inertia = inertia;
     }
 }
