@@ -66,7 +66,10 @@ fn benches(c: &mut Criterion) {
         .iter()
         .map(|t| parse_amc(t, &skeleton, &options).unwrap())
         .collect();
-    let poses: Vec<Pose> = clips.iter().flat_map(|c| c.poses(&skeleton)).collect();
+    let poses: Vec<Pose> = clips
+        .iter()
+        .flat_map(|c| c.to_clip(&skeleton).poses())
+        .collect();
     let mut g = c.benchmark_group(format!("fk {label}"));
     g.throughput(Throughput::Elements(poses.len() as u64));
     g.sample_size(20);

@@ -40,8 +40,12 @@ fn benches(c: &mut Criterion) {
                         ..Default::default()
                     };
                     let m = synthesize(&db, &graph, &table, &o);
-                    let clip =
-                        bevy_motion_graph::Clip::from_poses(&db.skeleton, &m.poses, 120.0, "bench");
+                    let clip = bevy_motion_graph::formats::Amc::from_poses(
+                        &db.skeleton,
+                        &m.poses,
+                        120.0,
+                        "bench",
+                    );
                     write_amc_with(&clip, &db.skeleton, Some(6)).unwrap().len()
                 })
             },

@@ -115,7 +115,7 @@ fn main() {
         g.nodes.len(),
         g.params.continuation_share
     );
-    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
     let src = motion_stats(&db.skeleton, &source, fps);
     let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), fps);
     let accel = frame_accelerations(&db, &m.poses);

@@ -98,7 +98,7 @@ fn main() {
         t.elapsed().as_secs_f64()
     );
     // The source's bars.
-    let pieces: Vec<Vec<_>> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let pieces: Vec<Vec<_>> = db.clips.iter().map(|c| c.poses()).collect();
     let source = motion_stats(&db.skeleton, &pieces, fps);
     let mut rates: Vec<f64> = pieces
         .iter()

@@ -27,7 +27,7 @@ fn main() {
         std::process::exit(1)
     });
     let table = PoseTable::new(&db);
-    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
     let src = motion_stats(&db.skeleton, &source, table.fps);
     println!(
         "{label}: source accel p99 {:.4} m/frame², root step p99.9 {:.4} m/frame, toe slide {:.2} mm/frame\n",

@@ -62,7 +62,7 @@ fn main() {
             .count(),
         bridges
     );
-    let pieces: Vec<Vec<_>> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let pieces: Vec<Vec<_>> = db.clips.iter().map(|c| c.poses()).collect();
     let source = motion_stats(&db.skeleton, &pieces, fps);
     println!("source: accel p99 {:.4} m/frame²", source.accel_p99);
     let mut styles = vec![("blend".to_string(), TransitionStyle::Blend, 0.1)];

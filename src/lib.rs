@@ -77,7 +77,7 @@ pub mod prelude {
     pub use crate::clip::Clip;
     pub use crate::database::Database;
     pub use crate::formats::{
-        ParseError, ParseErrorKind, parse_amc, parse_asf, write_amc, write_asf,
+        Amc, ParseError, ParseErrorKind, parse_amc, parse_asf, write_amc, write_asf,
     };
     pub use crate::graph::{GraphMode, GraphParams, Metric, MotionGraph, Threshold};
     pub use crate::plugin::{

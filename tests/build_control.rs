@@ -222,13 +222,9 @@ fn check_two_subjects(root: &Path, db: MotionDatabase) {
             .unwrap_or_else(|| panic!("no clip {name}"))
     };
     let (own, carried) = (clip("sample_walk_01"), clip("tall_walk_01"));
-    let s = &g.database.skeleton;
     let travel = |c: &bevy_motion_graph::clip::Clip| {
         let last = c.frame_count() - 1;
-        let (a, b) = (
-            c.pose(s, 0).root_translation,
-            c.pose(s, last).root_translation,
-        );
+        let (a, b) = (c.pose(0).root_translation, c.pose(last).root_translation);
         Vec2::new(b.x - a.x, b.z - a.z).length()
     };
     // The tall subject's steps are the same clip's, so its carried travel is the sample's

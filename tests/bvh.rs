@@ -307,7 +307,9 @@ fn check_conversion(dir: &Path, limit: usize) -> (usize, f64, usize) {
         .into_iter()
         .take(limit)
     {
-        let clip = read_amc(&path, &skeleton, 120.0).unwrap();
+        let clip = read_amc(&path, &skeleton, 120.0)
+            .unwrap()
+            .to_clip(&skeleton);
         let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&skeleton, &clip).unwrap())).unwrap();
         assert_eq!(bvh.frame_count(), clip.frame_count());
         // Rotation channels are continuous: a jump of 90° or more between frames is a flip of
@@ -321,7 +323,7 @@ fn check_conversion(dir: &Path, limit: usize) -> (usize, f64, usize) {
             }
         }
         for f in 0..clip.frame_count() {
-            forward_kinematics(&skeleton, &clip.pose(&skeleton, f), &mut fk);
+            forward_kinematics(&skeleton, &clip.pose(f), &mut fk);
             bvh_forward_kinematics(&bvh, f, &mut pose);
             let at = |name: &str| bvh.joint_index(name).unwrap();
             let mut compare = |asf: glam::Vec3, bvh_cm: glam::DVec3| {

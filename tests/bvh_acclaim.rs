@@ -50,8 +50,9 @@ fn check(files: &[(String, Bvh)], scale: f64) -> (usize, f64, f64) {
     for (name, bvh) in files {
         let clip = s.clip(bvh, name).unwrap();
         assert_eq!(clip.frame_count(), bvh.frame_count());
+        let poses = clip.to_clip(&skeleton);
         for f in 0..bvh.frame_count() {
-            forward_kinematics(&skeleton, &clip.pose(&skeleton, f), &mut fk);
+            forward_kinematics(&skeleton, &poses.pose(f), &mut fk);
             bvh_forward_kinematics(bvh, f, &mut pose);
             for (got, want) in fk.positions.iter().zip(expected(&skeleton, &s, &pose)) {
                 worst = worst.max((got.as_dvec3() - want * scale).length());
@@ -228,7 +229,9 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
     let (mut frames, mut worst) = (0usize, 0.0f64);
     let (mut a, mut b) = (JointTransforms::default(), JointTransforms::default());
     for path in files_with_extension(&dir, "amc").unwrap() {
-        let clip = read_amc(&path, &original, 120.0).unwrap();
+        let clip = read_amc(&path, &original, 120.0)
+            .unwrap()
+            .to_clip(&original);
         let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&original, &clip).unwrap())).unwrap();
         let (skeleton, s) = BvhMapping::new(&[("clip", &bvh)], 0.01).unwrap();
         let names = |k: &Skeleton| {
@@ -237,7 +240,7 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
             v
         };
         assert_eq!(names(&skeleton), names(&original));
-        let back = s.clip(&bvh, "clip").unwrap();
+        let back = s.clip(&bvh, "clip").unwrap().to_clip(&skeleton);
         let at: Vec<usize> = (0..original.joint_count())
             .map(|j| match j {
                 0 => 0,
@@ -245,8 +248,8 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
             })
             .collect();
         for f in 0..clip.frame_count() {
-            forward_kinematics(&original, &clip.pose(&original, f), &mut a);
-            forward_kinematics(&skeleton, &back.pose(&skeleton, f), &mut b);
+            forward_kinematics(&original, &clip.pose(f), &mut a);
+            forward_kinematics(&skeleton, &back.pose(f), &mut b);
             for (j, &k) in at.iter().enumerate() {
                 worst = worst.max((a.positions[j] - b.positions[k]).length() as f64);
             }
@@ -267,7 +270,9 @@ fn a_bvh_folder_at_two_rates_plays_at_one_and_takes_a_given_scale() {
     use bevy_motion_graph::formats::{read_amc, read_asf, write_bvh};
     let sample = common::sample_dir();
     let skeleton = read_asf(sample.join("sample.asf")).unwrap();
-    let clip = read_amc(sample.join("sample_walk_01.amc"), &skeleton, 120.0).unwrap();
+    let clip = read_amc(sample.join("sample_walk_01.amc"), &skeleton, 120.0)
+        .unwrap()
+        .to_clip(&skeleton);
     let fast = acclaim_to_bvh(&skeleton, &clip).unwrap();
     let slow = resample(fast.clone(), 40.0);
     let tmp = tempfile::tempdir().unwrap();
@@ -282,7 +287,7 @@ fn a_bvh_folder_at_two_rates_plays_at_one_and_takes_a_given_scale() {
     assert_eq!(a.frame_count(), 1_200);
     assert_eq!(b.frame_count(), 1_198);
     for f in (0..1_198).step_by(3) {
-        let (p, q) = (a.pose(&db.skeleton, f), b.pose(&db.skeleton, f));
+        let (p, q) = (a.pose(f), b.pose(f));
         assert!(
             (p.root_translation - q.root_translation).length() < 1e-4,
             "frame {f}"
@@ -290,10 +295,8 @@ fn a_bvh_folder_at_two_rates_plays_at_one_and_takes_a_given_scale() {
     }
     let doubled = Database::load_bvh_dir(tmp.path(), Some(0.02)).unwrap();
     let (p, q) = (
-        a.pose(&db.skeleton, 500).root_translation,
-        doubled.clips[0]
-            .pose(&doubled.skeleton, 500)
-            .root_translation,
+        a.pose(500).root_translation,
+        doubled.clips[0].pose(500).root_translation,
     );
     assert!((q - 2.0 * p).length() < 1e-5, "{p} {q}");
     assert!(Database::load_bvh_dir(tmp.path(), Some(-1.0)).is_err());

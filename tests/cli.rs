@@ -23,9 +23,9 @@ fn check_fk_json(asf: &Path, amc: &Path, frame: usize) {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let joints = v["joints"].as_object().unwrap();
     let s = read_asf(asf).unwrap();
-    let clip = read_amc(amc, &s, 120.0).unwrap();
+    let clip = read_amc(amc, &s, 120.0).unwrap().to_clip(&s);
     let mut fk = JointTransforms::default();
-    forward_kinematics(&s, &clip.pose(&s, frame), &mut fk);
+    forward_kinematics(&s, &clip.pose(frame), &mut fk);
     assert_eq!(joints.len(), s.bones.len() + 1);
     for j in 0..s.joint_count() {
         let p = joints[s.joint_name(j)].as_array().unwrap();
@@ -441,10 +441,10 @@ fn synth_follows_a_path_from_a_prebuilt_graph_and_refuses_bad_options() {
     ]);
     assert_eq!(code, 0, "{err}");
     let s = read_asf(db.join("sample.asf")).unwrap();
-    let clip = read_amc(&out, &s, 120.0).unwrap();
+    let clip = read_amc(&out, &s, 120.0).unwrap().to_clip(&s);
     // The 11 m path ends well before the 60 s limit, near its last point.
     assert!(clip.frame_count() < 60 * 120, "{stdout}");
-    let last = clip.pose(&s, clip.frame_count() - 1).root_translation;
+    let last = clip.pose(clip.frame_count() - 1).root_translation;
     let miss = ((last.x - 5.0).powi(2) + (last.z - 6.0).powi(2)).sqrt();
     assert!(miss < 1.0, "ended {miss} m from the path's end");
     // Bad paths and options: exit 1, one line naming the cause.
@@ -843,7 +843,10 @@ fn build_reports_clips_kept_and_synth_takes_speeds() {
     let (code, _, err) = run(&["--speed", "3"]);
     assert_eq!(code, 0, "{err}");
     let skeleton = read_asf(dir.join("sample.asf")).unwrap();
-    let poses = read_amc(&out, &skeleton, 120.0).unwrap().poses(&skeleton);
+    let poses = read_amc(&out, &skeleton, 120.0)
+        .unwrap()
+        .to_clip(&skeleton)
+        .poses();
     let mut v = bevy_motion_graph::synthesis::ground_speeds(&poses, 120.0, 0.5).split_off(6);
     v.sort_by(f32::total_cmp);
     let median = v[v.len() / 2];

@@ -50,8 +50,8 @@ fn synth_onto_an_asf_rig_writes_its_skeleton_and_the_same_motion() {
     let written = read_asf(tmp.path().join("onto.asf")).expect("the rig's .asf beside the clip");
     assert_eq!(written.bones.len(), target.bones.len());
     let source = read_asf(db.join("sample.asf")).unwrap();
-    let a = read_amc(&own, &source, 120.0).unwrap();
-    let b = read_amc(&onto, &written, 120.0).unwrap();
+    let a = read_amc(&own, &source, 120.0).unwrap().to_clip(&source);
+    let b = read_amc(&onto, &written, 120.0).unwrap().to_clip(&written);
     assert_eq!(a.frame_count(), b.frame_count());
     let map = JointMap::new(&source, &written, &[]).unwrap();
     let legs: Vec<usize> = bevy_motion_graph::skeleton::Foot::find(&written)
@@ -62,8 +62,8 @@ fn synth_onto_an_asf_rig_writes_its_skeleton_and_the_same_motion() {
     let (mut fa, mut fb) = (JointTransforms::default(), JointTransforms::default());
     let mut worst = 0.0f32;
     for f in (0..a.frame_count()).step_by(10) {
-        forward_kinematics(&source, &a.pose(&source, f), &mut fa);
-        forward_kinematics(&written, &b.pose(&written, f), &mut fb);
+        forward_kinematics(&source, &a.pose(f), &mut fa);
+        forward_kinematics(&written, &b.pose(f), &mut fb);
         for (t, s) in map.source_of.iter().enumerate().skip(1) {
             let Some(s) = s.filter(|&s| s > 0 && !legs.contains(&t)) else {
                 continue;

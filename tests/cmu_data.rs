@@ -127,12 +127,14 @@ fn every_cmu_file_parses_with_right_frame_counts_and_exact_fk() {
         let mut frames_total = 0;
         let mut fk = JointTransforms::default();
         for path in &clips {
-            let clip = read_amc(path, &skeleton, 120.0).unwrap_or_else(|e| panic!("{e}"));
+            let clip = read_amc(path, &skeleton, 120.0)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .to_clip(&skeleton);
             let naive = naive_frames(path);
             assert_eq!(clip.frame_count(), naive.len(), "{}", path.display());
             frames_total += clip.frame_count();
             for (f, frame) in naive.iter().enumerate() {
-                forward_kinematics(&skeleton, &clip.pose(&skeleton, f), &mut fk);
+                forward_kinematics(&skeleton, &clip.pose(f), &mut fk);
                 let reference = Reference {
                     s: &skeleton,
                     frame,

@@ -114,8 +114,9 @@ fn mutated_amc_files_parse_or_fail_cleanly() {
             min_parsed,
             &|bytes| match parse_amc_bytes(bytes, skeleton, &options) {
                 Ok(clip) => {
+                    let clip = clip.to_clip(skeleton);
                     for f in 0..clip.frame_count().min(50) {
-                        finite_fk(skeleton, &clip.pose(skeleton, f))?;
+                        finite_fk(skeleton, &clip.pose(f))?;
                     }
                     Ok(true)
                 }
@@ -129,16 +130,11 @@ fn mutated_amc_files_parse_or_fail_cleanly() {
 fn mutated_bvh_files_parse_or_fail_cleanly() {
     let dir = common::sample_dir();
     let s = read_asf(dir.join("sample.asf")).unwrap();
-    let mut clip = read_amc(dir.join("sample_walk_01.amc"), &s, 120.0).unwrap();
-    let w = clip.channels_per_frame();
-    clip = bevy_motion_graph::Clip::from_channels(
-        clip.name.clone(),
-        w,
-        clip.data()[..30 * w].to_vec(),
-        clip.fps,
-        clip.angle_unit,
-    )
-    .unwrap();
+    let clip = read_amc(dir.join("sample_walk_01.amc"), &s, 120.0)
+        .unwrap()
+        .to_clip(&s);
+    let clip =
+        bevy_motion_graph::Clip::from_poses(clip.name.clone(), clip.fps, &clip.poses()[..30]);
     let sample_bvh = write_bvh(&acclaim_to_bvh(&s, &clip).unwrap()).into_bytes();
     let mut all = seeds("bvh", &[]);
     // As `seeds` weighs its well-formed files: as many copies as malformed ones.
@@ -170,17 +166,7 @@ fn mutated_graph_files_load_or_fail_cleanly() {
         .clips
         .iter()
         .take(2)
-        .map(|c| {
-            let w = c.channels_per_frame();
-            bevy_motion_graph::Clip::from_channels(
-                c.name.clone(),
-                w,
-                c.data()[..400 * w].to_vec(),
-                c.fps,
-                c.angle_unit,
-            )
-            .unwrap()
-        })
+        .map(|c| bevy_motion_graph::Clip::from_poses(c.name.clone(), c.fps, &c.poses()[..400]))
         .collect();
     let db = Database::new(full.skeleton.clone(), clips).unwrap();
     let graph = build_graph(&db, &GraphParams::default()).unwrap();

@@ -324,10 +324,7 @@ fn a_long_held_pose_keeps_the_candidates_linear() {
     let db = sample();
     let held_frames = 4000;
     let c = &db.clips[0];
-    let w = c.channels_per_frame();
-    let pose = c.data()[..w].to_vec();
-    let held =
-        Clip::from_channels("held", w, pose.repeat(held_frames), c.fps, c.angle_unit).unwrap();
+    let held = Clip::from_poses("held", c.fps, &vec![c.pose(0); held_frames]);
     let clips = vec![head(&db.clips[0], 600), head(&db.clips[1], 600), held];
     let db = Database::new(db.skeleton.clone(), clips).unwrap();
     let params = GraphParams {
@@ -449,35 +446,25 @@ fn joint_angle_metric_builds_both_graph_shapes() {
 }
 
 fn head(c: &Clip, frames: usize) -> Clip {
-    let w = c.channels_per_frame();
     let frames = frames.min(c.frame_count());
-    Clip::from_channels(
-        c.name.clone(),
-        w,
-        c.data()[..frames * w].to_vec(),
-        c.fps,
-        c.angle_unit,
-    )
-    .unwrap()
+    Clip::from_poses(c.name.clone(), c.fps, &c.poses()[..frames])
 }
 
-/// The first clip and a copy turned by `angle` about Y and moved by `(dx, dz)`. The sample's
-/// root has no roll channel (rz = 0), so turning it is adding to ry.
+/// The first clip and a copy turned by `angle` about Y and moved by `(dx, dz)`.
 fn turned_copy(db: &Database, angle_deg: f64, dx: f64, dz: f64) -> Database {
     let c = head(&db.clips[0], 400);
-    let w = c.channels_per_frame();
-    let mut data = c.data().to_vec();
-    let (s, co) = angle_deg.to_radians().sin_cos();
-    let unit = 0.45 / 0.0254;
-    for f in 0..c.frame_count() {
-        let ch = &mut data[f * w..(f + 1) * w];
-        assert_eq!(ch[5], 0.0);
-        let (x, z) = (ch[0], ch[2]);
-        ch[0] = co * x + s * z + dx * unit;
-        ch[2] = -s * x + co * z + dz * unit;
-        ch[4] += angle_deg;
-    }
-    let copy = Clip::from_channels("turned", w, data, c.fps, c.angle_unit).unwrap();
+    let turn = glam::Quat::from_rotation_y(angle_deg.to_radians() as f32);
+    let poses: Vec<_> = c
+        .poses()
+        .into_iter()
+        .map(|mut p| {
+            p.root_translation =
+                turn * p.root_translation + glam::Vec3::new(dx as f32, 0.0, dz as f32);
+            p.rotations[0] = turn * p.rotations[0];
+            p
+        })
+        .collect();
+    let copy = Clip::from_poses("turned", c.fps, &poses);
     Database::new(db.skeleton.clone(), vec![c, copy]).unwrap()
 }
 

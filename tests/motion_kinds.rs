@@ -146,7 +146,7 @@ fn cmu_16_random_walk_runs_stands_and_jumps_within_the_quality_bars() {
     );
     assert!(fast >= 0.05 && still >= 0.05, "fast {fast}, still {still}");
     assert!(jumps >= 3, "{jumps} jumps in ten minutes");
-    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
     let src = motion_stats(&db.skeleton, &source, t.fps);
     let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), t.fps);
     assert!(syn.accel_p99 <= 1.1 * src.accel_p99, "{syn:?} vs {src:?}");

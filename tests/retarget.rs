@@ -76,7 +76,7 @@ fn judge(db: &Database, rig: &Rig) -> (Judged, Retarget) {
     let (target, target_reference) = (&rig.skeleton, &rig.reference);
     let map = JointMap::new(&db.skeleton, target, &[]).expect("the rigs map");
     let first: Vec<Pose> = (0..db.clips[0].frame_count())
-        .map(|f| db.clips[0].pose(&db.skeleton, f))
+        .map(|f| db.clips[0].pose(f))
         .collect();
     let reference = reference_pose(&db.skeleton, &first);
     let r = Retarget::with_references(&db.skeleton, &reference, target, target_reference, map);
@@ -89,9 +89,7 @@ fn judge(db: &Database, rig: &Rig) -> (Judged, Retarget) {
     let source_height = toe_height(db);
     let floor = rig.toe_height.unwrap_or(source_height * r.scale);
     for clip in &db.clips {
-        let poses: Vec<Pose> = (0..clip.frame_count())
-            .map(|f| clip.pose(&db.skeleton, f))
-            .collect();
+        let poses: Vec<Pose> = (0..clip.frame_count()).map(|f| clip.pose(f)).collect();
         let m: RetargetedMotion = retarget_motion(
             &r,
             &poses,
@@ -158,7 +156,7 @@ fn rig_from_bvh(file: &Path, own_floor: bool) -> Rig {
     let bvh = read_bvh(file).expect("rig file reads");
     let db = Database::from_bvh(vec![("rig".into(), bvh)], None).expect("rig");
     let poses: Vec<Pose> = (0..db.clips[0].frame_count())
-        .map(|f| db.clips[0].pose(&db.skeleton, f))
+        .map(|f| db.clips[0].pose(f))
         .collect();
     Rig {
         reference: reference_pose(&db.skeleton, &poses),
@@ -180,7 +178,7 @@ struct Rig {
 
 fn clip_poses(db: &Database, c: usize) -> Vec<Pose> {
     (0..db.clips[c].frame_count())
-        .map(|f| db.clips[c].pose(&db.skeleton, f))
+        .map(|f| db.clips[c].pose(f))
         .collect()
 }
 
@@ -291,7 +289,7 @@ fn a_mixamo_style_a_pose_rig_keeps_the_source_bone_directions() {
     let mut checked = 0;
     for clip in &db.clips {
         for f in (0..clip.frame_count()).step_by(7) {
-            let pose = clip.pose(&db.skeleton, f);
+            let pose = clip.pose(f);
             r.pose(&pose, &mut scratch, &mut out);
             forward_kinematics(&db.skeleton, &pose, &mut fs);
             forward_kinematics(&target, &out, &mut ft);

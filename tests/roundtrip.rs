@@ -3,7 +3,7 @@
 
 mod common;
 
-use bevy_motion_graph::Clip;
+use bevy_motion_graph::formats::Amc;
 use bevy_motion_graph::formats::{
     AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, read_amc, read_asf,
     write_amc, write_amc_with, write_asf,
@@ -139,7 +139,7 @@ fn skeleton() -> impl Strategy<Value = Skeleton> {
         )
 }
 
-fn skeleton_and_clip() -> impl Strategy<Value = (Skeleton, Clip)> {
+fn skeleton_and_clip() -> impl Strategy<Value = (Skeleton, Amc)> {
     skeleton().prop_flat_map(|s| {
         let width = s.channel_count();
         (
@@ -155,7 +155,7 @@ fn skeleton_and_clip() -> impl Strategy<Value = (Skeleton, Clip)> {
                 } else {
                     AngleUnit::Degrees
                 };
-                let mut c = Clip::from_channels("", width, values, 120.0, unit).unwrap();
+                let mut c = Amc::from_channels("", width, values, 120.0, unit).unwrap();
                 c.first_frame = first;
                 (s, c)
             })

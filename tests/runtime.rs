@@ -572,8 +572,8 @@ fn a_rebuilt_graph_carries_characters_on_without_a_jump() {
     ];
     for clip in &ready.database.clips {
         for f in 0..clip.frame_count().saturating_sub(2) {
-            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(sk, f), &mut fk[0]);
-            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(sk, f + 2), &mut fk[1]);
+            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(f), &mut fk[0]);
+            bevy_motion_graph::skeleton::forward_kinematics(sk, &clip.pose(f + 2), &mut fk[1]);
             let step = fk[0]
                 .positions
                 .iter()

@@ -22,7 +22,9 @@ fn sample_as_bvh(dir: &Path) {
     let sample = common::sample_dir();
     let skeleton = read_asf(sample.join("sample.asf")).unwrap();
     for path in files_with_extension(&sample, "amc").unwrap() {
-        let clip = read_amc(&path, &skeleton, 120.0).unwrap();
+        let clip = read_amc(&path, &skeleton, 120.0)
+            .unwrap()
+            .to_clip(&skeleton);
         let bvh = acclaim_to_bvh(&skeleton, &clip).unwrap();
         let name = path.with_extension("bvh");
         std::fs::write(dir.join(name.file_name().unwrap()), write_bvh(&bvh)).unwrap();

@@ -3,13 +3,13 @@
 
 mod common;
 
-use bevy_motion_graph::formats::{files_with_extension, read_amc, read_asf};
+use bevy_motion_graph::Skeleton;
+use bevy_motion_graph::formats::{Amc, files_with_extension, read_amc, read_asf};
 use bevy_motion_graph::sample::{SAMPLE_SEED, generate_sample};
 use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
-use bevy_motion_graph::{Clip, Skeleton};
 use glam::Vec3;
 
-fn shipped() -> (Skeleton, Vec<Clip>) {
+fn shipped() -> (Skeleton, Vec<Amc>) {
     let dir = common::sample_dir();
     let s = read_asf(dir.join("sample.asf")).unwrap();
     let clips = files_with_extension(&dir, "amc")
@@ -47,7 +47,8 @@ struct Track {
     head_y: Vec<f32>,
 }
 
-fn track(s: &Skeleton, c: &Clip) -> Track {
+fn track(s: &Skeleton, c: &Amc) -> Track {
+    let c = &c.to_clip(s);
     let j = |n: &str| s.bone_index(n).unwrap() + 1;
     let (lh, rh, lt, rt, head) = (
         j("lhipjoint"),
@@ -64,7 +65,7 @@ fn track(s: &Skeleton, c: &Clip) -> Track {
         head_y: vec![],
     };
     for f in 0..c.frame_count() {
-        forward_kinematics(s, &c.pose(s, f), &mut fk);
+        forward_kinematics(s, &c.pose(f), &mut fk);
         let p = &fk.positions;
         let forward = (p[lh] - p[rh]).cross(Vec3::Y);
         t.root.push(p[0]);

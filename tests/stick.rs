@@ -178,7 +178,7 @@ fn play_stick(
     matching: bool,
 ) -> (StickResponse, f32) {
     let fps = db.fps();
-    let pieces: Vec<Vec<Pose>> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let pieces: Vec<Vec<Pose>> = db.clips.iter().map(|c| c.poses()).collect();
     let source = motion_stats(&db.skeleton, &pieces, fps);
     let mut all = StickResponse::default();
     let mut accel: f32 = 0.0;
@@ -264,7 +264,7 @@ fn inertialized_graph_transitions_keep_the_motion_continuous() {
     use bevy_motion_graph::synthesis::TransitionStyle;
     let (db, g, t) = sample();
     let fps = db.fps();
-    let pieces: Vec<Vec<Pose>> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let pieces: Vec<Vec<Pose>> = db.clips.iter().map(|c| c.poses()).collect();
     let source = motion_stats(&db.skeleton, &pieces, fps);
     let walk = |transitions| {
         synthesize(
@@ -412,7 +412,7 @@ fn cmu_16_answers_a_stick_within_a_second() {
     let mut rates: Vec<f64> = db
         .clips
         .iter()
-        .flat_map(|c| turn_rates(&ground_track(&c.poses(&db.skeleton)), db.fps()))
+        .flat_map(|c| turn_rates(&ground_track(&c.poses()), db.fps()))
         .collect();
     let source_turn = bevy_motion_graph::stats::quantile(&mut rates, 0.999).unwrap();
     let spins: Vec<f64> = (4..=6)

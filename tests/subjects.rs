@@ -23,7 +23,7 @@ fn positions(skeleton: &Skeleton, clip: &bevy_motion_graph::clip::Clip) -> Vec<V
     let mut fk = JointTransforms::with_joints(skeleton.joint_count());
     (0..clip.frame_count())
         .map(|f| {
-            forward_kinematics(skeleton, &clip.pose(skeleton, f), &mut fk);
+            forward_kinematics(skeleton, &clip.pose(f), &mut fk);
             fk.positions.clone()
         })
         .collect()
@@ -79,7 +79,9 @@ fn three_subjects_play_on_one_skeleton_and_build_one_graph() {
 fn a_carried_clip_keeps_bone_directions_and_scales_travel_by_leg_length() {
     let from = read_asf(subject("02").join("02.asf")).unwrap();
     let to = read_asf(subject("16").join("16.asf")).unwrap();
-    let clip = read_amc(subject("02").join("02_01.amc"), &from, 120.0).unwrap();
+    let clip = read_amc(subject("02").join("02_01.amc"), &from, 120.0)
+        .unwrap()
+        .to_clip(&from);
     let carried = carry_clip(&clip, &from, &to);
     assert_eq!(carried.frame_count(), clip.frame_count());
     let (src, dst) = (positions(&from, &clip), positions(&to, &carried));

@@ -36,7 +36,7 @@ fn frames(t: &PoseTable, seconds: usize) -> usize {
 fn quality_bars(db: &Database, label: &str) {
     let g = build_graph(db, &GraphParams::default()).unwrap();
     let table = PoseTable::new(db);
-    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
     let src = motion_stats(&db.skeleton, &source, table.fps);
     let m = run(db, &g, &table, 300, Some(11));
     let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), table.fps);
@@ -223,7 +223,7 @@ fn shorter_and_longer_blends_stay_continuous() {
     let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
     let g = build_graph(&db, &GraphParams::default()).unwrap();
     let table = PoseTable::new(&db);
-    let source: Vec<_> = db.clips.iter().map(|c| c.poses(&db.skeleton)).collect();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
     let src = motion_stats(&db.skeleton, &source, table.fps);
     for blend in [1, 10, 80, 200] {
         let o = SynthesisOptions {

@@ -55,8 +55,8 @@ impl Database {
         mapping.unit = unit;
         let clips = files
             .iter()
-            .map(|(n, b)| mapping.clip(b, n))
-            .collect::<Result<_, _>>()?;
+            .map(|(n, b)| Ok(mapping.clip(b, n)?.to_clip(&skeleton)))
+            .collect::<Result<_, BvhDatabaseError>>()?;
         Ok(Self {
             skeleton,
             clips,

@@ -116,7 +116,7 @@ impl Database {
         let mut skipped = Vec::new();
         for path in files {
             match read_amc(&path, &skeleton, fps) {
-                Ok(c) => clips.push(c),
+                Ok(c) => clips.push(c.to_clip(&skeleton)),
                 Err(error) => skipped.push(Skipped { path, error }),
             }
         }
@@ -144,7 +144,7 @@ impl Database {
     pub fn fps(&self) -> f64 {
         self.clips
             .first()
-            .map_or(crate::clip::DEFAULT_FPS, |c| c.fps)
+            .map_or(crate::formats::DEFAULT_FPS, |c| c.fps)
     }
 
     /// Total number of frames.
@@ -168,7 +168,7 @@ impl Database {
     pub fn poses(&self) -> Vec<Pose> {
         let mut out = Vec::with_capacity(self.frame_count());
         for c in &self.clips {
-            out.extend(c.poses(&self.skeleton));
+            out.extend(c.poses());
         }
         out
     }
@@ -197,7 +197,7 @@ impl Database {
             poses.clear();
             positions.clear();
             for f in 0..c.frame_count() {
-                let pose = c.pose(&self.skeleton, f);
+                let pose = c.pose(f);
                 forward_kinematics(&self.skeleton, &pose, &mut fk);
                 positions.extend_from_slice(&fk.positions);
                 poses.push(pose);
@@ -211,8 +211,8 @@ impl Database {
         self.poses_and_positions().1
     }
 
-    /// A stable 64-bit FNV-1a hash of the skeleton and every clip's name, rate and channel
-    /// values: a cached graph records it to detect a changed database.
+    /// A stable 64-bit FNV-1a hash of the skeleton and every clip's name, rate and poses: a
+    /// cached graph records it to detect a changed database.
     pub fn content_hash(&self) -> u64 {
         let mut h = Fnv::default();
         h.write(crate::formats::write_asf(&self.skeleton).as_bytes());
@@ -220,8 +220,10 @@ impl Database {
         for c in &self.clips {
             h.write(c.name.as_bytes());
             h.write(&c.fps.to_le_bytes());
-            h.write(&[c.angle_unit as u8]);
-            for v in c.data() {
+            let floats = c.roots().iter().flat_map(|v| v.to_array());
+            let floats = floats.chain(c.rotations().iter().flat_map(|q| q.to_array()));
+            let floats = floats.chain(c.offsets().iter().flat_map(|v| v.to_array()));
+            for v in floats {
                 h.write(&v.to_le_bytes());
             }
         }

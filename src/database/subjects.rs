@@ -1,7 +1,7 @@
 //! Databases of several subjects: clips captured on skeletons of one rig (the same bone names,
 //! parents and dofs, as every CMU subject's) but other proportions and bone axes, played on one
-//! skeleton. Each bone's rotation relative to its parent is carried over (re-expressed in the
-//! target's bone axes, so the limb turns the same way in the world), and the root's translation
+//! skeleton. Each bone's rotation relative to its parent is carried over (so the limb turns the
+//! same way in the world, whatever axes each file writes its angles in), and the root's translation
 //! is scaled by the ratio of the two skeletons' leg lengths, so strides fit the target's legs.
 //!
 //! A folder may hold one skeleton for all its clips, or several: then each `.amc` goes with the
@@ -10,7 +10,7 @@
 use super::Database;
 use crate::clip::Clip;
 use crate::formats::{ReadError, files_with_extension, read_amc, read_asf};
-use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics, pose_from_channels};
+use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use std::path::{Path, PathBuf};
 
 impl Database {
@@ -51,7 +51,7 @@ impl Database {
             }
             let same = difference.is_none();
             for file in files {
-                let clip = read_amc(file, own, fps)?;
+                let clip = read_amc(file, own, fps)?.to_clip(own);
                 clips.push(if same {
                     clip
                 } else {
@@ -154,11 +154,10 @@ pub fn leg_length(skeleton: &Skeleton) -> f64 {
     (fk.positions[0].y - lowest) as f64
 }
 
-/// `clip`, read against `from`, played on `to` (the same rig:
+/// `clip`, of `from`, played on `to` (the same rig:
 /// [`crate::skeleton::SkeletonDifference::same_rig`]): each bone's rotation relative to its
 /// parent kept (what a [`Pose`] holds, whatever `axis` frames the two files write angles in),
-/// the root's rotation kept,
-/// its translation scaled by `leg_length(to) / leg_length(from)`.
+/// the root's rotation kept, its translation scaled by `leg_length(to) / leg_length(from)`.
 pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     let ratio = leg_length(to) / leg_length(from);
     let ratio = if ratio.is_finite() && ratio > 0.0 {
@@ -166,17 +165,12 @@ pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     } else {
         1.0
     };
+    let mut carried = Clip::new(clip.name.clone(), clip.fps, clip.joint_count());
     let mut pose = Pose::rest(from);
-    let poses: Vec<Pose> = (0..clip.frame_count())
-        .map(|f| {
-            pose_from_channels(from, clip.frame(f), clip.angle_unit, &mut pose);
-            // Rotations relative to the parent mean the same on both skeletons, whatever
-            // frames their files write angles in.
-            let mut out = pose.clone();
-            out.root_translation *= ratio;
-            out.offsets.clear();
-            out
-        })
-        .collect();
-    Clip::from_poses(to, &poses, clip.fps, &clip.name)
+    for f in 0..clip.frame_count() {
+        clip.pose_into(f, &mut pose);
+        pose.root_translation *= ratio;
+        carried.push(&pose);
+    }
+    carried
 }

@@ -1,7 +1,6 @@
 //! Reading Acclaim files from disk, with the file name in every error.
 
-use super::{AmcOptions, Bvh, ParseError, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes};
-use crate::clip::Clip;
+use super::{Amc, AmcOptions, Bvh, ParseError, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes};
 use crate::skeleton::Skeleton;
 use std::path::{Path, PathBuf};
 
@@ -75,7 +74,7 @@ pub fn read_bvh(path: impl AsRef<Path>) -> Result<Bvh, ReadError> {
 }
 
 /// Reads and parses an `.amc` file against `skeleton`; the clip is named after the file stem.
-pub fn read_amc(path: impl AsRef<Path>, skeleton: &Skeleton, fps: f64) -> Result<Clip, ReadError> {
+pub fn read_amc(path: impl AsRef<Path>, skeleton: &Skeleton, fps: f64) -> Result<Amc, ReadError> {
     let path = path.as_ref();
     let options = AmcOptions {
         name: path

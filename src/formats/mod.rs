@@ -11,7 +11,10 @@ mod error;
 pub mod gltf;
 pub(crate) mod text;
 
-pub use amc::{AmcOptions, ClipDoesNotFit, parse_amc, parse_amc_bytes, write_amc, write_amc_with};
+pub use amc::{
+    Amc, AmcOptions, ClipDoesNotFit, DEFAULT_FPS, NotWholeFrames, parse_amc, parse_amc_bytes,
+    write_amc, write_amc_with,
+};
 pub use asf::{parse_asf, parse_asf_bytes, write_asf};
 pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
 pub use error::{ParseError, ParseErrorKind, decode_utf8};

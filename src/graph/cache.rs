@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The cache format version; files of another version are rejected (and rebuilt by
-/// [`MotionGraph::load_or_build`]).
-pub const FORMAT_VERSION: u32 = 2;
+/// [`MotionGraph::load_or_build`]). 3: the database hash is taken over the clips' poses, not
+/// their AMC channels (a version 2 file's hash could never match again).
+pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &str = "bevy_motion_graph/mgraph";
 
 #[derive(Serialize, Deserialize)]

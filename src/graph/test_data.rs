@@ -11,17 +11,7 @@ pub(crate) fn small_db() -> Database {
         .clips
         .iter()
         .take(3)
-        .map(|c| {
-            let w = c.channels_per_frame();
-            Clip::from_channels(
-                c.name.clone(),
-                w,
-                c.data()[..500 * w].to_vec(),
-                c.fps,
-                c.angle_unit,
-            )
-            .unwrap()
-        })
+        .map(|c| Clip::from_poses(c.name.clone(), c.fps, &c.poses()[..500]))
         .collect();
     Database::new(db.skeleton, clips).unwrap()
 }

@@ -428,11 +428,7 @@ fn bind_rig(
         return Ok((b.clone(), nodes.entities));
     }
     let db = &graph.database;
-    let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| {
-        (0..c.frame_count())
-            .map(|f| c.pose(&db.skeleton, f))
-            .collect()
-    });
+    let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| c.poses());
     let binding = Arc::new(RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs)?);
     shapes.push((key, binding.clone()));
     Ok((binding, nodes.entities))

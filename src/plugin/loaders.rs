@@ -1,10 +1,10 @@
 //! Asset loaders for `.asf` (skeleton), `.amc` (clip), `.bvh` (BVH motion) and `.mgraph`
 //! (prebuilt graph) files.
 
-use crate::clip::{Clip, DEFAULT_FPS};
+use crate::clip::Clip;
 use crate::formats::{
-    AmcOptions, Bvh, ParseError, default_skeleton_name, parse_amc_bytes, parse_asf_bytes,
-    parse_bvh_bytes,
+    AmcOptions, Bvh, DEFAULT_FPS, ParseError, default_skeleton_name, parse_amc_bytes,
+    parse_asf_bytes, parse_bvh_bytes,
 };
 use crate::graph::{CacheError, MotionGraph};
 use crate::skeleton::Skeleton;
@@ -30,7 +30,7 @@ impl Deref for SkeletonAsset {
 /// A motion clip loaded from an `.amc` file, with a handle to the skeleton it was read against.
 #[derive(Asset, TypePath, Debug, Clone)]
 pub struct ClipAsset {
-    /// The frames.
+    /// The frames, as poses of the skeleton the file was read against.
     pub clip: Clip,
     /// The skeleton the channels belong to (a load dependency of the clip).
     #[dependency]
@@ -162,8 +162,10 @@ impl AssetLoader for ClipLoader {
                 .unwrap_or_default(),
             fps: settings.fps,
         };
-        let clip = parse_amc_bytes(&bytes, &skeleton.get().0, &options)
-            .map_err(|e| e.with_file(own_path.path()))?;
+        let skeleton = &skeleton.get().0;
+        let clip = parse_amc_bytes(&bytes, skeleton, &options)
+            .map_err(|e| e.with_file(own_path.path()))?
+            .to_clip(skeleton);
         Ok(ClipAsset {
             clip,
             skeleton: handle,

@@ -110,8 +110,8 @@ pub struct CharacterPose {
 
 impl CharacterPose {
     /// The current pose of a character on `skeleton` (its graph's), in world coordinates (as
-    /// `forward_kinematics` takes it). Not for a character
-    /// with a [`super::CharacterRig`], whose joints are its rig's.
+    /// `forward_kinematics` takes it). Not for a character with a [`super::CharacterRig`],
+    /// whose joints are its rig's.
     pub fn pose(&self, skeleton: &Skeleton) -> Pose {
         let mut rotations = vec![self.root_rotation];
         rotations.extend(self.out.iter().skip(1).map(|o| o.rotation));

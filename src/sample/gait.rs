@@ -2,7 +2,7 @@
 //! phase, with the root moved so the stance foot stays planted.
 
 use super::skeleton::METRE;
-use crate::clip::Clip;
+use crate::formats::Amc;
 use crate::skeleton::{
     AngleUnit, JointTransforms, Pose, Skeleton, forward_kinematics, pose_from_channels,
 };
@@ -125,7 +125,7 @@ pub(super) fn generate_clip(
     seconds: f64,
     fps: f64,
     rng: &mut ChaCha8Rng,
-) -> Clip {
+) -> Amc {
     let layout = ChannelOffsets::new(skeleton);
     let frames = (seconds * fps).round() as usize;
     let dt = 1.0 / fps;
@@ -148,7 +148,7 @@ pub(super) fn generate_clip(
         skeleton.bone_index("ltibia").unwrap_or(0) + 1,
         skeleton.bone_index("rtibia").unwrap_or(0) + 1,
     );
-    let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
+    let mut clip = Amc::new(name, skeleton, fps, AngleUnit::Degrees);
     clip.comments
         .push(" synthetic sample clip made by bevy_motion_graph (not motion capture)".into());
     let mut ch = vec![0.0f64; layout.width];

@@ -19,6 +19,7 @@ mod skeleton;
 pub use skeleton::sample_skeleton;
 
 use crate::clip::Clip;
+use crate::formats::Amc;
 use crate::skeleton::Skeleton;
 use gait::{CLIPS, generate_clip};
 use rand::SeedableRng;
@@ -28,7 +29,7 @@ use rand_chacha::ChaCha8Rng;
 pub const SAMPLE_SEED: u64 = 2002;
 
 /// The whole sample database, generated from `seed` ([`SAMPLE_SEED`] for the shipped files).
-pub fn generate_sample(seed: u64) -> (Skeleton, Vec<Clip>) {
+pub fn generate_sample(seed: u64) -> (Skeleton, Vec<Amc>) {
     let skeleton = sample_skeleton();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let clips = CLIPS
@@ -39,7 +40,7 @@ pub fn generate_sample(seed: u64) -> (Skeleton, Vec<Clip>) {
                 &format!("sample_{name}"),
                 *script,
                 *seconds,
-                crate::clip::DEFAULT_FPS,
+                crate::formats::DEFAULT_FPS,
                 &mut rng,
             )
         })
@@ -80,7 +81,7 @@ pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Skeleton, Vec<Cli
             let clip_name = format!("sample_{name}_{round:04}");
             let clip = generate_clip(&skeleton, &clip_name, *script, *length, fps, &mut rng);
             total += clip.frame_count();
-            clips.push(clip);
+            clips.push(clip.to_clip(&skeleton));
         }
     }
     (skeleton, clips)

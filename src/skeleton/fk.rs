@@ -62,7 +62,7 @@ mod tests {
         )
         .unwrap();
         let mut out = JointTransforms::default();
-        forward_kinematics(&s, &c.pose(&s, frame), &mut out);
+        forward_kinematics(&s, &c.to_clip(&s).pose(frame), &mut out);
         out.positions.iter().map(|p| *p / 0.0254).collect()
     }
 

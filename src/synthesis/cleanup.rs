@@ -246,7 +246,7 @@ mod tests {
         let feet = Foot::find(&db.skeleton);
         assert_eq!(feet.len(), 2);
         // A standing pose dragged 1 mm per frame sideways: the left foot is declared planted.
-        let base = db.clips[0].pose(&db.skeleton, 0);
+        let base = db.clips[0].pose(0);
         let mut poses: Vec<Pose> = (0..40)
             .map(|i| {
                 let mut p = base.clone();

@@ -303,7 +303,7 @@ mod tests {
         };
         let mut source: Vec<f32> = Vec::new();
         for c in &db.clips {
-            let p = c.poses(&db.skeleton);
+            let p = c.poses();
             source.extend(p.windows(2).map(|w| step(&w[0], &w[1])));
         }
         let p999 = crate::stats::quantile(&mut source, 0.999).unwrap();

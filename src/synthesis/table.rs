@@ -67,7 +67,7 @@ impl PoseTable {
             t.clip_len.push(clip.frame_count());
             toes.clear();
             for i in 0..clip.frame_count() {
-                clip.pose_into(sk, i, &mut pose);
+                clip.pose_into(i, &mut pose);
                 t.rotations.extend_from_slice(&pose.rotations);
                 t.roots.push(pose.root_translation);
                 if with_offsets {

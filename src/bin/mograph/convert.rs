@@ -40,14 +40,22 @@ pub(crate) fn convert(
             ));
         }
         let bvh = read_bvh(motion)?;
-        Database::from_bvh(vec![(name, bvh)], scale)
-            .map_err(|e| Failure(format!("{}: {e}", motion.display())))?
+        let db = Database::from_bvh(vec![(name.clone(), bvh.clone())], scale)
+            .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
+        // The file's own channels, so AMC and BVH out are written from them, exactly.
+        let channels = db.bvh.as_ref().map(|m| m.clip(&bvh, &name)).transpose();
+        let channels = channels.map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
+        (db, channels)
     } else {
-        let (s, clip) = crate::read_acclaim_motion(skeleton, motion, scale)?;
-        Database::new(s, vec![clip]).map_err(|e| Failure(format!("{}: {e}", motion.display())))?
+        let (s, amc) = crate::read_acclaim_motion(skeleton, motion, scale)?;
+        let clip = amc.to_clip(&s);
+        let db = Database::new(s, vec![clip])
+            .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
+        (db, Some(amc))
     };
+    let (db, channels) = db;
     let clip = &db.clips[0];
-    let written = write_motion(&db, clip, out, None)?;
+    let written = write_motion(&db, clip, channels.as_ref(), &[], out, None)?;
     Ok(format!(
         "wrote {written}: {} frames at {:.3} fps\n",
         clip.frame_count(),
@@ -78,15 +86,14 @@ fn convert_onto(
         (db.skeleton, db.clips.into_iter().next())
     } else {
         let (s, c) = crate::read_acclaim_motion(skeleton, motion, scale)?;
+        let c = c.to_clip(&s);
         (s, Some(c))
     };
     let clip = clip.ok_or_else(|| Failure(format!("{}: no frames", motion.display())))?;
-    let poses: Vec<_> = (0..clip.frame_count())
-        .map(|f| clip.pose(&source, f))
-        .collect();
+    let poses = clip.poses();
     let (retargeted, said) =
         crate::onto::onto(&source, &poses, clip.fps, &rig, &pairs, false, &name)?;
-    let written = crate::onto::write_onto(&rig, &retargeted, out)?;
+    let written = crate::onto::write_onto(&rig, &retargeted, &[], out)?;
     Ok(format!(
         "wrote {written}: {} frames at {:.3} fps, {said}\n",
         retargeted.frame_count(),

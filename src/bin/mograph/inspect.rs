@@ -124,7 +124,7 @@ pub(crate) fn fk(
             clip.frame_count() - 1
         )));
     }
-    let pose = clip.pose(&s, frame);
+    let pose = clip.to_clip(&s).pose(frame);
     let mut out = JointTransforms::default();
     forward_kinematics(&s, &pose, &mut out);
     let names: Vec<&str> = (0..s.joint_count()).map(|j| s.joint_name(j)).collect();

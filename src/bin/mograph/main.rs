@@ -7,8 +7,8 @@ mod onto;
 mod synth;
 mod write;
 
-use bevy_motion_graph::clip::DEFAULT_FPS;
 use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::DEFAULT_FPS;
 use bevy_motion_graph::formats::ReadError;
 use bevy_motion_graph::graph::{GraphMode, GraphParams, Metric, Threshold};
 use clap::{Parser, Subcommand};
@@ -425,7 +425,7 @@ fn read_acclaim_motion(
 ) -> Result<
     (
         bevy_motion_graph::skeleton::Skeleton,
-        bevy_motion_graph::clip::Clip,
+        bevy_motion_graph::formats::Amc,
     ),
     Failure,
 > {

@@ -45,9 +45,7 @@ pub(crate) fn read_rig(path: &Path, scale: Option<f64>) -> Result<Rig, Failure> 
             let db = Database::from_bvh(vec![(name, read_bvh(path)?)], scale)
                 .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
             let clip = &db.clips[0];
-            let poses: Vec<Pose> = (0..clip.frame_count())
-                .map(|f| clip.pose(&db.skeleton, f))
-                .collect();
+            let poses: Vec<Pose> = clip.poses();
             Ok(Rig {
                 reference: reference_pose(&db.skeleton, &poses),
                 toe_height: planted_toe_height(&db.skeleton, &poses, clip.fps),
@@ -115,7 +113,7 @@ pub(crate) fn onto(
             "the retargeted motion is not finite; nothing written".into(),
         ));
     }
-    let clip = bevy_motion_graph::Clip::from_poses(target, &motion.poses, fps, name);
+    let clip = Clip::from_poses(name, fps, &motion.poses);
     let said = format!(
         "onto `{}`: {mapped} of {} bones mapped, root travel x{:.3} (leg lengths), feet {}",
         target.name,
@@ -126,9 +124,15 @@ pub(crate) fn onto(
     Ok((clip, said))
 }
 
-/// Writes `clip` for `rig` to `out`; an `.amc` gets the rig's `.asf` beside it.
-pub(crate) fn write_onto(rig: &Rig, clip: &Clip, out: &Path) -> Result<String, Failure> {
-    let written = crate::write::write_motion(&rig.db, clip, out, Some(6))?;
+/// Writes `clip` for `rig` to `out` (an AMC header's `comments` with it); an `.amc` gets the
+/// rig's `.asf` beside it.
+pub(crate) fn write_onto(
+    rig: &Rig,
+    clip: &Clip,
+    comments: &[String],
+    out: &Path,
+) -> Result<String, Failure> {
+    let written = crate::write::write_motion(&rig.db, clip, None, comments, out, Some(6))?;
     if extension(out) == "amc" && rig.db.bvh.is_none() {
         let asf = out.with_extension("asf");
         std::fs::write(&asf, write_asf(&rig.db.skeleton))

@@ -156,7 +156,7 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
     let comment = format!(" synthesized by bevy_motion_graph from {}", dir.display());
     let (written, onto) = match &rig {
         Some(rig) => {
-            let (mut clip, said) = crate::onto::onto(
+            let (clip, said) = crate::onto::onto(
                 &db.skeleton,
                 &motion.poses,
                 fps,
@@ -165,17 +165,14 @@ pub(crate) fn synth(args: &GraphArgs, opts: &SynthArgs) -> Result<String, Failur
                 opts.no_cleanup,
                 &name,
             )?;
-            clip.comments.push(comment);
             (
-                crate::onto::write_onto(rig, &clip, &opts.out)?,
+                crate::onto::write_onto(rig, &clip, &[comment], &opts.out)?,
                 format!(", {said}"),
             )
         }
         None => {
-            let mut clip =
-                bevy_motion_graph::Clip::from_poses(&db.skeleton, &motion.poses, fps, &name);
-            clip.comments.push(comment);
-            let w = crate::write::write_motion(&db, &clip, &opts.out, Some(6))?;
+            let clip = bevy_motion_graph::Clip::from_poses(name, fps, &motion.poses);
+            let w = crate::write::write_motion(&db, &clip, None, &[comment], &opts.out, Some(6))?;
             (w, String::new())
         }
     };

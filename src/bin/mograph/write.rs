@@ -7,7 +7,7 @@ use crate::Failure;
 use bevy_motion_graph::clip::Clip;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
-use bevy_motion_graph::formats::{write_amc_with, write_asf, write_bvh};
+use bevy_motion_graph::formats::{Amc, write_amc_with, write_asf, write_bvh};
 use std::path::Path;
 
 /// The formats `--out` may name.
@@ -32,10 +32,14 @@ pub(crate) fn check_out(out: &Path) -> Result<(), Failure> {
 }
 
 /// Writes `clip` (of `db`'s skeleton) to `out`; `decimals` rounds AMC values (`None`: exact).
-/// Returns a description of what was written.
+/// AMC (and a BVH database's BVH) are written from `channels` where the clip was read with
+/// them (a conversion: the file's own values, exactly), else from the poses, with `comments`
+/// in an AMC's header. Returns a description of what was written.
 pub(crate) fn write_motion(
     db: &Database,
     clip: &Clip,
+    channels: Option<&Amc>,
+    comments: &[String],
     out: &Path,
     decimals: Option<usize>,
 ) -> Result<String, Failure> {
@@ -44,10 +48,21 @@ pub(crate) fn write_motion(
         std::fs::write(path, text)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", path.display())))
     };
+    let made;
+    let amc = match channels {
+        Some(amc) => amc,
+        None => {
+            let mut amc = Amc::from_poses(&db.skeleton, &clip.poses(), clip.fps, &clip.name);
+            amc.comments.extend_from_slice(comments);
+            made = amc;
+            &made
+        }
+    };
+    // Every format gets the motion an .amc of it plays: the poses as the bones' dofs hold them
+    // (a blend's slerp turns a one-dof knee a little about its other axes, too).
+    let played = amc.to_clip(&db.skeleton);
     if extension(out) == "glb" {
-        let poses: Vec<_> = (0..clip.frame_count())
-            .map(|f| clip.pose(&db.skeleton, f))
-            .collect();
+        let poses = played.poses();
         let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
         let bytes = bevy_motion_graph::formats::gltf::write_glb(
             &db.skeleton,
@@ -68,12 +83,12 @@ pub(crate) fn write_motion(
     if extension(out) == "bvh" {
         let (bvh, unit) = match &db.bvh {
             Some(b) => (
-                b.to_bvh(clip)
+                b.to_bvh(amc)
                     .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
                 b.unit.clone(),
             ),
             None => (
-                acclaim_to_bvh(&db.skeleton, clip)
+                acclaim_to_bvh(&db.skeleton, &played)
                     .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
                 "centimetres".to_string(),
             ),
@@ -85,7 +100,7 @@ pub(crate) fn write_motion(
             bvh.joints.len()
         ));
     }
-    let text = write_amc_with(clip, &db.skeleton, decimals)
+    let text = write_amc_with(amc, &db.skeleton, decimals)
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     save(out, text)?;
     if db.bvh.is_some() {

@@ -30,17 +30,17 @@ pub enum ToBvhError {
     /// fixed offsets cannot hold.
     #[error("bone `{0}` has translation or length channels, which BVH's fixed offsets cannot hold")]
     BoneTranslation(String),
-    /// The clip was not read against this skeleton.
-    #[error("the clip has {clip} channels per frame, the skeleton {skeleton}")]
+    /// The clip's poses are not this skeleton's.
+    #[error("the clip has {clip} joints, the skeleton {skeleton}")]
     Mismatch {
-        /// The clip's width.
+        /// The clip's joints.
         clip: usize,
         /// The skeleton's.
         skeleton: usize,
     },
 }
 
-/// `clip` (read against `skeleton`) as BVH with the same world joint positions, in
+/// `clip` (poses of `skeleton`) as BVH with the same world joint positions, in
 /// centimetres at the clip's frame rate.
 pub fn acclaim_to_bvh(skeleton: &Skeleton, clip: &Clip) -> Result<Bvh, ToBvhError> {
     if let Some(b) = skeleton
@@ -50,10 +50,10 @@ pub fn acclaim_to_bvh(skeleton: &Skeleton, clip: &Clip) -> Result<Bvh, ToBvhErro
     {
         return Err(ToBvhError::BoneTranslation(b.name.clone()));
     }
-    if clip.channels_per_frame() != skeleton.channel_count() {
+    if !clip.fits(skeleton) {
         return Err(ToBvhError::Mismatch {
-            clip: clip.channels_per_frame(),
-            skeleton: skeleton.channel_count(),
+            clip: clip.joint_count(),
+            skeleton: skeleton.joint_count(),
         });
     }
     let rotation = vec![
@@ -115,7 +115,7 @@ pub fn acclaim_to_bvh(skeleton: &Skeleton, clip: &Clip) -> Result<Bvh, ToBvhErro
     let mut row = vec![0.0; width];
     let mut previous: Vec<Option<[f64; 3]>> = vec![None; joints.len()];
     for f in 0..clip.frame_count() {
-        forward_kinematics(skeleton, &clip.pose(skeleton, f), &mut fk);
+        forward_kinematics(skeleton, &clip.pose(f), &mut fk);
         for (j, &b) in index.iter().enumerate() {
             world[b] = fk.rotations[j].as_dquat().normalize();
         }

@@ -20,7 +20,7 @@
 
 use super::fk::local_transform;
 use super::{Bvh, BvhChannel, BvhJoint};
-use crate::clip::Clip;
+use crate::formats::Amc;
 use crate::skeleton::{
     AngleUnit, Axis, Bone, Dof, Root, RotationOrder, Skeleton, Units, quat_to_euler,
 };
@@ -272,9 +272,9 @@ impl BvhMapping {
         Ok((skeleton, mapping))
     }
 
-    /// `bvh` as an Acclaim clip called `name`, at its own rate; an error when its hierarchy is
+    /// `bvh` as the channels of an Acclaim clip called `name`, at its own rate; an error when its hierarchy is
     /// not this one's.
-    pub fn clip(&self, bvh: &Bvh, name: &str) -> Result<Clip, ToAcclaimError> {
+    pub fn clip(&self, bvh: &Bvh, name: &str) -> Result<Amc, ToAcclaimError> {
         if let Some(difference) = hierarchy_difference(&self.joints, &bvh.joints) {
             return Err(ToAcclaimError::Hierarchy {
                 first: self.joints[self.motion_root].name.clone(),
@@ -295,7 +295,7 @@ impl BvhMapping {
             }
             data.extend_from_slice(&row);
         }
-        let mut clip = Clip::from_channels(name, width, data, bvh.fps(), AngleUnit::Degrees)
+        let mut clip = Amc::from_channels(name, width, data, bvh.fps(), AngleUnit::Degrees)
             .map_err(|_| ToAcclaimError::Mismatch {
                 clip: bvh.channel_count(),
                 skeleton: width,
@@ -305,9 +305,9 @@ impl BvhMapping {
     }
 
     /// An Acclaim clip of this skeleton (in degrees, as [`BvhMapping::clip`] and
-    /// [`crate::Clip::from_poses`] make them) as BVH in the source hierarchy and units:
+    /// [`Amc::from_poses`] make them) as BVH in the source hierarchy and units:
     /// the root trajectory on the joint that carried it, constant channels as they were.
-    pub fn to_bvh(&self, clip: &Clip) -> Result<Bvh, ToAcclaimError> {
+    pub fn to_bvh(&self, clip: &Amc) -> Result<Bvh, ToAcclaimError> {
         let width = self.width;
         if clip.channels_per_frame() != width {
             return Err(ToAcclaimError::Mismatch {

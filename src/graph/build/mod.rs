@@ -45,7 +45,7 @@ pub(crate) fn available_threads() -> usize {
 ///
 /// ```
 /// # use bevy_motion_graph::graph::{BuildOptions, GraphParams, build_graph_with};
-/// # let (skeleton, clips) = bevy_motion_graph::sample::generate_sample(2002);
+/// # let (skeleton, clips) = bevy_motion_graph::sample::generate_frames(2_000, 120.0, 2002);
 /// # let db = bevy_motion_graph::database::Database::new(skeleton, clips).unwrap();
 /// let mut shown = 0.0;
 /// let graph = build_graph_with(

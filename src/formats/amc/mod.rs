@@ -4,8 +4,12 @@
 //! each a line per bone with that bone's dof values in `dof` order. Bone lines may come in any
 //! order; bones without dof are absent. The frame rate is not in the file.
 
+mod channels;
+mod from_poses;
+
+pub use channels::{Amc, DEFAULT_FPS, NotWholeFrames};
+
 use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8};
-use crate::clip::{Clip, DEFAULT_FPS};
 use crate::skeleton::{AngleUnit, Skeleton};
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -33,7 +37,7 @@ pub fn parse_amc_bytes(
     bytes: &[u8],
     skeleton: &Skeleton,
     options: &AmcOptions,
-) -> Result<Clip, ParseError> {
+) -> Result<Amc, ParseError> {
     parse_amc(decode_utf8(bytes)?, skeleton, options)
 }
 
@@ -45,11 +49,7 @@ struct Slot {
 }
 
 /// Parses the text of an `.amc` file, validating every line against `skeleton`.
-pub fn parse_amc(
-    text: &str,
-    skeleton: &Skeleton,
-    options: &AmcOptions,
-) -> Result<Clip, ParseError> {
+pub fn parse_amc(text: &str, skeleton: &Skeleton, options: &AmcOptions) -> Result<Amc, ParseError> {
     let text = &*super::text::plain_text(text);
     if !(options.fps.is_finite() && options.fps > 0.0) {
         return Err(ParseError::new(
@@ -270,7 +270,7 @@ pub fn parse_amc(
     // The capacity was a guess from the text's length (about a fifth too much on CMU files):
     // a database keeps every clip's channels for the whole build.
     data.shrink_to_fit();
-    let mut clip = Clip::from_channels(
+    let mut clip = Amc::from_channels(
         options.name.clone(),
         width,
         data,
@@ -321,14 +321,14 @@ pub struct ClipDoesNotFit {
 /// Writes `clip` as `.amc` text for `skeleton`, values at full precision (lossless).
 ///
 /// Errors when the clip's channel layout does not fit the skeleton.
-pub fn write_amc(clip: &Clip, skeleton: &Skeleton) -> Result<String, ClipDoesNotFit> {
+pub fn write_amc(clip: &Amc, skeleton: &Skeleton) -> Result<String, ClipDoesNotFit> {
     write_amc_with(clip, skeleton, None)
 }
 
 /// Writes `clip` as `.amc` text, each value rounded to `decimals` places when given (smaller
 /// files for synthesized motion), else at full precision.
 pub fn write_amc_with(
-    clip: &Clip,
+    clip: &Amc,
     skeleton: &Skeleton,
     decimals: Option<usize>,
 ) -> Result<String, ClipDoesNotFit> {
@@ -387,8 +387,8 @@ mod tests {
     use super::*;
     use crate::formats::parse_asf;
 
-    const TINY_ASF: &str = include_str!("../../tests/fixtures/tiny.asf");
-    const TINY_AMC: &str = include_str!("../../tests/fixtures/tiny.amc");
+    const TINY_ASF: &str = include_str!("../../../tests/fixtures/tiny.asf");
+    const TINY_AMC: &str = include_str!("../../../tests/fixtures/tiny.amc");
 
     #[test]
     fn reads_frames_with_bones_in_any_order() {

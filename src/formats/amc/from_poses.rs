@@ -1,7 +1,7 @@
 //! Poses back to AMC channels, so synthesized (or carried) motion can be written as a standard
 //! `.amc`.
 
-use super::Clip;
+use super::Amc;
 use crate::skeleton::{
     AngleUnit, Axis, Dof, Pose, RotationOrder, Skeleton, closest_euler, quat_to_euler,
 };
@@ -17,14 +17,14 @@ fn order_of(dofs: &[Dof]) -> RotationOrder {
     RotationOrder([axes[0], axes[1], axes[2]])
 }
 
-impl Clip {
+impl Amc {
     /// The clip of AMC channels (degrees) that plays `poses` of `skeleton`. Rotations are
     /// decomposed in each bone's dof order (the root's `order`); a bone with fewer than three
     /// rotation dofs keeps the angles of its own axes (exact for poses that came from such
     /// channels, and for blends of them up to the small out-of-plane part a SLERP adds). Bone
     /// offsets are not exported (the CMU skeleton has no translation dofs on bones).
-    pub fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Clip {
-        let mut clip = Clip::new(name, skeleton, fps, AngleUnit::Degrees);
+    pub fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Amc {
+        let mut clip = Amc::new(name, skeleton, fps, AngleUnit::Degrees);
         let mut channels = vec![0.0f64; skeleton.channel_count()];
         let root_order = order_of(&skeleton.root.order);
         let orders: Vec<RotationOrder> = skeleton.bones.iter().map(|b| order_of(&b.dof)).collect();
@@ -116,10 +116,11 @@ mod tests {
         let s = crate::formats::read_asf(dir.join("sample.asf")).unwrap();
         for name in ["sample_jog_01.amc", "sample_turn_left_01.amc"] {
             let c = crate::formats::read_amc(dir.join(name), &s, 120.0).unwrap();
-            let poses = c.poses(&s);
-            let back = Clip::from_poses(&s, &poses, 120.0, "back");
+            let poses = c.to_clip(&s).poses();
+            let back = Amc::from_poses(&s, &poses, 120.0, "back");
+            let decoded = back.to_clip(&s);
             for (f, original) in poses.iter().enumerate() {
-                let p = back.pose(&s, f);
+                let p = decoded.pose(f);
                 assert!((p.root_translation - original.root_translation).length() < 1e-5);
                 for (q, r) in p.rotations.iter().zip(&original.rotations) {
                     assert!(q.dot(*r).abs() > 1.0 - 1e-6, "{name} frame {f}");
