@@ -197,7 +197,7 @@ pub fn animation_player_app(folder: &Path, characters: usize) -> App {
     let sk = &db.skeleton;
     let clip = &db.clips[0];
     let frames = clip.frame_count().min(480);
-    let poses: Vec<_> = (0..frames).map(|f| clip.pose(sk, f)).collect();
+    let poses: Vec<_> = (0..frames).map(|f| clip.pose(f)).collect();
     let mut anim = AnimationClip::default();
     let names: Vec<Name> = (0..sk.joint_count())
         .map(|j| Name::new(sk.joint_name(j).to_string()))
