@@ -92,7 +92,7 @@ impl Clip {
     }
 
     /// Writes the pose of frame `i` (0-based) into `pose`, reusing its storage.
-    pub fn pose_into(&self, i: usize, pose: &mut Pose) {
+    pub(crate) fn pose_into(&self, i: usize, pose: &mut Pose) {
         let j = self.joints;
         pose.root_translation = self.roots[i];
         pose.rotations.clear();

@@ -77,7 +77,7 @@ impl Database {
     /// Like [`Database::load_bvh_dir`], but files that fail to parse are skipped and returned
     /// with their errors. Files that parse but do not fit together are an error naming the
     /// first file at fault.
-    pub fn load_bvh_dir_lenient(
+    pub(crate) fn load_bvh_dir_lenient(
         dir: &Path,
         scale: Option<f64>,
     ) -> Result<(Self, Vec<Skipped>), ReadError> {

@@ -95,7 +95,7 @@ impl Database {
 
     /// Like [`Database::load_dir`], but clips that fail to read are skipped and returned with
     /// their errors; only a missing or broken skeleton, or no readable clip at all, is an error.
-    pub fn load_dir_lenient(
+    pub(crate) fn load_dir_lenient(
         dir: &Path,
         skeleton: Option<&Path>,
         fps: f64,

@@ -509,7 +509,7 @@ impl MotionGraph {
     }
 
     /// The node holding `frame` (None when that frame was pruned away).
-    pub fn node_at(&self, frame: FrameRef) -> Option<usize> {
+    pub(crate) fn node_at(&self, frame: FrameRef) -> Option<usize> {
         self.nodes
             .iter()
             .position(|n| n.clip == frame.clip && n.start <= frame.frame && frame.frame <= n.end)

@@ -39,7 +39,7 @@ impl ReadyGraph {
     /// made without it computes it on first use with `weights` (later calls get the same
     /// index): at 100,000 frames 0.3 s on one core here (features 0.12 s, tree 0.2 s), too
     /// long for a frame.
-    pub fn match_index(&self, weights: MatchWeights) -> &MatchIndex {
+    pub(crate) fn match_index(&self, weights: MatchWeights) -> &MatchIndex {
         self.matching.get_or_init(|| {
             MatchIndex::new(
                 MatchFeatures::new(&self.database.skeleton, &self.table, weights),

@@ -138,7 +138,7 @@ impl Retarget {
 
     /// The target's world rotations (`world[j]` for target joint `j`) for the source's world
     /// rotations `source` (as [`forward_kinematics`] gives them).
-    pub fn world_rotations(&self, source: &[Quat], world: &mut Vec<Quat>) {
+    pub(crate) fn world_rotations(&self, source: &[Quat], world: &mut Vec<Quat>) {
         let t = &self.target;
         world.resize(t.joint_count(), Quat::IDENTITY);
         // Products of unit quaternions, one deep each: no drift to normalize away.

@@ -79,7 +79,7 @@ impl RotationOrder {
     }
 
     /// The quaternion of angles (radians, indexed by axis: `[x, y, z]`) applied in this order.
-    pub fn to_quat(self, angles: [f64; 3]) -> Quat {
+    pub(crate) fn to_quat(self, angles: [f64; 3]) -> Quat {
         let mut q = Quat::IDENTITY;
         for axis in self.0 {
             let a = angles[axis as usize];
@@ -169,7 +169,7 @@ impl Dof {
     }
 
     /// The translation axis, for `tx`/`ty`/`tz`.
-    pub fn translation_axis(self) -> Option<Axis> {
+    pub(crate) fn translation_axis(self) -> Option<Axis> {
         match self {
             Dof::Tx => Some(Axis::X),
             Dof::Ty => Some(Axis::Y),
@@ -480,7 +480,7 @@ impl Skeleton {
 
     /// The rotation of bone `i`'s `axis` frame C, in which its AMC channels' rotation R turns
     /// it: relative to its parent the bone turns by `C · R · C⁻¹`.
-    pub fn bone_axis_rotation(&self, i: usize) -> Quat {
+    pub(crate) fn bone_axis_rotation(&self, i: usize) -> Quat {
         self.derived.c[i]
     }
 
@@ -490,12 +490,12 @@ impl Skeleton {
     }
 
     /// The root's rest orientation (its `orientation` in `axis` order).
-    pub fn root_orientation(&self) -> Quat {
+    pub(crate) fn root_orientation(&self) -> Quat {
         self.derived.root_orientation
     }
 
     /// Whether any bone has a `tx`/`ty`/`tz`/`l` dof (poses then carry per-bone offsets).
-    pub fn has_bone_translation(&self) -> bool {
+    pub(crate) fn has_bone_translation(&self) -> bool {
         self.derived.has_bone_translation
     }
 
@@ -510,7 +510,7 @@ impl Skeleton {
     }
 
     /// Where each bone's channels start in a frame's channel vector (root channels come first).
-    pub fn channel_offsets(&self) -> Vec<usize> {
+    pub(crate) fn channel_offsets(&self) -> Vec<usize> {
         let mut at = self.root.order.len();
         self.bones
             .iter()

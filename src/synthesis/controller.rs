@@ -142,22 +142,22 @@ impl Controller {
     }
 
     /// What became of the last action request since the previous call.
-    pub fn take_action(&mut self) -> Option<ActionOutcome> {
+    pub(crate) fn take_action(&mut self) -> Option<ActionOutcome> {
         self.action_state.take()
     }
 
     /// Progress (arc length, m) along the path being followed ([`Control::Path`]).
-    pub fn path_progress(&self) -> f64 {
+    pub(crate) fn path_progress(&self) -> f64 {
         self.path_arc
     }
 
     /// Whether the last path or target was reached since the previous call.
-    pub fn take_arrived(&mut self) -> bool {
+    pub(crate) fn take_arrived(&mut self) -> bool {
         std::mem::take(&mut self.arrived)
     }
 
     /// Draws a start node.
-    pub fn start_node(&mut self, graph: &MotionGraph) -> usize {
+    pub(crate) fn start_node(&mut self, graph: &MotionGraph) -> usize {
         self.rng.random_range(0..graph.nodes.len().max(1))
     }
 

@@ -100,7 +100,7 @@ impl PaceValues {
 
     /// The edges out of `node` (indices into the graph's edges) whose target's cost-to-go is
     /// within 5 % of the best.
-    pub fn best_edges(&self, graph: &MotionGraph, node: usize) -> Vec<usize> {
+    pub(crate) fn best_edges(&self, graph: &MotionGraph, node: usize) -> Vec<usize> {
         let base = graph.edge_start[node] as usize;
         let out = graph.out_edges(node);
         let best = out

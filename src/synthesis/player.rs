@@ -252,7 +252,7 @@ impl Player {
 
     /// The placement that puts `node`'s first frame's root at `origin`'s translation, facing
     /// `origin`'s angle.
-    pub fn start_placement(
+    pub(crate) fn start_placement(
         graph: &MotionGraph,
         table: &PoseTable,
         node: usize,
@@ -263,7 +263,7 @@ impl Player {
     }
 
     /// The placement that puts `row`'s root at `origin`'s translation, facing `origin`'s angle.
-    pub fn placement_at(table: &PoseTable, row: usize, origin: Alignment) -> Alignment {
+    pub(crate) fn placement_at(table: &PoseTable, row: usize, origin: Alignment) -> Alignment {
         let theta = facing_angle(table.rotations(row)[0]);
         let turn = Alignment {
             angle: -theta,

@@ -95,7 +95,7 @@ impl PoseTable {
     }
 
     /// The row of a frame reference.
-    pub fn row_of(&self, f: FrameRef) -> usize {
+    pub(crate) fn row_of(&self, f: FrameRef) -> usize {
         self.row(f.clip, f.frame as i64)
     }
 
@@ -110,7 +110,7 @@ impl PoseTable {
     }
 
     /// Writes the pose of `row` into `pose`.
-    pub fn pose_into(&self, row: usize, pose: &mut Pose) {
+    pub(crate) fn pose_into(&self, row: usize, pose: &mut Pose) {
         pose.root_translation = self.roots[row];
         pose.rotations.clear();
         pose.rotations.extend_from_slice(self.rotations(row));

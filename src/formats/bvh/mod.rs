@@ -49,7 +49,7 @@ pub enum BvhChannel {
 
 impl BvhChannel {
     /// The channel named by a `CHANNELS` token (exact spelling, as every exporter writes it).
-    pub fn from_token(token: &str) -> Option<Self> {
+    pub(crate) fn from_token(token: &str) -> Option<Self> {
         Some(match token {
             "Xposition" => Self::Xposition,
             "Yposition" => Self::Yposition,

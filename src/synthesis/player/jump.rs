@@ -27,7 +27,7 @@ impl Player {
 
     /// Where the root is, how it moves and turns now (from the root shown now and one frame
     /// on): what a predicted trajectory starts from.
-    pub fn root_state(&self, table: &PoseTable) -> RootState {
+    pub(crate) fn root_state(&self, table: &PoseTable) -> RootState {
         let (mut a, mut b, mut scratch) = (empty(), empty(), empty());
         self.root_shown_at(table, 0.0, &mut a, &mut scratch);
         self.root_shown_at(table, 1.0, &mut b, &mut scratch);
@@ -56,18 +56,9 @@ impl Player {
         }
     }
 
-    /// The facing angle of the frame being played (the target's during a blend), placed: a
-    /// cheaper reading than [`Self::root_state`] (no pose is sampled).
-    pub fn facing_now(&self, table: &PoseTable) -> f64 {
-        self.placed_root(table).1
-    }
-
-    /// The root's ground point now (the frame being played, placed; no offsets).
-    pub fn root_position(&self, table: &PoseTable) -> [f64; 2] {
-        self.placed_root(table).0
-    }
-
-    /// [`Self::root_position`] and [`Self::facing_now`] from one reading of the frame.
+    /// The root's ground point and facing angle now (the frame being played, the target's
+    /// during a blend, placed; no offsets): a cheaper reading than [`Self::root_state`] (no
+    /// pose is sampled).
     pub(crate) fn placed_root(&self, table: &PoseTable) -> ([f64; 2], f64) {
         let (clip, first, placement) = self.playing();
         let row = table.row(clip, first + self.u as i64);
@@ -79,7 +70,7 @@ impl Player {
     /// Turns everything being played and queued by `delta` radians about the ground point
     /// `center` (the root): an orientation adjustment toward what the controls ask, a little
     /// each frame (its foot sliding is what the cleanup and the measures see).
-    pub fn turn_about(&mut self, delta: f64, center: [f64; 2]) {
+    pub(crate) fn turn_about(&mut self, delta: f64, center: [f64; 2]) {
         let (s, c) = delta.sin_cos();
         let [x, z] = center;
         let r = Alignment {
@@ -112,12 +103,12 @@ impl Player {
     }
 
     /// Frames since the last motion-matching jump (∞ before the first).
-    pub fn since_jump(&self) -> f64 {
+    pub(crate) fn since_jump(&self) -> f64 {
         self.clock - self.jumped_at
     }
 
     /// Frames since the last motion-matching search (∞ before the first).
-    pub fn since_search(&self) -> f64 {
+    pub(crate) fn since_search(&self) -> f64 {
         self.clock - self.searched_at
     }
 
