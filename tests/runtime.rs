@@ -884,7 +884,7 @@ fn the_runtimes_own_transform_writes_match_bevys_propagation() {
     let m = app.world().get::<CharacterMotion>(a).unwrap();
     let sk = m.graph().database.skeleton.clone();
     let mut fk = JointTransforms::default();
-    let pose = app.world().get::<CharacterPose>(a).unwrap().pose(&sk);
+    let pose = app.world().get::<CharacterPose>(a).unwrap().pose();
     forward_kinematics(&sk, &pose, &mut fk);
     for (j, &e) in m.joints().iter().enumerate() {
         let g = app.world().get::<GlobalTransform>(e).unwrap();

@@ -210,6 +210,15 @@ fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
         worst <= 0.1,
         "a rig bone is {worst:.3}° off its database bone"
     );
+    // Both play the same walk, so both poses are the same pose of the database skeleton.
+    let pose = |e| app.world().get::<CharacterPose>(e).unwrap().pose();
+    let (a, b) = (pose(plain), pose(rigged));
+    assert_eq!(a.rotations.len(), 31);
+    assert_eq!(b.rotations.len(), a.rotations.len());
+    for (j, (p, q)) in a.rotations.iter().zip(&b.rotations).enumerate() {
+        assert!(p.dot(*q).abs() > 1.0 - 1e-6, "joint {j}: {p} vs {q}");
+    }
+    assert!(a.root_translation.abs_diff_eq(b.root_translation, 1e-5));
     // It walked the same walk, its travel scaled to its legs (thigh + shin).
     let sample =
         bevy_motion_graph::formats::read_asf(common::sample_dir().join("sample.asf")).unwrap();

@@ -358,6 +358,8 @@ fn start_playing(commands: &mut Commands, start: Start, bound: Bound) {
         root_translation: rest.root_translation,
         root_rotation: rest.rotations[0],
         out: vec![JointOut::default(); n],
+        bone_offsets: graph.database.skeleton.has_bone_translation(),
+        rig_source: Pose::default(),
         body: *transform,
         posed: false,
         body_global: Affine3A::IDENTITY,

@@ -5,7 +5,7 @@
 pub(crate) use super::joint_out::JointOut;
 use super::resources::ReadyGraph;
 use crate::graph::FrameRef;
-use crate::skeleton::{Pose, Skeleton};
+use crate::skeleton::Pose;
 use crate::synthesis::{Controller, Player, TakenEdge};
 use bevy::prelude::*;
 use glam::{Affine3A, Quat, Vec3};
@@ -85,6 +85,11 @@ pub struct CharacterPose {
     /// What the joint writes put on each joint (index as [`super::Joint::index`]), one cache
     /// line each.
     pub(crate) out: Vec<JointOut>,
+    /// Whether the database skeleton's bones translate (its poses carry bone offsets).
+    pub(crate) bone_offsets: bool,
+    /// For a character on its own rig, the sampled pose of the database skeleton (what `out`,
+    /// the rig's joints, no longer holds); empty otherwise.
+    pub(crate) rig_source: Pose,
     /// The character entity's own transform (root motion).
     pub(crate) body: Transform,
     /// Sampled since the pose was last written to the entities.
@@ -109,13 +114,17 @@ pub struct CharacterPose {
 }
 
 impl CharacterPose {
-    /// The current pose of a character on `skeleton` (its graph's), in world coordinates (as
-    /// `forward_kinematics` takes it). Not for a character with a [`super::CharacterRig`],
-    /// whose joints are its rig's.
-    pub fn pose(&self, skeleton: &Skeleton) -> Pose {
+    /// The character's current pose on its graph's skeleton (the database's), in world
+    /// coordinates, as `forward_kinematics` takes it with that skeleton. For a character on its
+    /// own rig ([`super::CharacterRig`]) too: the motion as sampled, before it is carried onto
+    /// the rig (whose joints are the character's entities).
+    pub fn pose(&self) -> Pose {
+        if !self.rig_source.rotations.is_empty() {
+            return self.rig_source.clone();
+        }
         let mut rotations = vec![self.root_rotation];
         rotations.extend(self.out.iter().skip(1).map(|o| o.rotation));
-        let offsets = if skeleton.has_bone_translation() {
+        let offsets = if self.bone_offsets {
             self.out
                 .iter()
                 .skip(1)

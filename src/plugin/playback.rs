@@ -252,6 +252,7 @@ pub(crate) fn sample_into(
         posed,
         root_translation,
         root_rotation,
+        rig_source,
         ..
     } = p;
     *posed = true;
@@ -268,6 +269,8 @@ pub(crate) fn sample_into(
     *root_rotation = pose.rotations[0];
     if let Some((rig, origin)) = &m.rig {
         rig.pose_into(pose, *origin, ground, rig_scratch, body, out);
+        // The joints are the rig's: keep the database skeleton's pose for CharacterPose::pose.
+        rig_source.clone_from(pose);
         return;
     }
     let sk = &graph.database.skeleton;

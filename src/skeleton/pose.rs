@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// relative to its parent's, `L_i = M_parent⁻¹ · M_i` (identity at rest), whatever frame a
 /// file format writes its angles in: a bone's world rotation is its parent's times its own,
 /// `M_i = M_parent · L_i`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     /// World position of the root, in metres.
     pub root_translation: Vec3,
