@@ -86,7 +86,7 @@ impl fmt::Display for ParseError {
 }
 
 /// Decodes `bytes` as UTF-8, or names the line of the first invalid byte.
-pub fn decode_utf8(bytes: &[u8]) -> Result<&str, ParseError> {
+pub(crate) fn decode_utf8(bytes: &[u8]) -> Result<&str, ParseError> {
     std::str::from_utf8(bytes).map_err(|e| {
         let valid = &bytes[..e.valid_up_to()];
         let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();

@@ -88,7 +88,7 @@ pub fn read_amc(path: impl AsRef<Path>, skeleton: &Skeleton, fps: f64) -> Result
 
 /// The skeleton file a clip uses by default: the CMU naming rule, `DIR/16_01.amc` →
 /// `DIR/16.asf` (the stem up to its first `_`; the whole stem when it has none).
-pub fn default_skeleton_name(clip_file_name: &str) -> String {
+pub(crate) fn default_skeleton_name(clip_file_name: &str) -> String {
     let stem = clip_file_name
         .rsplit_once('.')
         .map_or(clip_file_name, |(s, _)| s);
@@ -96,8 +96,8 @@ pub fn default_skeleton_name(clip_file_name: &str) -> String {
     format!("{prefix}.asf")
 }
 
-/// Finds the skeleton for a clip file: the [`default_skeleton_name`] beside it when that exists,
-/// else the only `.asf` in its folder.
+/// Finds the skeleton for a clip file: the one the CMU naming rule gives beside it (`16_01.amc`
+/// → `16.asf`) when that exists, else the only `.asf` in its folder.
 pub fn find_skeleton_for(clip: &Path) -> Result<PathBuf, ReadError> {
     let dir = clip.parent().unwrap_or(Path::new("."));
     let name = clip

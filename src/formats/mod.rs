@@ -17,9 +17,9 @@ pub use amc::{
 };
 pub use asf::{parse_asf, parse_asf_bytes, write_asf};
 pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
-pub use error::{ParseError, ParseErrorKind, decode_utf8};
+pub use error::{ParseError, ParseErrorKind};
 mod files;
+pub(crate) use files::default_skeleton_name;
 pub use files::{
-    ReadError, default_skeleton_name, files_with_extension, find_skeleton_for, only_asf_in,
-    read_amc, read_asf, read_bvh,
+    ReadError, files_with_extension, find_skeleton_for, only_asf_in, read_amc, read_asf, read_bvh,
 };

@@ -86,18 +86,6 @@ pub fn frame_motion(db: &Database) -> Vec<FrameMotion> {
     motion.finish()
 }
 
-/// [`frame_motion`] from every frame's pose and world joint positions, as
-/// [`Database::poses_and_positions`] gives them.
-pub fn frame_motion_of(db: &Database, poses: &[Pose], positions: &[Vec3]) -> Vec<FrameMotion> {
-    let jc = db.skeleton.joint_count();
-    let mut motion = FrameMotionBuilder::new(db);
-    let starts = db.clip_starts();
-    for w in starts.windows(2) {
-        motion.push_clip(&poses[w[0]..w[1]], &positions[w[0] * jc..w[1] * jc]);
-    }
-    motion.finish()
-}
-
 /// [`frame_motion`] one clip at a time ([`Database::for_each_clip_pose`]), so a pass over a
 /// large database need not hold every frame's pose. Speed, turn and airborne are per clip; the
 /// standing height (a median over the whole database) is applied by [`Self::finish`].

@@ -10,4 +10,4 @@ pub(crate) use contact::contact_runs;
 pub use contact::detect_contacts;
 pub(crate) use descriptors::FrameMotionBuilder;
 pub(crate) use descriptors::STILL_SPEED;
-pub use descriptors::{FrameMotion, NodeMotion, frame_motion, frame_motion_of, speed_histogram};
+pub use descriptors::{FrameMotion, NodeMotion, frame_motion, speed_histogram};

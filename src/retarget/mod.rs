@@ -16,6 +16,6 @@ mod transfer;
 
 pub use map::{JointMap, MapError};
 pub use motion::{GroundOptions, RetargetedMotion, planted_toe_height, retarget_motion};
-pub use parts::{Arm, BodyParts, Leg, Side, side_of};
-pub use reference::{reference_pose, rest_stands};
+pub use parts::{Arm, BodyParts, Leg, Side};
+pub use reference::reference_pose;
 pub use transfer::{Retarget, TransferScratch};

@@ -76,7 +76,7 @@ const PREFIXED_PARTS: [&str; 12] = [
 
 /// The side a bone name says: `left`/`right` anywhere, a `_l`/`.l`/`-l` suffix or `l_`
 /// prefix, or CMU's one-letter prefix before a part name. `None` when the name does not say.
-pub fn side_of(name: &str) -> Option<Side> {
+pub(crate) fn side_of(name: &str) -> Option<Side> {
     let n = plain(name);
     let says = |c: char| {
         let word = if c == 'l' { "left" } else { "right" };

@@ -37,7 +37,7 @@ fn leg_tilt(skeleton: &Skeleton, parts: &BodyParts, fk: &JointTransforms) -> Opt
 
 /// Whether `skeleton`'s rest pose stands: each leg's thigh and shin within 50° of straight
 /// down in all (CMU's rest is about 15°; Bandai's rest legs lie along the spine).
-pub fn rest_stands(skeleton: &Skeleton) -> bool {
+pub(crate) fn rest_stands(skeleton: &Skeleton) -> bool {
     let parts = BodyParts::find(skeleton);
     let mut fk = JointTransforms::default();
     forward_kinematics(skeleton, &Pose::rest(skeleton), &mut fk);
@@ -45,7 +45,7 @@ pub fn rest_stands(skeleton: &Skeleton) -> bool {
 }
 
 /// The pose `skeleton`'s rotations are measured from: the rest pose where it stands
-/// ([`rest_stands`]), else the most upright of `poses` (frames of its own motion), else rest.
+/// (each leg's thigh and shin within 50° of straight down), else the most upright of `poses` (frames of its own motion), else rest.
 pub fn reference_pose(skeleton: &Skeleton, poses: &[Pose]) -> Pose {
     if rest_stands(skeleton) || poses.is_empty() {
         return Pose::rest(skeleton);

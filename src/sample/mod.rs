@@ -16,7 +16,7 @@
 mod gait;
 mod skeleton;
 
-pub use skeleton::sample_skeleton;
+pub(crate) use skeleton::sample_skeleton;
 
 use crate::clip::Clip;
 use crate::formats::Amc;

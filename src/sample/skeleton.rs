@@ -318,7 +318,7 @@ const BONES: &[BoneSpec] = &[
 ];
 
 /// The sample skeleton (CMU topology, 30 bones plus the root, 62 channels).
-pub fn sample_skeleton() -> Skeleton {
+pub(crate) fn sample_skeleton() -> Skeleton {
     let bones: Vec<Bone> = BONES
         .iter()
         .enumerate()

@@ -7,7 +7,7 @@ use glam::{EulerRot, Quat};
 
 /// The Euler angles (radians, indexed by axis `[x, y, z]`) of `q` for a rotation order whose
 /// first letter is applied first (the Acclaim reading; glam calls it extrinsic).
-pub fn quat_to_euler(q: Quat, order: RotationOrder) -> [f64; 3] {
+pub(crate) fn quat_to_euler(q: Quat, order: RotationOrder) -> [f64; 3] {
     use Axis::{X, Y, Z};
     let rot = match order.0 {
         [X, Y, Z] => EulerRot::XYZEx,

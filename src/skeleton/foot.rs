@@ -18,7 +18,7 @@ pub struct Foot {
 }
 
 impl Foot {
-    /// The legs of a skeleton: every thigh bone (by name, as [`is_thigh`] reads it: CMU's
+    /// The legs of a skeleton: every thigh bone (by name: CMU's
     /// `lfemur`, BVH's `LeftUpLeg`, `UpperLeg_L`, `Thigh`…) with a chain of three bones below
     /// it, each the first child of the one before (shin, foot, toes), in bone order (left
     /// first in CMU, Bandai and Mixamo files). Names below the thigh do not matter.
@@ -58,7 +58,7 @@ impl Foot {
 
 /// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,
 /// `upperleg` or `thigh` in it, ignoring case, and not a BVH link bone (`P>K`).
-pub fn is_thigh(name: &str) -> bool {
+pub(crate) fn is_thigh(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
     !n.contains('>')
         && ["femur", "upleg", "upperleg", "thigh"]

@@ -9,9 +9,11 @@ mod foot;
 mod pose;
 
 pub use compare::SkeletonDifference;
-pub use euler::{closest_euler, quat_to_euler};
+pub use euler::closest_euler;
+pub(crate) use euler::quat_to_euler;
 pub use fk::{JointTransforms, forward_kinematics};
-pub use foot::{Foot, is_thigh};
+pub use foot::Foot;
+pub(crate) use foot::is_thigh;
 pub use pose::{Pose, pose_from_channels};
 
 use glam::{Quat, Vec3};

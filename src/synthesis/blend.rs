@@ -20,13 +20,14 @@ pub enum BlendCurve {
 /// The weight of the second motion at frame `f` of an `n`-frame blend window: 0 at the start,
 /// 1 at the end (for [`BlendCurve::KovarCubic`], `1 − α(f)`, which reaches 1 at `f = n − 1`),
 /// monotone in between.
-pub fn blend_weight(curve: BlendCurve, f: usize, n: usize) -> f32 {
+#[cfg(test)]
+pub(crate) fn blend_weight(curve: BlendCurve, f: usize, n: usize) -> f32 {
     blend_weight_at(curve, f.min(n.saturating_sub(1)) as f32, n)
 }
 
 /// [`blend_weight`] at a fractional frame `f` in `[0, n − 1]` (clamped), for playback between
 /// mocap frames.
-pub fn blend_weight_at(curve: BlendCurve, f: f32, n: usize) -> f32 {
+pub(crate) fn blend_weight_at(curve: BlendCurve, f: f32, n: usize) -> f32 {
     if n <= 1 {
         return 1.0;
     }
@@ -46,28 +47,30 @@ pub fn blend_weight_at(curve: BlendCurve, f: f32, n: usize) -> f32 {
 
 /// Moves a pose rigidly in the ground plane: its root rotation is turned by the alignment's
 /// angle about Y and its root position carried by the alignment.
-pub fn align_pose(pose: &Pose, alignment: &Alignment) -> Pose {
+#[cfg(test)]
+pub(crate) fn align_pose(pose: &Pose, alignment: &Alignment) -> Pose {
     let mut out = pose.clone();
     align_pose_in_place(&mut out, alignment);
     out
 }
 
 /// [`align_pose`] without a copy.
-pub fn align_pose_in_place(pose: &mut Pose, alignment: &Alignment) {
+pub(crate) fn align_pose_in_place(pose: &mut Pose, alignment: &Alignment) {
     pose.root_translation = alignment.apply(pose.root_translation);
     pose.rotations[0] = (alignment.rotation() * pose.rotations[0]).normalize();
 }
 
 /// Blends two poses of one skeleton: root position by lerp, every joint rotation by SLERP on
 /// the shortest arc, bone offsets (when present) by lerp. `w` is the weight of `b`.
-pub fn blend_poses(a: &Pose, b: &Pose, w: f32) -> Pose {
+#[cfg(test)]
+pub(crate) fn blend_poses(a: &Pose, b: &Pose, w: f32) -> Pose {
     let mut out = a.clone();
     blend_into(&mut out, b, w);
     out
 }
 
 /// [`blend_poses`] in place: `a` becomes the blend of `a` and `b`.
-pub fn blend_into(a: &mut Pose, b: &Pose, w: f32) {
+pub(crate) fn blend_into(a: &mut Pose, b: &Pose, w: f32) {
     a.root_translation = a.root_translation.lerp(b.root_translation, w);
     for (qa, qb) in a.rotations.iter_mut().zip(&b.rotations) {
         // glam's slerp takes the shortest arc (it flips `qb` when the dot product is negative).

@@ -37,7 +37,7 @@ pub fn clean_foot_skate(
 /// [`clean_foot_skate`], each planted toe also raised by `raise[foot]` metres (lowered where
 /// negative), easing in and out with the lock: how a retargeted foot whose rig stands it a
 /// little high or low is put back on the floor ([`crate::retarget`]).
-pub fn clean_foot_skate_raised(
+pub(crate) fn clean_foot_skate_raised(
     skeleton: &Skeleton,
     feet: &[Foot],
     poses: &mut [Pose],

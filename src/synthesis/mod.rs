@@ -22,11 +22,10 @@ mod stick;
 mod table;
 mod variety;
 
-pub use blend::{
-    BlendCurve, align_pose, align_pose_in_place, blend_into, blend_poses, blend_weight,
-    blend_weight_at,
-};
-pub use cleanup::{clean_foot_skate, clean_foot_skate_raised};
+pub use blend::BlendCurve;
+pub(crate) use blend::blend_weight_at;
+pub use cleanup::clean_foot_skate;
+pub(crate) use cleanup::clean_foot_skate_raised;
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use motion::{
@@ -36,7 +35,5 @@ pub use pace::{PaceCache, PaceValues};
 pub use plan::{Goal, GroundPath, PathError, Plan, PlanConfig, PlanStart, plan, plan_path};
 pub use player::{Player, PlayerConfig, TakenEdge, TransitionStyle};
 pub use response::{StickResponse, ground_track, percentile, stick_response, turn_rates};
-pub use route::route_to;
 pub use stick::{Stick, StickCommand, StickError, StickMix};
 pub use table::PoseTable;
-pub use variety::kind_of;

@@ -9,7 +9,7 @@ use std::collections::BinaryHeap;
 /// The first edge out of `from` on the shortest walk (in frames played) to a node for which
 /// `wanted` holds, and that walk's length in frames; `None` when no such node can be reached.
 /// `from` itself is not a goal: it is the node being played.
-pub fn route_to(
+pub(crate) fn route_to(
     graph: &MotionGraph,
     from: usize,
     wanted: impl Fn(usize) -> bool,

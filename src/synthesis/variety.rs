@@ -30,7 +30,7 @@ const KINDS: usize = 5;
 
 /// A node's kind: 0 jump, 1 standing, 2 walking (< 1.5 m/s), 3 fast walking or jogging
 /// (< 2.2 m/s), 4 running.
-pub fn kind_of(m: &NodeMotion) -> usize {
+pub(crate) fn kind_of(m: &NodeMotion) -> usize {
     if m.is_jump() {
         0
     } else if m.speed < STILL_SPEED {

@@ -23,7 +23,7 @@ mod write;
 
 pub use from_acclaim::{ToBvhError, acclaim_to_bvh};
 pub use resample::resample;
-pub use to_acclaim::{BvhMapping, ToAcclaimError, hierarchy_difference};
+pub use to_acclaim::{BvhMapping, ToAcclaimError};
 pub use units::BvhUnit;
 pub use write::write_bvh;
 

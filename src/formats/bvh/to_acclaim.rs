@@ -92,7 +92,7 @@ pub struct BvhMapping {
 }
 
 /// The first difference between two hierarchies (names, parents, channels, offsets), if any.
-pub fn hierarchy_difference(a: &[BvhJoint], b: &[BvhJoint]) -> Option<String> {
+pub(crate) fn hierarchy_difference(a: &[BvhJoint], b: &[BvhJoint]) -> Option<String> {
     if a.len() != b.len() {
         return Some(format!("{} joints, not {}", b.len(), a.len()));
     }
