@@ -742,6 +742,77 @@ fn bad_control_input_is_dropped_and_the_character_walks_on() {
     assert!(app.world().get::<CharacterMotion>(lost).is_none());
 }
 
+/// The controls' precedence, as the components' docs and the README state it: `MovementInput`,
+/// then `FollowPath`, `SteerTarget`, `SteerHeading`, else a random walk; `DesiredSpeed` sets the
+/// pace beside any of them. Removing the winner hands the decision to the next.
+#[test]
+fn the_controls_decide_in_their_documented_order() {
+    use bevy_motion_graph::synthesis::Control;
+    let mut app = sample_app();
+    let db = spawn_sample_database(&mut app);
+    wait_ready(&mut app, db);
+    let path = FollowPath(vec![Vec3::ZERO, Vec3::new(0.0, 0.0, 5.0)]);
+    let target = SteerTarget(Vec3::new(3.0, 0.0, 4.0));
+    let heading = SteerHeading(1.0);
+    let stick = MovementInput::new(Vec3::X, 1.3);
+    let character = MotionCharacter::new("sample").with_seed(3);
+    let all = app
+        .world_mut()
+        .spawn((
+            character.clone(),
+            stick,
+            path.clone(),
+            target,
+            heading,
+            DesiredSpeed(2.0),
+        ))
+        .id();
+    let three = app
+        .world_mut()
+        .spawn((character.clone(), path, target, heading, DesiredSpeed(0.5)))
+        .id();
+    let two = app
+        .world_mut()
+        .spawn((character.clone(), target, heading))
+        .id();
+    let one = app.world_mut().spawn((character.clone(), heading)).id();
+    let none = app.world_mut().spawn(character).id();
+    for _ in 0..5 {
+        app.update();
+    }
+    let controller = |app: &App, e: Entity| {
+        let m = app.world().get::<CharacterMotion>(e).unwrap();
+        (m.controller().control.clone(), m.controller().speed)
+    };
+    // The stick decides its own pace (1.3 m/s) over DesiredSpeed's, along +X.
+    let (c, v) = controller(&app, all);
+    assert!(
+        matches!(c, Control::Stick(h) if (h - std::f64::consts::FRAC_PI_2).abs() < 1e-6),
+        "{c:?}"
+    );
+    assert!((v.unwrap() - 1.3).abs() < 1e-6, "{v:?}");
+    let (c, v) = controller(&app, three);
+    assert!(matches!(c, Control::Path(_)), "{c:?}");
+    assert_eq!(v, Some(0.5));
+    let (c, v) = controller(&app, two);
+    assert_eq!(c, Control::Toward([3.0, 4.0]));
+    assert_eq!(v, None);
+    assert_eq!(controller(&app, one).0, Control::Heading(1.0));
+    assert_eq!(controller(&app, none).0, Control::Random);
+    // Taking the winner away hands the decision to the next one down.
+    app.world_mut().entity_mut(all).remove::<MovementInput>();
+    app.world_mut().entity_mut(three).remove::<FollowPath>();
+    app.world_mut().entity_mut(two).remove::<SteerTarget>();
+    for _ in 0..3 {
+        app.update();
+    }
+    let (c, v) = controller(&app, all);
+    assert!(matches!(c, Control::Path(_)), "{c:?}");
+    assert_eq!(v, Some(2.0));
+    assert_eq!(controller(&app, three).0, Control::Toward([3.0, 4.0]));
+    assert_eq!(controller(&app, two).0, Control::Heading(1.0));
+}
+
 #[derive(Component)]
 struct Platform;
 

@@ -73,6 +73,15 @@ impl CharacterMotion {
     pub fn clock(&self) -> f64 {
         self.player.clock()
     }
+
+    /// What decides the character's next moves now: its [`Controller::control`] (the control
+    /// component that won, by the precedence [`super::MovementInput`], [`super::FollowPath`],
+    /// [`super::SteerTarget`], [`super::SteerHeading`], else a random walk) and
+    /// [`Controller::speed`] (from [`super::DesiredSpeed`] or the stick's pace), in the
+    /// database's metres, as the last play step set them.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
 }
 
 /// A bound character's sampled pose and the bookkeeping of its transform writes. Read it for
