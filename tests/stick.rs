@@ -22,11 +22,12 @@ use rand::{Rng, SeedableRng};
 // Measured 2026-12-20 (trajectory half-life 0.2 s, adjustment 3 rad/s, the past trajectory,
 // 60 candidates a second, settled searches every 0.3 s): heading p50 0.88 s, pace p50 0.53 s,
 // 0 of 30 turns missed, p99 joint acceleration 2.79x the sample's (very smooth, procedural)
-// source (2.46x before the past trajectory); the runtime's p50 0.80 s.
+// source (2.46x before the past trajectory); the runtime's p50 0.80 s. 2026-12-24, a new pace
+// asked with a 0.08 s half-life: heading p50 0.86 s, pace p50 0.45 s, acceleration 3.08x.
 const SAMPLE_HEADING_P50: f64 = 0.95;
 const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
-const SAMPLE_ACCEL: f32 = 2.9;
+const SAMPLE_ACCEL: f32 = 3.2;
 const RUNTIME_P50: f64 = 1.0;
 // Measured 2026-12-20: root step 1.02x the source's p99.9, p99 joint acceleration 0.83x (blends:
 // 1.01x, 0.83x).
@@ -398,6 +399,8 @@ fn a_movement_input_character_follows_the_stick_at_once() {
 /// 1.13x the source's (1.38x without the past trajectory); turning p99.9 of seeds 4-6 over
 /// 3 minutes 1.32, 1.16 and 1.24x the source's (median 1.24x; in the example, seeds 1-3: 1.20x
 /// median, 1.36x without the past); the graph alone: turns p50 2.17 s, 20 of 30 missed).
+/// 2026-12-24, a new pace asked with a 0.08 s half-life: turns p50 0.72 s, p95 0.93 s; paces
+/// p50 0.79 s (0.93 s with 0.2 s), 4 of 48 missed; acceleration 1.12x; turning 1.24x (median).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn cmu_16_answers_a_stick_within_a_second() {
@@ -433,7 +436,8 @@ fn cmu_16_answers_a_stick_within_a_second() {
     assert_eq!(r.heading_missed(), 0, "{r:?}");
     assert!(p(&r.heading_times, 0.5) <= 0.8, "{r:?}");
     assert!(p(&r.heading_times, 0.95) <= 1.0, "{r:?}");
-    assert!(r.pace_missed() <= 7, "{r:?}");
+    assert!(r.pace_missed() <= 6, "{r:?}");
+    assert!(p(&r.pace_times, 0.5) <= 0.85, "{r:?}");
     assert!(
         accel <= 1.25,
         "p99 joint acceleration {accel:.2}x the source's"

@@ -26,6 +26,12 @@ pub struct MatchConfig {
     /// sharper change than Holden's 0.25 s and, with the 3 rad/s adjustment, answers turns and
     /// paces sooner at the same joint acceleration (docs/measurements.md, "A player's stick").
     pub halflife: f64,
+    /// The half-life used instead while the asked pace differs from the root's by more than
+    /// [`Self::urgent_change`]: a new pace asked sharply is found sooner, while turns at a
+    /// held pace keep [`Self::halflife`] (a sharper turn asked is a rougher one; on CMU 16
+    /// 0.08 s answers paces in 0.75 s (p50) instead of 0.95 s at the same joint acceleration,
+    /// docs/measurements.md, "A sharper pace").
+    pub pace_halflife: f64,
     /// A best frame within this many seconds of the one playing, in the same clip, is playing
     /// on: no jump.
     pub near: f64,
@@ -54,6 +60,7 @@ impl Default for MatchConfig {
             settled_interval: 0.3,
             margin: 0.1,
             halflife: 0.2,
+            pace_halflife: 0.08,
             near: 0.2,
             urgent_change: 0.5,
             default_pace: 1.3,
@@ -234,8 +241,14 @@ pub fn steer(
     // The pose, the feet and the past ⅓ s are the playing frame's own: after a jump that past
     // is the new clip's, not what was shown, but the jump matched it, and no history is kept.
     let mut query = features.row(row).to_vec();
+    let speed = |v: [f64; 2]| v[0].hypot(v[1]);
+    let halflife = if (speed(desired.velocity) - speed(now.velocity)).abs() > config.urgent_change {
+        config.pace_halflife
+    } else {
+        config.halflife
+    };
     let trajectory: [f32; TRAJECTORY_DIMS] =
-        predicted_trajectory(now, desired, config.halflife, features.facing_offset);
+        predicted_trajectory(now, desired, halflife, features.facing_offset);
     features.normalise_trajectory(&trajectory, &mut query);
     // Only a frame cheaper than playing on by the margin is jumped to: the search looks for
     // nothing else (and proves most often that there is none).
