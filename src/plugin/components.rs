@@ -134,8 +134,8 @@ pub struct MotionCharacter {
     pub seed: Option<u64>,
     /// Playback rate (1 = as captured; 2 plays the capture twice as fast, feet and all). Not a
     /// ground speed: for "walk at 1.5 m/s" use [`DesiredSpeed`], which picks slower or faster
-    /// motion from the graph instead.
-    pub speed: f32,
+    /// motion from the graph instead. (Formerly `speed`, which read as a ground speed.)
+    pub playback_rate: f32,
 }
 
 impl MotionCharacter {
@@ -144,7 +144,7 @@ impl MotionCharacter {
         Self {
             database: database.into(),
             seed: None,
-            speed: 1.0,
+            playback_rate: 1.0,
         }
     }
 
@@ -154,10 +154,18 @@ impl MotionCharacter {
         self
     }
 
-    /// With a playback rate ([`Self::speed`]; a ground speed is [`DesiredSpeed`]).
-    pub fn with_speed(mut self, speed: f32) -> Self {
-        self.speed = speed;
+    /// With a playback rate ([`Self::playback_rate`]; a ground speed is [`DesiredSpeed`]).
+    pub fn with_playback_rate(mut self, rate: f32) -> Self {
+        self.playback_rate = rate;
         self
+    }
+
+    /// [`Self::with_playback_rate`] under its old name, which read as a ground speed.
+    #[deprecated(
+        note = "a playback rate: use `with_playback_rate`; for a ground speed, `DesiredSpeed`"
+    )]
+    pub fn with_speed(self, speed: f32) -> Self {
+        self.with_playback_rate(speed)
     }
 }
 

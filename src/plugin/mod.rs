@@ -86,7 +86,7 @@ pub enum MotionGraphSystems {
     /// `PostUpdate`: binds new characters to their graph (spawning or finding one entity per
     /// joint) and rebinds characters whose graph was rebuilt.
     Bind,
-    /// `PostUpdate`: adds the frame time × [`MotionCharacter::speed`] × the capture rate to the
+    /// `PostUpdate`: adds the frame time × [`MotionCharacter::playback_rate`] × the capture rate to the
     /// mocap frames each character has yet to play (any game frame rate: poses are
     /// interpolated between mocap frames).
     Clock,

@@ -24,7 +24,7 @@ pub(crate) fn accumulate_time(
     let dt = time.delta_secs_f64();
     chars.par_iter_mut().for_each(|(c, mut m)| {
         let fps = m.graph.table.fps;
-        m.pending += dt * fps * c.speed.max(0.0) as f64;
+        m.pending += dt * fps * c.playback_rate.max(0.0) as f64;
     });
 }
 
