@@ -276,7 +276,10 @@ fn runtime_desired_speed_and_actions() {
     let median = quantile(&mut sorted, 0.5).unwrap();
     eprintln!("runtime DesiredSpeed(3.0): {v:?}");
     assert!((median - 3.0).abs() <= 0.75, "median {median} m/s");
-    assert_eq!(app.world().get::<MotionCharacter>(c).unwrap().playback_rate, 1.0);
+    assert_eq!(
+        app.world().get::<MotionCharacter>(c).unwrap().playback_rate,
+        1.0
+    );
 }
 
 /// Fifty speed requests in the runtime (one character, the plugin's own schedule at 60 Hz):

@@ -1,7 +1,7 @@
 //! Databases of BVH files: one hierarchy, one frame rate, and the Acclaim skeleton that graphs
 //! and synthesis run on ([`BvhMapping`]), kept so motion can be written back as BVH.
 
-use super::{Database, Skipped};
+use super::Database;
 use crate::formats::bvh::{BvhMapping, ToAcclaimError, resample};
 use crate::formats::{Bvh, ReadError, files_with_extension, read_bvh};
 use std::path::Path;
@@ -69,7 +69,7 @@ impl Database {
     pub fn load_bvh_dir(dir: &Path, scale: Option<f64>) -> Result<Self, ReadError> {
         let (db, skipped) = Self::load_bvh_dir_lenient(dir, scale)?;
         match skipped.into_iter().next() {
-            Some(s) => Err(s.error),
+            Some(e) => Err(e),
             None => Ok(db),
         }
     }
@@ -80,7 +80,7 @@ impl Database {
     pub(crate) fn load_bvh_dir_lenient(
         dir: &Path,
         scale: Option<f64>,
-    ) -> Result<(Self, Vec<Skipped>), ReadError> {
+    ) -> Result<(Self, Vec<ReadError>), ReadError> {
         let paths = files_with_extension(dir, "bvh").map_err(|source| ReadError::Io {
             path: dir.to_path_buf(),
             source,
@@ -97,14 +97,14 @@ impl Database {
                     files.push((name, b));
                     read_paths.push(path);
                 }
-                Err(error) => skipped.push(Skipped { path, error }),
+                Err(error) => skipped.push(error),
             }
         }
         if files.is_empty() {
             return Err(ReadError::NoClips {
                 path: dir.to_path_buf(),
                 cause: match skipped.first() {
-                    Some(s) => format!("no readable .bvh file (first error: {})", s.error),
+                    Some(e) => format!("no readable .bvh file (first error: {e})"),
                     None => "the folder has no .bvh files".into(),
                 },
             });

@@ -13,7 +13,7 @@ use crate::formats::bvh::BvhMapping;
 use crate::formats::{ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::Vec3;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A skeleton and its clips, in a fixed order (frames are numbered globally in that order).
 #[derive(Debug, Clone)]
@@ -25,15 +25,6 @@ pub struct Database {
     /// For a database of BVH files, their hierarchy and how it maps onto [`Database::skeleton`]
     /// (to write motion back as BVH); `None` for Acclaim files.
     pub bvh: Option<BvhMapping>,
-}
-
-/// A clip that could not be read while loading a folder leniently.
-#[derive(Debug)]
-pub struct Skipped {
-    /// The file.
-    pub path: PathBuf,
-    /// Why it was skipped.
-    pub error: ReadError,
 }
 
 /// Why clips and a skeleton do not make a database.
@@ -88,7 +79,7 @@ impl Database {
         }
         let (db, skipped) = Self::load_dir_lenient(dir, skeleton, fps)?;
         match skipped.into_iter().next() {
-            Some(s) => Err(s.error),
+            Some(e) => Err(e),
             None => Ok(db),
         }
     }
@@ -99,7 +90,7 @@ impl Database {
         dir: &Path,
         skeleton: Option<&Path>,
         fps: f64,
-    ) -> Result<(Self, Vec<Skipped>), ReadError> {
+    ) -> Result<(Self, Vec<ReadError>), ReadError> {
         if skeleton.is_none() && is_bvh_folder(dir) {
             return Self::load_bvh_dir_lenient(dir, None);
         }
@@ -117,14 +108,14 @@ impl Database {
         for path in files {
             match read_amc(&path, &skeleton, fps) {
                 Ok(c) => clips.push(c.to_clip(&skeleton)),
-                Err(error) => skipped.push(Skipped { path, error }),
+                Err(error) => skipped.push(error),
             }
         }
         if clips.is_empty() {
             return Err(ReadError::NoClips {
                 path: dir.to_path_buf(),
                 cause: match skipped.first() {
-                    Some(s) => format!("no readable .amc clip (first error: {})", s.error),
+                    Some(e) => format!("no readable .amc clip (first error: {e})"),
                     None => "the folder has no .amc clips".into(),
                 },
             });

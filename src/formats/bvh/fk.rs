@@ -24,7 +24,7 @@ pub struct BvhPose {
 }
 
 /// The local translation and rotation of joint `j` in frame `row` (`row`: that frame's values).
-pub fn local_transform(bvh: &Bvh, j: usize, row: &[f64]) -> (DVec3, DQuat) {
+pub(crate) fn local_transform(bvh: &Bvh, j: usize, row: &[f64]) -> (DVec3, DQuat) {
     let joint = &bvh.joints[j];
     let mut t = joint.offset;
     let mut r = DQuat::IDENTITY;
