@@ -198,6 +198,20 @@ fn main() {
                 jumps as f64 / (frames as f64 / fps / 60.0),
                 graph_edges as f64 / (frames as f64 / fps / 60.0),
             );
+            if !all.paces_missed.is_empty() {
+                // Which changes were missed: from what pace to what, m/s, the commonest first.
+                let mut by: Vec<(String, usize)> = Vec::new();
+                for [a, b] in &all.paces_missed {
+                    let key = format!("{a:.1} → {b:.1}");
+                    match by.iter_mut().find(|(k, _)| *k == key) {
+                        Some((_, n)) => *n += 1,
+                        None => by.push((key, 1)),
+                    }
+                }
+                by.sort_by(|x, y| y.1.cmp(&x.1));
+                let by: Vec<String> = by.iter().map(|(k, n)| format!("{k} m/s: {n}")).collect();
+                println!("  paces missed by change: {}", by.join(", "));
+            }
         }
     }
 }

@@ -27,6 +27,9 @@ pub struct StickResponse {
     pub pace_times: Vec<f64>,
     /// Pace changes asked.
     pub pace_asked: usize,
+    /// The pace before and the pace asked (m/s) of each pace change missed: which changes
+    /// the data cannot make in time.
+    pub paces_missed: Vec<[f64; 2]>,
     /// Share of the frames with a heading asked at a pace above 0 whose 0.25 s velocity is
     /// within 30° of it.
     pub on_heading: f64,
@@ -53,6 +56,7 @@ impl StickResponse {
         self.heading_asked += other.heading_asked;
         self.pace_times.extend(&other.pace_times);
         self.pace_asked += other.pace_asked;
+        self.paces_missed.extend(&other.paces_missed);
         self.on_heading += other.on_heading;
         self.turn_rate_p999 = self.turn_rate_p999.max(other.turn_rate_p999);
     }
@@ -203,8 +207,9 @@ pub fn stick_response(track: &[[f64; 2]], fps: f64, stick: &Stick) -> StickRespo
                         (spd[i] - v).abs() <= 0.25 * v
                     }
                 };
-                if let Some(i) = first_held(start, end, hold, ok) {
-                    r.pace_times.push((i - start) as f64 / fps);
+                match first_held(start, end, hold, ok) {
+                    Some(i) => r.pace_times.push((i - start) as f64 / fps),
+                    None => r.paces_missed.push([before, v]),
                 }
             }
         }
@@ -259,10 +264,12 @@ mod tests {
         assert!((r.pace_times[0] - 0.27).abs() < 0.04, "{r:?}");
         assert!((r.pace_times[1] - 0.45).abs() < 0.04, "{r:?}");
         assert!(r.on_heading > 0.9, "{r:?}");
+        assert!(r.paces_missed.is_empty());
         // A walker that never turns or changes pace misses all three.
         let deaf: Vec<[f64; 2]> = (0..360).map(|i| [0.0, 1.3 * i as f64 / fps]).collect();
         let r = stick_response(&deaf, fps, &stick);
         assert_eq!((r.heading_missed(), r.pace_missed()), (1, 2));
+        assert_eq!(r.paces_missed, vec![[1.3, 3.0], [3.0, 0.0]]);
         assert!(r.turn_rate_p999 < 1e-9);
     }
 }
