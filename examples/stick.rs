@@ -208,7 +208,7 @@ fn main() {
                         None => by.push((key, 1)),
                     }
                 }
-                by.sort_by(|x, y| y.1.cmp(&x.1));
+                by.sort_by_key(|b| std::cmp::Reverse(b.1));
                 let by: Vec<String> = by.iter().map(|(k, n)| format!("{k} m/s: {n}")).collect();
                 println!("  paces missed by change: {}", by.join(", "));
             }
