@@ -86,9 +86,9 @@ pub enum MotionGraphSystems {
     /// `PostUpdate`: binds new characters to their graph (spawning or finding one entity per
     /// joint) and rebinds characters whose graph was rebuilt.
     Bind,
-    /// `PostUpdate`: adds the frame time × [`MotionCharacter::playback_rate`] × the capture rate to the
-    /// mocap frames each character has yet to play (any game frame rate: poses are
-    /// interpolated between mocap frames).
+    /// `PostUpdate`: adds the frame time × [`MotionCharacter::playback_rate`] × the capture
+    /// rate to the mocap frames each character has yet to play (any game frame rate: poses
+    /// are interpolated between mocap frames).
     Clock,
     /// `PostUpdate`: applies [`MovementInput`] (with motion matching), [`SteerTarget`],
     /// [`SteerHeading`], [`FollowPath`], [`DesiredSpeed`] and [`RequestAction`]; plays the pending frames, choosing the next edge

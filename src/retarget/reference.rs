@@ -44,8 +44,9 @@ pub(crate) fn rest_stands(skeleton: &Skeleton) -> bool {
     leg_tilt(skeleton, &parts, &fk).is_none_or(|t| t < 50f32.to_radians())
 }
 
-/// The pose `skeleton`'s rotations are measured from: the rest pose where it stands
-/// (each leg's thigh and shin within 50° of straight down), else the most upright of `poses` (frames of its own motion), else rest.
+/// The pose `skeleton`'s rotations are measured from: the rest pose where it stands (each
+/// leg's thigh and shin within 50° of straight down), else the most upright of `poses` (frames
+/// of its own motion), else rest.
 pub fn reference_pose(skeleton: &Skeleton, poses: &[Pose]) -> Pose {
     if rest_stands(skeleton) || poses.is_empty() {
         return Pose::rest(skeleton);

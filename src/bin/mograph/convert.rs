@@ -33,7 +33,7 @@ pub(crate) fn convert(
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let db = if from == "bvh" {
+    let (db, channels) = if from == "bvh" {
         if skeleton.is_some() {
             return Err(Failure(
                 "--skeleton is for .amc motions; a .bvh holds its own".into(),
@@ -53,7 +53,6 @@ pub(crate) fn convert(
             .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
         (db, Some(amc))
     };
-    let (db, channels) = db;
     let clip = &db.clips[0];
     let written = write_motion(&db, clip, channels.as_ref(), &[], out, None)?;
     Ok(format!(

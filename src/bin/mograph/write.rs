@@ -59,8 +59,16 @@ pub(crate) fn write_motion(
         }
     };
     // Every format gets the motion an .amc of it plays: the poses as the bones' dofs hold them
-    // (a blend's slerp turns a one-dof knee a little about its other axes, too).
-    let played = amc.to_clip(&db.skeleton);
+    // (a blend's slerp turns a one-dof knee a little about its other axes, too). A clip read
+    // with its channels is already that.
+    let decoded;
+    let played = match channels {
+        Some(_) => clip,
+        None => {
+            decoded = amc.to_clip(&db.skeleton);
+            &decoded
+        }
+    };
     if extension(out) == "glb" {
         let poses = played.poses();
         let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);

@@ -272,8 +272,8 @@ impl BvhMapping {
         Ok((skeleton, mapping))
     }
 
-    /// `bvh` as the channels of an Acclaim clip called `name`, at its own rate; an error when its hierarchy is
-    /// not this one's.
+    /// `bvh` as the channels of an Acclaim clip called `name`, at its own rate; an error when
+    /// its hierarchy is not this one's.
     pub fn clip(&self, bvh: &Bvh, name: &str) -> Result<Amc, ToAcclaimError> {
         if let Some(difference) = hierarchy_difference(&self.joints, &bvh.joints) {
             return Err(ToAcclaimError::Hierarchy {

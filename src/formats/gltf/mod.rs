@@ -3,8 +3,8 @@
 //!
 //! One node per joint, named as the skeleton names it, metres, Y up: node 0 is the root (its
 //! translation and rotation animated), node `1 + i` is bone `i`, placed at the bone's start (its
-//! parent's end) and turned by the bone's rotation relative to its parent ([`Pose`]'s), so its children sit at the bone's rest vector in its frame and every
-//! joint position of [`forward_kinematics`] is a node's origin or a bone vector from one. The
+//! parent's end) and turned by the bone's rotation relative to its parent ([`Pose`]'s), so its
+//! children sit at the bone's rest vector in its frame and every joint position of [`forward_kinematics`] is a node's origin or a bone vector from one. The
 //! animation has one key per motion frame for every rotation (and the root's translation),
 //! linearly interpolated. The mesh (the mannequin of [`crate::mannequin::mannequin`]) is skinned
 //! to those nodes with inverse bind matrices of the rest pose.
