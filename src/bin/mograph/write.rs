@@ -96,7 +96,7 @@ pub(crate) fn write_motion(
                 b.unit.clone(),
             ),
             None => (
-                acclaim_to_bvh(&db.skeleton, &played)
+                acclaim_to_bvh(&db.skeleton, played)
                     .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
                 "centimetres".to_string(),
             ),
