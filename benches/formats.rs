@@ -6,10 +6,11 @@
 //! Targets (one core): parse ≥ 100 MB/s, FK ≥ 1 M frames/s.
 
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
+use bevy_motion_graph::formats::pose_from_channels;
 use bevy_motion_graph::formats::{
     AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, parse_bvh_bytes,
 };
-use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics, pose_from_channels};
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::PathBuf;

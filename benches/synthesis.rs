@@ -41,12 +41,9 @@ fn benches(c: &mut Criterion) {
                     };
                     let m = synthesize(&db, &graph, &table, &o);
                     let clip = bevy_motion_graph::formats::Amc::from_poses(
-                        &db.skeleton,
-                        &m.poses,
-                        120.0,
-                        "bench",
+                        &db.asf, &m.poses, 120.0, "bench",
                     );
-                    write_amc_with(&clip, &db.skeleton, Some(6)).unwrap().len()
+                    write_amc_with(&clip, &db.asf, Some(6)).unwrap().len()
                 })
             },
         );

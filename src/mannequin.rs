@@ -66,7 +66,7 @@ pub fn mannequin(skeleton: &Skeleton) -> SkinnedMesh {
         weights: Vec::new(),
         indices: Vec::new(),
     };
-    for (b, bone) in skeleton.bones.iter().enumerate() {
+    for (b, bone) in skeleton.bones().iter().enumerate() {
         let parent = bone.parent.map_or(0, |p| p + 1);
         let (start, end) = (rest.positions[parent], rest.positions[b + 1]);
         let axis = end - start;
@@ -133,7 +133,7 @@ mod tests {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
         let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
         let m = mannequin(&db.skeleton);
-        let long = (0..db.skeleton.bones.len())
+        let long = (0..db.skeleton.bone_count())
             .filter(|&b| db.skeleton.bone_offset(b).length() >= 0.01)
             .count();
         assert_eq!(m.positions.len(), long * (RINGS + 1) * SIDES);

@@ -11,7 +11,7 @@ use bevy_motion_graph::formats::{
     Bvh, BvhChannel, BvhJoint, ReadError, files_with_extension, parse_bvh, read_bvh, write_bvh,
 };
 use bevy_motion_graph::formats::{read_amc, read_asf};
-use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -297,7 +297,7 @@ fn shared_bvh_files_survive_write_and_reparse_exactly() {
 /// Acclaim FK and BVH FK: each Acclaim joint (a bone's end) is its BVH child's origin, or its
 /// End Site for a bone without children.
 fn check_conversion(dir: &Path, limit: usize) -> (usize, f64, usize) {
-    let skeleton: Skeleton =
+    let skeleton: bevy_motion_graph::formats::Asf =
         read_asf(bevy_motion_graph::formats::only_asf_in(dir).unwrap()).unwrap();
     let (mut frames, mut worst, mut jumps) = (0, 0.0f64, 0usize);
     let mut fk = JointTransforms::default();
@@ -330,10 +330,10 @@ fn check_conversion(dir: &Path, limit: usize) -> (usize, f64, usize) {
                 worst = worst.max((asf.as_dvec3() - bvh_cm / 100.0).length());
             };
             compare(fk.positions[0], pose.positions[0]);
-            for (i, bone) in skeleton.bones.iter().enumerate() {
-                let child = skeleton.bones.iter().position(|b| b.parent == Some(i));
+            for (i, bone) in skeleton.bones().iter().enumerate() {
+                let child = skeleton.bones().iter().position(|b| b.parent == Some(i));
                 let end = match child {
-                    Some(c) => pose.positions[at(&skeleton.bones[c].name)],
+                    Some(c) => pose.positions[at(&skeleton.bones()[c].name)],
                     None => {
                         let j = at(&bone.name);
                         pose.end_sites.iter().find(|(k, _)| *k == j).unwrap().1

@@ -17,7 +17,7 @@ use glam::DVec3;
 fn expected(skeleton: &Skeleton, s: &BvhMapping, pose: &BvhPose) -> Vec<DVec3> {
     let index = |n: &str| s.joints.iter().position(|j| j.name == n).unwrap();
     let mut out = vec![pose.positions[s.motion_root]];
-    for bone in &skeleton.bones {
+    for bone in skeleton.bones() {
         let p = match bone.name.split_once('>') {
             Some((_, k)) => pose.positions[index(k)],
             None => {
@@ -235,7 +235,7 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
         let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&original, &clip).unwrap())).unwrap();
         let (skeleton, s) = BvhMapping::new(&[("clip", &bvh)], 0.01).unwrap();
         let names = |k: &Skeleton| {
-            let mut v: Vec<String> = k.bones.iter().map(|b| b.name.clone()).collect();
+            let mut v: Vec<String> = k.bones().iter().map(|b| b.name.clone()).collect();
             v.sort();
             v
         };

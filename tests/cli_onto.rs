@@ -48,7 +48,7 @@ fn synth_onto_an_asf_rig_writes_its_skeleton_and_the_same_motion() {
     assert!(out.contains("onto `mixamo-style`"), "{out}");
 
     let written = read_asf(tmp.path().join("onto.asf")).expect("the rig's .asf beside the clip");
-    assert_eq!(written.bones.len(), target.bones.len());
+    assert_eq!(written.bone_count(), target.bone_count());
     let source = read_asf(db.join("sample.asf")).unwrap();
     let a = read_amc(&own, &source, 120.0).unwrap().to_clip(&source);
     let b = read_amc(&onto, &written, 120.0).unwrap().to_clip(&written);

@@ -4,10 +4,9 @@
 
 mod common;
 
+use bevy_motion_graph::formats::{Asf, Axis, Dof, RotationOrder};
 use bevy_motion_graph::formats::{files_with_extension, only_asf_in, read_amc, read_asf};
-use bevy_motion_graph::skeleton::{
-    Axis, Dof, JointTransforms, RotationOrder, Skeleton, forward_kinematics,
-};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use glam::{DMat3, DVec3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -31,7 +30,7 @@ fn euler(order: RotationOrder, angles: [f64; 3]) -> DMat3 {
 /// axis, `M_j = M_parent · C_j · R_j · C_jᵀ`, `p_j = p_parent + length_j · M_j · direction_j`,
 /// walked recursively from the root; channels read from the AMC text by name.
 struct Reference<'a> {
-    s: &'a Skeleton,
+    s: &'a Asf,
     frame: &'a HashMap<String, Vec<f64>>,
     scale: f64,
 }

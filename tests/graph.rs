@@ -326,7 +326,7 @@ fn a_long_held_pose_keeps_the_candidates_linear() {
     let c = &db.clips[0];
     let held = Clip::from_poses("held", c.fps, &vec![c.pose(0); held_frames]);
     let clips = vec![head(&db.clips[0], 600), head(&db.clips[1], 600), held];
-    let db = Database::new(db.skeleton.clone(), clips).unwrap();
+    let db = Database::new(db.asf.clone(), clips).unwrap();
     let params = GraphParams {
         window: 10,
         frame_rate: None,
@@ -432,7 +432,7 @@ fn joint_angle_metric_builds_both_graph_shapes() {
     check_invariants(&db, &build_graph(&db, &seg).unwrap());
     // The transition shape evaluates joint angles cell by cell: use a smaller database.
     let small = Database::new(
-        db.skeleton.clone(),
+        db.asf.clone(),
         db.clips.iter().take(3).map(|c| head(c, 700)).collect(),
     )
     .unwrap();
@@ -465,7 +465,7 @@ fn turned_copy(db: &Database, angle_deg: f64, dx: f64, dz: f64) -> Database {
         })
         .collect();
     let copy = Clip::from_poses("turned", c.fps, &poses);
-    Database::new(db.skeleton.clone(), vec![c, copy]).unwrap()
+    Database::new(db.asf.clone(), vec![c, copy]).unwrap()
 }
 
 #[test]

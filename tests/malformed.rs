@@ -8,7 +8,7 @@ use bevy_motion_graph::formats::{ReadError, read_amc, read_asf};
 use common::malformed::cases;
 use std::path::PathBuf;
 
-fn tiny_skeleton() -> bevy_motion_graph::Skeleton {
+fn tiny_skeleton() -> bevy_motion_graph::formats::Asf {
     read_asf(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tiny.asf")).unwrap()
 }
 

@@ -112,7 +112,7 @@ fn judge(db: &Database, rig: &Rig) -> (Judged, Retarget) {
                 continue;
             }
             forward_kinematics(target, pose, &mut fk);
-            for b in 0..target.bones.len() {
+            for b in 0..target.bone_count() {
                 let parent = target.joint_parent(b + 1).unwrap_or(0);
                 let length = (fk.positions[b + 1] - fk.positions[parent]).length();
                 let rest = target.bone_offset(b).length();
@@ -255,7 +255,7 @@ fn bandai_onto_the_cmu_skeleton() {
     let rig = Rig {
         reference: Pose::rest(&target),
         toe_height: Some(toe_height(&cmu)),
-        skeleton: target,
+        skeleton: target.skeleton().clone(),
     };
     let (j, r) = judge(&db, &rig);
     check("Bandai -> CMU 16", &j, &r);
@@ -293,7 +293,7 @@ fn a_mixamo_style_a_pose_rig_keeps_the_source_bone_directions() {
             r.pose(&pose, &mut scratch, &mut out);
             forward_kinematics(&db.skeleton, &pose, &mut fs);
             forward_kinematics(&target, &out, &mut ft);
-            for b in 0..target.bones.len() {
+            for b in 0..target.bone_count() {
                 let Some(s) = map.source_of[b + 1].filter(|&s| s > 0) else {
                     continue;
                 };

@@ -8,7 +8,7 @@ use bevy_motion_graph::formats::{
     AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, read_amc, read_asf,
     write_amc, write_amc_with, write_asf,
 };
-use bevy_motion_graph::skeleton::{AngleUnit, Bone, Dof, Root, RotationOrder, Skeleton, Units};
+use bevy_motion_graph::formats::{AngleUnit, Asf, AsfBone, AsfRoot, Dof, RotationOrder, Units};
 use proptest::prelude::*;
 
 const ORDERS: [&str; 6] = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"];
@@ -22,7 +22,7 @@ fn number() -> impl Strategy<Value = f64> {
     ]
 }
 
-fn bone(i: usize) -> impl Strategy<Value = (Bone, usize)> {
+fn bone(i: usize) -> impl Strategy<Value = (AsfBone, usize)> {
     (
         proptest::option::of(0i64..1000),
         [number(), number(), number()],
@@ -60,7 +60,7 @@ fn bone(i: usize) -> impl Strategy<Value = (Bone, usize)> {
                     })
                     .unwrap_or_default();
                 (
-                    Bone {
+                    AsfBone {
                         id,
                         name: format!("bone{i}"),
                         direction,
@@ -78,7 +78,7 @@ fn bone(i: usize) -> impl Strategy<Value = (Bone, usize)> {
         )
 }
 
-fn skeleton() -> impl Strategy<Value = Skeleton> {
+fn skeleton() -> impl Strategy<Value = Asf> {
     (1..10usize)
         .prop_flat_map(|n| {
             (
@@ -112,7 +112,7 @@ fn skeleton() -> impl Strategy<Value = Skeleton> {
                     .filter(|l| !l.is_empty() && !l.starts_with(':'))
                     .collect::<Vec<_>>()
                     .join("\n");
-                Skeleton::new(
+                Asf::new(
                     "1.10".into(),
                     "random".into(),
                     Units {
@@ -125,7 +125,7 @@ fn skeleton() -> impl Strategy<Value = Skeleton> {
                         },
                     },
                     doc,
-                    Root {
+                    AsfRoot {
                         order,
                         axis: RotationOrder::parse(ORDERS[o]).unwrap(),
                         position,
@@ -139,7 +139,7 @@ fn skeleton() -> impl Strategy<Value = Skeleton> {
         )
 }
 
-fn skeleton_and_clip() -> impl Strategy<Value = (Skeleton, Amc)> {
+fn skeleton_and_clip() -> impl Strategy<Value = (Asf, Amc)> {
     skeleton().prop_flat_map(|s| {
         let width = s.channel_count();
         (

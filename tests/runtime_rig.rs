@@ -31,18 +31,18 @@ fn spawn_rig(app: &mut App, parent: Entity) -> Entity {
     // (node name, world position in metres, parent node index).
     let mut nodes: Vec<(String, Vec3, Option<usize>)> =
         vec![("mixamorig:Hips".into(), fk.positions[0], None)];
-    let mut node_of = vec![0usize; sk.bones.len()];
+    let mut node_of = vec![0usize; sk.bone_count()];
     for &b in sk.topological_order() {
-        let bone = &sk.bones[b];
+        let bone = &sk.bones()[b];
         let up = bone.parent.map_or(0, |p| node_of[p]);
-        if bone.dof.is_empty() {
+        if !bone.rotates {
             node_of[b] = up;
             continue;
         }
         let start = fk.positions[sk.joint_parent(b + 1).unwrap()];
         nodes.push((bone.name.clone(), start, Some(up)));
         node_of[b] = nodes.len() - 1;
-        if !sk.bones.iter().any(|c| c.parent == Some(b)) {
+        if !sk.bones().iter().any(|c| c.parent == Some(b)) {
             nodes.push((
                 format!("{}_End", bone.name),
                 fk.positions[b + 1],

@@ -3,13 +3,12 @@
 
 mod common;
 
-use bevy_motion_graph::Skeleton;
-use bevy_motion_graph::formats::{Amc, files_with_extension, read_amc, read_asf};
+use bevy_motion_graph::formats::{Amc, Asf, files_with_extension, read_amc, read_asf};
 use bevy_motion_graph::sample::{SAMPLE_SEED, generate_sample};
 use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use glam::Vec3;
 
-fn shipped() -> (Skeleton, Vec<Amc>) {
+fn shipped() -> (Asf, Vec<Amc>) {
     let dir = common::sample_dir();
     let s = read_asf(dir.join("sample.asf")).unwrap();
     let clips = files_with_extension(&dir, "amc")
@@ -47,7 +46,7 @@ struct Track {
     head_y: Vec<f32>,
 }
 
-fn track(s: &Skeleton, c: &Amc) -> Track {
+fn track(s: &Asf, c: &Amc) -> Track {
     let c = &c.to_clip(s);
     let j = |n: &str| s.bone_index(n).unwrap() + 1;
     let (lh, rh, lt, rt, head) = (

@@ -143,7 +143,7 @@ mod tests {
     use super::*;
     use crate::formats::{AmcOptions, parse_amc, parse_asf};
 
-    fn tiny() -> (Skeleton, Clip) {
+    fn tiny() -> (crate::formats::Asf, Clip) {
         let s = parse_asf(include_str!("../../tests/fixtures/tiny.asf")).unwrap();
         let amc = parse_amc(
             include_str!("../../tests/fixtures/tiny.amc"),

@@ -58,7 +58,8 @@ impl Database {
             .map(|(n, b)| Ok(mapping.clip(b, n)?.to_clip(&skeleton)))
             .collect::<Result<_, BvhDatabaseError>>()?;
         Ok(Self {
-            skeleton,
+            skeleton: skeleton.skeleton().clone(),
+            asf: skeleton,
             clips,
             bvh: Some(mapping),
         })

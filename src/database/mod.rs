@@ -10,7 +10,7 @@ pub use subjects::{carry_clip, leg_length};
 
 use crate::clip::Clip;
 use crate::formats::bvh::BvhMapping;
-use crate::formats::{ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
+use crate::formats::{Asf, ReadError, files_with_extension, only_asf_in, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use glam::Vec3;
 use std::path::Path;
@@ -18,8 +18,12 @@ use std::path::Path;
 /// A skeleton and its clips, in a fixed order (frames are numbered globally in that order).
 #[derive(Debug, Clone)]
 pub struct Database {
-    /// The skeleton every clip was read against.
+    /// The skeleton every clip plays on.
     pub skeleton: Skeleton,
+    /// The Acclaim skeleton file the clips were read with (for a database of BVH files, the
+    /// one their hierarchy lowers to): what writing motion back as `.amc` needs. Its skeleton
+    /// is [`Database::skeleton`].
+    pub asf: Asf,
     /// The clips.
     pub clips: Vec<Clip>,
     /// For a database of BVH files, their hierarchy and how it maps onto [`Database::skeleton`]
@@ -43,7 +47,8 @@ pub enum DatabaseError {
 
 impl Database {
     /// A database from parts; every clip must fit the skeleton and have at least one frame.
-    pub fn new(skeleton: Skeleton, clips: Vec<Clip>) -> Result<Self, DatabaseError> {
+    pub fn new(asf: Asf, clips: Vec<Clip>) -> Result<Self, DatabaseError> {
+        let skeleton = asf.skeleton().clone();
         if clips.is_empty() {
             return Err(DatabaseError::NoClips);
         }
@@ -57,6 +62,7 @@ impl Database {
         }
         Ok(Self {
             skeleton,
+            asf,
             clips,
             bvh: None,
         })
@@ -122,7 +128,8 @@ impl Database {
         }
         Ok((
             Self {
-                skeleton,
+                skeleton: skeleton.skeleton().clone(),
+                asf: skeleton,
                 clips,
                 bvh: None,
             },
@@ -206,8 +213,8 @@ impl Database {
     /// cached graph records it to detect a changed database.
     pub fn content_hash(&self) -> u64 {
         let mut h = Fnv::default();
-        h.write(crate::formats::write_asf(&self.skeleton).as_bytes());
-        h.write(&self.skeleton.scale.to_le_bytes());
+        h.write(crate::formats::write_asf(&self.asf).as_bytes());
+        h.write(&self.asf.scale.to_le_bytes());
         for c in &self.clips {
             h.write(c.name.as_bytes());
             h.write(&c.fps.to_le_bytes());

@@ -9,7 +9,7 @@
 
 use super::Database;
 use crate::clip::Clip;
-use crate::formats::{ReadError, files_with_extension, read_amc, read_asf};
+use crate::formats::{Asf, ReadError, files_with_extension, read_amc, read_asf};
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use std::path::{Path, PathBuf};
 
@@ -23,7 +23,7 @@ impl Database {
         skeleton: Option<&Path>,
         fps: f64,
     ) -> Result<Self, ReadError> {
-        let mut subjects: Vec<(PathBuf, Skeleton, Vec<PathBuf>)> = Vec::new();
+        let mut subjects: Vec<(PathBuf, Asf, Vec<PathBuf>)> = Vec::new();
         for dir in dirs {
             subjects.extend(subjects_in(dir, skeleton)?);
         }
@@ -72,7 +72,7 @@ impl Database {
 fn subjects_in(
     dir: &Path,
     skeleton: Option<&Path>,
-) -> Result<Vec<(PathBuf, Skeleton, Vec<PathBuf>)>, ReadError> {
+) -> Result<Vec<(PathBuf, Asf, Vec<PathBuf>)>, ReadError> {
     let io = |source| ReadError::Io {
         path: dir.to_path_buf(),
         source,
@@ -94,7 +94,7 @@ fn subjects_in(
         }),
         (1, _) => Ok(vec![(asfs[0].clone(), read_asf(&asfs[0])?, amcs)]),
         _ => {
-            let mut out: Vec<(PathBuf, Skeleton, Vec<PathBuf>)> = Vec::new();
+            let mut out: Vec<(PathBuf, Asf, Vec<PathBuf>)> = Vec::new();
             for asf in &asfs {
                 out.push((asf.clone(), read_asf(asf)?, Vec::new()));
             }
@@ -155,7 +155,7 @@ pub fn leg_length(skeleton: &Skeleton) -> f64 {
 }
 
 /// `clip`, of `from`, played on `to` (the same rig:
-/// [`crate::skeleton::SkeletonDifference::same_rig`]): each bone's rotation relative to its
+/// [`crate::formats::SkeletonDifference::same_rig`]): each bone's rotation relative to its
 /// parent kept (what a [`Pose`] holds, whatever `axis` frames the two files write angles in),
 /// the root's rotation kept, its translation scaled by `leg_length(to) / leg_length(from)`.
 pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {

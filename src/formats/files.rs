@@ -1,7 +1,7 @@
 //! Reading Acclaim files from disk, with the file name in every error.
 
 use super::{Amc, AmcOptions, Bvh, ParseError, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes};
-use crate::skeleton::Skeleton;
+use crate::formats::Asf;
 use std::path::{Path, PathBuf};
 
 /// An error reading an Acclaim file: the file could not be read, or its text is malformed.
@@ -62,7 +62,7 @@ fn read(path: &Path) -> Result<Vec<u8>, ReadError> {
 }
 
 /// Reads and parses an `.asf` file.
-pub fn read_asf(path: impl AsRef<Path>) -> Result<Skeleton, ReadError> {
+pub fn read_asf(path: impl AsRef<Path>) -> Result<Asf, ReadError> {
     let path = path.as_ref();
     parse_asf_bytes(&read(path)?).map_err(|e| e.with_file(path).into())
 }
@@ -74,7 +74,7 @@ pub fn read_bvh(path: impl AsRef<Path>) -> Result<Bvh, ReadError> {
 }
 
 /// Reads and parses an `.amc` file against `skeleton`; the clip is named after the file stem.
-pub fn read_amc(path: impl AsRef<Path>, skeleton: &Skeleton, fps: f64) -> Result<Amc, ReadError> {
+pub fn read_amc(path: impl AsRef<Path>, skeleton: &Asf, fps: f64) -> Result<Amc, ReadError> {
     let path = path.as_ref();
     let options = AmcOptions {
         name: path

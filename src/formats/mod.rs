@@ -15,7 +15,10 @@ pub use amc::{
     Amc, AmcOptions, ClipDoesNotFit, DEFAULT_FPS, NotWholeFrames, parse_amc, parse_amc_bytes,
     write_amc, write_amc_with,
 };
-pub use asf::{parse_asf, parse_asf_bytes, write_asf};
+pub use asf::{
+    AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, RotationOrder, SkeletonDifference, Units,
+    closest_euler, parse_asf, parse_asf_bytes, pose_from_channels, write_asf,
+};
 pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
 pub use error::{ParseError, ParseErrorKind};
 mod files;

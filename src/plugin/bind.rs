@@ -8,7 +8,7 @@ use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use super::resume::{nearest_in, resume_in};
 use super::rig::{CharacterRig, RigBinding, RigUnbound, read_rig};
 use crate::ground::{Alignment, facing_angle};
-use crate::skeleton::{Pose, SkeletonDifference};
+use crate::skeleton::Pose;
 use crate::synthesis::{Controller, Player, PlayerConfig};
 use bevy::ecs::query::QueryData;
 use bevy::ecs::system::SystemParam;
@@ -205,7 +205,7 @@ type BoundRig = (Arc<RigBinding>, Vec<Entity>);
 /// character carries on with its joints and buffers.
 fn rebuilt_same_rig(old: &ReadyGraph, new: &ReadyGraph) -> bool {
     let (a, b) = (&old.database.skeleton, &new.database.skeleton);
-    old.name == new.name && !matches!(a.difference(b), Some(SkeletonDifference::Hierarchy(_)))
+    old.name == new.name && a.hierarchy_difference(b).is_none()
 }
 
 /// Binds `entity` to `graph`: finds its joints among its descendants by name or spawns them,

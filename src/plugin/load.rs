@@ -9,8 +9,9 @@ use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip};
+use crate::formats::{Asf, SkeletonDifference};
 use crate::graph::{BuildOptions, GraphError, MotionGraph, build_graph_with};
-use crate::skeleton::{Skeleton, SkeletonDifference};
+use crate::skeleton::Skeleton;
 use crate::synthesis::PoseTable;
 use crate::synthesis::matching::{MatchFeatures, MatchIndex, MatchWeights};
 use bevy::asset::{LoadState, RecursiveDependencyLoadState, UntypedAssetId, UntypedHandle};
@@ -308,7 +309,7 @@ struct LoadedFolder {
 }
 
 /// A clip's own skeleton, and how it differs from the database's (`None`: the same).
-type DifferenceFrom<'a> = (&'a Skeleton, Option<SkeletonDifference>);
+type DifferenceFrom<'a> = (&'a Asf, Option<SkeletonDifference>);
 
 /// A database from loaded folders, assembled by `mograph build`'s rule
 /// ([`Database::load_subjects`]), so that a graph it wrote for the same folders is this
@@ -396,7 +397,7 @@ fn database_from_folder(
         match difference {
             Some((_, None)) if c.clip.fits(&skeleton) => chosen.push((c.clip.clone(), None)),
             Some((own, Some(d))) if d.same_rig() && c.clip.fits(own) => {
-                chosen.push((c.clip.clone(), Some((*own).clone())));
+                chosen.push((c.clip.clone(), Some(own.skeleton().clone())));
             }
             Some((own, Some(cause))) if !cause.same_rig() => skipped.push(format!(
                 "{}: {} is another rig than {} ({cause})",

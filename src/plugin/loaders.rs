@@ -2,12 +2,12 @@
 //! (prebuilt graph) files.
 
 use crate::clip::Clip;
+use crate::formats::Asf;
 use crate::formats::{
     AmcOptions, Bvh, DEFAULT_FPS, ParseError, default_skeleton_name, parse_amc_bytes,
     parse_asf_bytes, parse_bvh_bytes,
 };
 use crate::graph::{CacheError, MotionGraph};
-use crate::skeleton::Skeleton;
 use bevy::asset::io::Reader;
 use bevy::asset::{
     Asset, AssetLoader, AssetPath, Handle, LoadContext, LoadDirectError, ParseAssetPathError,
@@ -16,13 +16,13 @@ use bevy::reflect::TypePath;
 use serde::{Deserialize, Serialize};
 use std::ops::Deref;
 
-/// A skeleton loaded from an `.asf` file.
+/// A skeleton loaded from an `.asf` file (the file, which dereferences to its [`Skeleton`](crate::skeleton::Skeleton)).
 #[derive(Asset, TypePath, Debug, Clone)]
-pub struct SkeletonAsset(pub Skeleton);
+pub struct SkeletonAsset(pub Asf);
 
 impl Deref for SkeletonAsset {
-    type Target = Skeleton;
-    fn deref(&self) -> &Skeleton {
+    type Target = Asf;
+    fn deref(&self) -> &Asf {
         &self.0
     }
 }

@@ -304,7 +304,7 @@ pub(crate) fn sample_into(
         let o = &mut out[i + 1];
         (o.rotation, o.translation) = (local, translation);
         if relative {
-            let parent = out[sk.bones[i].parent.map_or(0, |p| p + 1)];
+            let parent = out[sk.bones()[i].parent.map_or(0, |p| p + 1)];
             out[i + 1].rel_rotation = parent.rel_rotation * local;
             out[i + 1].rel_translation = parent.rel_translation + parent.rel_rotation * translation;
         }

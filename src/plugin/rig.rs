@@ -12,7 +12,7 @@
 //! the goals a game gives (speeds, targets, paths) are in the character's own metres.
 
 use crate::retarget::{JointMap, Retarget, reference_pose};
-use crate::skeleton::{Bone, Dof, Pose, Root, RotationOrder, Skeleton, Units, is_thigh};
+use crate::skeleton::{Bone, Pose, Skeleton, is_thigh};
 use bevy::prelude::*;
 use glam::{Affine3A, Quat, Vec3};
 
@@ -195,22 +195,12 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
     let first_child = |k: usize| (0..n).find(|&c| nodes.parent[c] == Some(k));
     let mut bones: Vec<Bone> = Vec::new();
     let mut bone_of = vec![usize::MAX; n];
-    let mut parent_bone: Vec<Option<usize>> = Vec::new();
-    let bone = |name: String, v: Vec3, dof: Vec<Dof>| {
-        let length = v.length();
-        let d = if length > 0.0 { v / length } else { Vec3::Y };
-        Bone {
-            id: None,
-            name,
-            direction: [d.x as f64, d.y as f64, d.z as f64],
-            length: length as f64,
-            axis: [0.0; 3],
-            axis_order: RotationOrder::XYZ,
-            dof,
-            limits: Vec::new(),
-            parent: None,
-            extra: Vec::new(),
-        }
+    let bone = |name: String, offset: Vec3, parent: Option<usize>, rotates: bool| Bone {
+        name,
+        parent,
+        offset,
+        rotates,
+        hinge: Vec3::X,
     };
     for k in 1..n {
         let p = nodes.parent[k].unwrap_or(0);
@@ -223,12 +213,8 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
         let mut hang = if p == 0 { None } else { Some(bone_of[p]) };
         let gap = world[k].0 - p_end;
         if gap.length() > 1e-6 {
-            bones.push(bone(
-                format!("{}>{}", nodes.names[p], nodes.names[k]),
-                gap,
-                Vec::new(),
-            ));
-            parent_bone.push(hang);
+            let link = format!("{}>{}", nodes.names[p], nodes.names[k]);
+            bones.push(bone(link, gap, hang, false));
             hang = Some(bones.len() - 1);
         }
         let v = first_child(k).map_or(Vec3::ZERO, |c| world[c].0 - world[k].0);
@@ -238,41 +224,11 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
                 nodes.names[k]
             ));
         }
-        bones.push(bone(
-            nodes.names[k].clone(),
-            v,
-            vec![Dof::Rx, Dof::Ry, Dof::Rz],
-        ));
-        parent_bone.push(hang);
+        bones.push(bone(nodes.names[k].clone(), v, hang, true));
         bone_of[k] = bones.len() - 1;
     }
-    let mut hierarchy: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
-    for (b, p) in parent_bone.iter().enumerate() {
-        match hierarchy.iter_mut().find(|(q, _)| q == p) {
-            Some((_, c)) => c.push(b),
-            None => hierarchy.push((*p, vec![b])),
-        }
-    }
-    let root = Root {
-        position: world[0].0.as_dvec3().to_array(),
-        ..Root::default()
-    };
-    let units = Units {
-        mass: 1.0,
-        length: 0.0254,
-        angle: Default::default(),
-    };
-    let mut skeleton = Skeleton::new(
-        "1.10".into(),
-        nodes.names[0].clone(),
-        units,
-        String::new(),
-        root,
-        bones,
-        hierarchy,
-    )
-    .map_err(|e| e.to_string())?;
-    skeleton.set_scale(1.0);
+    let skeleton = Skeleton::new(nodes.names[0].clone(), bones, world[0].0, Quat::IDENTITY)
+        .map_err(|e| e.to_string())?;
     let joint = (0..n)
         .map(|k| if k == 0 { 0 } else { bone_of[k] + 1 })
         .collect();
@@ -358,7 +314,7 @@ impl RigBinding {
         sw.resize(source.joint_count(), Quat::IDENTITY);
         sw[0] = pose.rotations[0];
         for &i in source.topological_order() {
-            let parent = source.bones[i].parent.map_or(0, |p| p + 1);
+            let parent = source.bones()[i].parent.map_or(0, |p| p + 1);
             sw[i + 1] = sw[parent] * pose.rotations[i + 1];
         }
         self.retarget.world_rotations(sw, &mut scratch.target);

@@ -22,11 +22,11 @@ pub fn spawn_skeleton_rig(commands: &mut Commands, parent: Entity, skeleton: &Sk
         .id();
     // Each bone's node (or, for a bone without rotation channels, its parent's) and where it
     // is.
-    let mut node_of: Vec<(Entity, Vec3)> = vec![(hips, fk.positions[0]); skeleton.bones.len()];
+    let mut node_of: Vec<(Entity, Vec3)> = vec![(hips, fk.positions[0]); skeleton.bone_count()];
     for &b in skeleton.topological_order() {
-        let bone = &skeleton.bones[b];
+        let bone = &skeleton.bones()[b];
         let (up, up_at) = bone.parent.map_or((hips, fk.positions[0]), |p| node_of[p]);
-        if !bone.dof.iter().any(|d| d.rotation_axis().is_some()) {
+        if !bone.rotates {
             node_of[b] = (up, up_at);
             continue;
         }
@@ -39,7 +39,7 @@ pub fn spawn_skeleton_rig(commands: &mut Commands, parent: Entity, skeleton: &Sk
             ))
             .id();
         node_of[b] = (node, start);
-        if !skeleton.bones.iter().any(|c| c.parent == Some(b)) {
+        if !skeleton.bones().iter().any(|c| c.parent == Some(b)) {
             commands.spawn((
                 Name::new(format!("{}_End", bone.name)),
                 Transform::from_translation(fk.positions[b + 1] - start),

@@ -84,8 +84,8 @@ impl JointMap {
         pair_chains(&s.neck, &t.neck, &mut source_of);
         // A target bone without rotation channels (a BVH link, CMU's `lhipjoint`) cannot take
         // a rotation: whatever it is given, a file written for the rig loses.
-        for (b, bone) in target.bones.iter().enumerate() {
-            if !bone.dof.iter().any(|d| d.rotation_axis().is_some()) {
+        for (b, bone) in target.bones().iter().enumerate() {
+            if !bone.rotates {
                 source_of[b + 1] = None;
             }
         }

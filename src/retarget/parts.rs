@@ -114,10 +114,7 @@ fn is_upper_arm(name: &str) -> bool {
 }
 
 fn has_rotation(skeleton: &Skeleton, bone: usize) -> bool {
-    skeleton.bones[bone]
-        .dof
-        .iter()
-        .any(|d| d.rotation_axis().is_some())
+    skeleton.bones()[bone].rotates
 }
 
 /// The nearest bone above `bone` (itself first) that has rotation channels.
@@ -126,7 +123,7 @@ fn moving_self_or_above(skeleton: &Skeleton, mut bone: Option<usize>) -> Option<
         if has_rotation(skeleton, b) {
             return Some(b);
         }
-        bone = skeleton.bones[b].parent;
+        bone = skeleton.bones()[b].parent;
     }
     None
 }
@@ -134,20 +131,16 @@ fn moving_self_or_above(skeleton: &Skeleton, mut bone: Option<usize>) -> Option<
 /// The bones from the root down to `bone` (inclusive), root side first.
 fn path_to(skeleton: &Skeleton, bone: usize) -> Vec<usize> {
     let mut path = vec![bone];
-    let mut at = skeleton.bones[bone].parent;
+    let mut at = skeleton.bones()[bone].parent;
     while let Some(b) = at {
         path.push(b);
-        at = skeleton.bones[b].parent;
+        at = skeleton.bones()[b].parent;
     }
     path.reverse();
     path
 }
 
 /// The first child bone of `bone`.
-fn first_child(skeleton: &Skeleton, bone: usize) -> Option<usize> {
-    skeleton.bones.iter().position(|c| c.parent == Some(bone))
-}
-
 /// Rest world positions of every joint.
 fn rest_positions(skeleton: &Skeleton) -> JointTransforms {
     let mut fk = JointTransforms::with_joints(skeleton.joint_count());
@@ -164,7 +157,7 @@ impl BodyParts {
         let root = rest.positions[0];
         let facing = rest.rotations[0];
         let side = |bone: usize| {
-            side_of(&skeleton.bones[bone].name).unwrap_or_else(|| {
+            side_of(&skeleton.bones()[bone].name).unwrap_or_else(|| {
                 let local = facing.inverse() * (rest.positions[bone + 1] - root);
                 if local.x >= 0.0 {
                     Side::Left
@@ -177,7 +170,7 @@ impl BodyParts {
         for f in Foot::find(skeleton) {
             let slot = side(f.foot) as usize;
             if parts.legs[slot].is_none() {
-                let hip = skeleton.bones[f.femur].parent;
+                let hip = skeleton.bones()[f.femur].parent;
                 parts.legs[slot] = Some(Leg {
                     hip,
                     thigh: f.femur,
@@ -187,8 +180,9 @@ impl BodyParts {
                 });
             }
         }
-        for upper in (0..skeleton.bones.len()).filter(|&b| is_upper_arm(&skeleton.bones[b].name)) {
-            let Some(forearm) = first_child(skeleton, upper) else {
+        for upper in (0..skeleton.bone_count()).filter(|&b| is_upper_arm(&skeleton.bones()[b].name))
+        {
+            let Some(forearm) = skeleton.first_child(upper) else {
                 continue;
             };
             let slot = side(forearm) as usize;
@@ -196,8 +190,8 @@ impl BodyParts {
                 continue;
             }
             let clavicle =
-                moving_self_or_above(skeleton, skeleton.bones[upper].parent).filter(|&c| {
-                    let n = plain(&skeleton.bones[c].name);
+                moving_self_or_above(skeleton, skeleton.bones()[upper].parent).filter(|&c| {
+                    let n = plain(&skeleton.bones()[c].name);
                     ["clavicle", "shoulder", "collar"]
                         .iter()
                         .any(|k| n.contains(k))
@@ -206,7 +200,7 @@ impl BodyParts {
                 clavicle,
                 upper,
                 forearm,
-                hand: first_child(skeleton, forearm),
+                hand: skeleton.first_child(forearm),
             });
         }
         // The chest: where the arms meet (the deepest bone above both), else above the one arm.
@@ -216,7 +210,7 @@ impl BodyParts {
             .flatten()
             .map(|a| a.clavicle.unwrap_or(a.upper))
             .collect();
-        let above = |b: usize| moving_self_or_above(skeleton, skeleton.bones[b].parent);
+        let above = |b: usize| moving_self_or_above(skeleton, skeleton.bones()[b].parent);
         let chest = match tops.as_slice() {
             [a, b] => {
                 let (pa, pb) = (path_to(skeleton, *a), path_to(skeleton, *b));
@@ -228,9 +222,9 @@ impl BodyParts {
             [a] => above(*a),
             _ => None,
         };
-        let head = (0..skeleton.bones.len())
+        let head = (0..skeleton.bone_count())
             .filter(|&b| {
-                let n = plain(&skeleton.bones[b].name);
+                let n = plain(&skeleton.bones()[b].name);
                 n.contains("head") && !n.contains('>') && !n.contains("end")
             })
             .find(|&b| chest.is_none_or(|c| path_to(skeleton, b).contains(&c)));

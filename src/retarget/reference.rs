@@ -23,7 +23,9 @@ fn leg_tilt(skeleton: &Skeleton, parts: &BodyParts, fk: &JointTransforms) -> Opt
     let mut tilt = 0.0;
     let mut legs = 0;
     for leg in parts.legs.iter().flatten() {
-        let hip = skeleton.bones[leg.thigh].parent.map_or(p[0], |b| p[b + 1]);
+        let hip = skeleton.bones()[leg.thigh]
+            .parent
+            .map_or(p[0], |b| p[b + 1]);
         let (knee, ankle) = (p[leg.thigh + 1], p[leg.shin + 1]);
         for d in [knee - hip, ankle - knee] {
             if let Some(d) = d.try_normalize() {

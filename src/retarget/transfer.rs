@@ -44,7 +44,7 @@ fn body_frame(skeleton: &Skeleton, rest: &JointTransforms) -> Option<Quat> {
     let (l, r) = (parts.legs[0]?, parts.legs[1]?);
     // From hip joint to hip joint (a thigh starts where its parent ends), or knee to knee
     // where both thighs start at the pelvis.
-    let start = |thigh: usize| skeleton.bones[thigh].parent.map_or(p[0], |b| p[b + 1]);
+    let start = |thigh: usize| skeleton.bones()[thigh].parent.map_or(p[0], |b| p[b + 1]);
     let hips = start(l.thigh) - start(r.thigh);
     let left = if hips.length_squared() > 1e-8 {
         hips
@@ -101,7 +101,7 @@ impl Retarget {
         let mut held = vec![Quat::IDENTITY; n];
         reference[0] = (turn * ref_t.rotations[0]).normalize();
         for &i in target.topological_order() {
-            let parent = target.bones[i].parent.map_or(0, |p| p + 1);
+            let parent = target.bones()[i].parent.map_or(0, |p| p + 1);
             // The bone's rotation relative to its parent in the target's reference.
             held[i + 1] = (ref_t.rotations[parent].inverse() * ref_t.rotations[i + 1]).normalize();
             let mut m = reference[parent] * held[i + 1];
@@ -144,10 +144,10 @@ impl Retarget {
         // Products of unit quaternions, one deep each: no drift to normalize away.
         world[0] = match self.map.source_of[0] {
             Some(s) => source[s] * self.offsets[0],
-            None => t.root_orientation(),
+            None => t.rest_orientation(),
         };
         for &i in t.topological_order() {
-            let parent = t.bones[i].parent.map_or(0, |p| p + 1);
+            let parent = t.bones()[i].parent.map_or(0, |p| p + 1);
             world[i + 1] = match self.map.source_of[i + 1] {
                 Some(s) => source[s] * self.offsets[i + 1],
                 None => world[parent] * self.held[i + 1],
@@ -172,7 +172,7 @@ impl Retarget {
         out.root_translation = pose.root_translation * self.scale;
         out.rotations[0] = world[0];
         for &i in t.topological_order() {
-            let parent = t.bones[i].parent.map_or(0, |p| p + 1);
+            let parent = t.bones()[i].parent.map_or(0, |p| p + 1);
             out.rotations[i + 1] = (world[parent].inverse() * world[i + 1]).normalize();
         }
     }

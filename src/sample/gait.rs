@@ -3,9 +3,8 @@
 
 use super::skeleton::METRE;
 use crate::formats::Amc;
-use crate::skeleton::{
-    AngleUnit, JointTransforms, Pose, Skeleton, forward_kinematics, pose_from_channels,
-};
+use crate::formats::{AngleUnit, Asf, pose_from_channels};
+use crate::skeleton::{JointTransforms, Pose, forward_kinematics};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{PI, TAU};
@@ -96,7 +95,7 @@ struct ChannelOffsets {
 }
 
 impl ChannelOffsets {
-    fn new(s: &Skeleton) -> Self {
+    fn new(s: &Asf) -> Self {
         let offsets = s
             .bones
             .iter()
@@ -119,7 +118,7 @@ impl ChannelOffsets {
 
 /// Generates one clip of the sample.
 pub(super) fn generate_clip(
-    skeleton: &Skeleton,
+    skeleton: &Asf,
     name: &str,
     script: Script,
     seconds: f64,

@@ -20,7 +20,7 @@ pub(crate) use skeleton::sample_skeleton;
 
 use crate::clip::Clip;
 use crate::formats::Amc;
-use crate::skeleton::Skeleton;
+use crate::formats::Asf;
 use gait::{CLIPS, generate_clip};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -29,7 +29,7 @@ use rand_chacha::ChaCha8Rng;
 pub const SAMPLE_SEED: u64 = 2002;
 
 /// The whole sample database, generated from `seed` ([`SAMPLE_SEED`] for the shipped files).
-pub fn generate_sample(seed: u64) -> (Skeleton, Vec<Amc>) {
+pub fn generate_sample(seed: u64) -> (Asf, Vec<Amc>) {
     let skeleton = sample_skeleton();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let clips = CLIPS
@@ -68,7 +68,7 @@ pub fn write_sample(dir: &std::path::Path, seed: u64) -> std::io::Result<Vec<std
 
 /// At least `frames` frames of synthetic motion at `fps`, in memory: the sample's clip scripts
 /// over and over, each with its own variation (what [`write_minutes`] writes, without files).
-pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Skeleton, Vec<Clip>) {
+pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Asf, Vec<Clip>) {
     let skeleton = sample_skeleton();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut clips = Vec::new();

@@ -1,7 +1,7 @@
 //! The sample skeleton: CMU's bone names, hierarchy and degrees of freedom with the project's
 //! own proportions, so files written from it read like CMU's.
 
-use crate::skeleton::{AngleUnit, Bone, Dof, Root, RotationOrder, Skeleton, Units};
+use crate::formats::{AngleUnit, Asf, AsfBone, AsfRoot, Dof, RotationOrder, Units};
 
 /// CMU's length unit: inches × 0.45, so one unit is 0.0254 / 0.45 m.
 const UNITS_LENGTH: f64 = 0.45;
@@ -318,13 +318,13 @@ const BONES: &[BoneSpec] = &[
 ];
 
 /// The sample skeleton (CMU topology, 30 bones plus the root, 62 channels).
-pub(crate) fn sample_skeleton() -> Skeleton {
-    let bones: Vec<Bone> = BONES
+pub(crate) fn sample_skeleton() -> Asf {
+    let bones: Vec<AsfBone> = BONES
         .iter()
         .enumerate()
         .map(|(i, b)| {
             let n = (b.direction.iter().map(|v| v * v).sum::<f64>()).sqrt();
-            Bone {
+            AsfBone {
                 id: Some(i as i64 + 1),
                 name: b.name.to_string(),
                 direction: b.direction.map(|v| round6(v / n)),
@@ -356,7 +356,7 @@ pub(crate) fn sample_skeleton() -> Skeleton {
             .collect();
         hierarchy.push((p, children));
     }
-    Skeleton::new(
+    Asf::new(
         "1.10".into(),
         "bevy_motion_graph_sample".into(),
         Units {
@@ -367,7 +367,7 @@ pub(crate) fn sample_skeleton() -> Skeleton {
         "Synthetic skeleton made by bevy_motion_graph (mograph generate-sample).\n\
          CMU topology and dof; lengths are inches x 0.45 as in the CMU database."
             .into(),
-        Root::default(),
+        AsfRoot::default(),
         bones,
         hierarchy,
     )

@@ -26,7 +26,7 @@ impl JointTransforms {
 ///
 /// For bone `j` with parent `p`: `M_j = M_p · L_j` and `p_j = p_p + M_j · offset_j`, where `L_j`
 /// is the pose's rotation of the bone relative to its parent and `offset_j` the bone's rest
-/// vector (`length · direction` in Acclaim terms; a joint is the end of its bone, and a bone's
+/// vector ([`crate::skeleton::Bone::offset`]; a joint is the end of its bone, and a bone's
 /// rotation turns the bone itself, as in the CMU viewer); the root has
 /// `M_0 = pose.rotations[0]` and `p_0 = pose.root_translation`.
 pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut JointTransforms) {
@@ -35,16 +35,18 @@ pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut JointTrans
     out.rotations.resize(n, Quat::IDENTITY);
     out.positions[0] = pose.root_translation;
     out.rotations[0] = pose.rotations[0];
-    let offsets = if pose.offsets.is_empty() {
-        &skeleton.derived.offset
-    } else {
-        &pose.offsets
-    };
-    for &i in &skeleton.derived.order {
-        let parent = skeleton.bones[i].parent.map_or(0, |p| p + 1);
+    let translated = !pose.offsets.is_empty();
+    for &i in &skeleton.order {
+        let bone = &skeleton.bones[i];
+        let parent = bone.parent.map_or(0, |p| p + 1);
         let m = out.rotations[parent] * pose.rotations[i + 1];
+        let offset = if translated {
+            pose.offsets[i]
+        } else {
+            bone.offset
+        };
         out.rotations[i + 1] = m;
-        out.positions[i + 1] = out.positions[parent] + m * offsets[i];
+        out.positions[i + 1] = out.positions[parent] + m * offset;
     }
 }
 
@@ -103,7 +105,7 @@ mod tests {
         channels[6] = 4.0;
         channels[7] = 2.0;
         let mut pose = Pose::rest(&s);
-        crate::skeleton::pose_from_channels(&s, &channels, s.units.angle, &mut pose);
+        crate::formats::pose_from_channels(&s, &channels, s.units.angle, &mut pose);
         let mut out = JointTransforms::default();
         forward_kinematics(&s, &pose, &mut out);
         let hip = out.positions[1] / 0.0254;

@@ -23,13 +23,12 @@ impl Foot {
     /// it, each the first child of the one before (shin, foot, toes), in bone order (left
     /// first in CMU, Bandai and Mixamo files). Names below the thigh do not matter.
     pub fn find(skeleton: &Skeleton) -> Vec<Foot> {
-        let first_child = |b: usize| skeleton.bones.iter().position(|c| c.parent == Some(b));
         (0..skeleton.bones.len())
             .filter(|&b| is_thigh(&skeleton.bones[b].name))
             .filter_map(|femur| {
-                let tibia = first_child(femur)?;
-                let foot = first_child(tibia)?;
-                let toes = first_child(foot)?;
+                let tibia = skeleton.first_child(femur)?;
+                let foot = skeleton.first_child(tibia)?;
+                let toes = skeleton.first_child(foot)?;
                 Some(Foot {
                     femur,
                     tibia,

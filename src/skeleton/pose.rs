@@ -1,6 +1,6 @@
-//! Poses: what one AMC frame says, as rotations and a root translation.
+//! Poses: a root translation and every joint's rotation at one instant.
 
-use super::{AngleUnit, Dof, Skeleton};
+use super::Skeleton;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -17,96 +17,27 @@ pub struct Pose {
     /// One rotation per joint (see the type's doc).
     pub rotations: Vec<Quat>,
     /// Per-bone offsets (metres, in the bone's rotated frame), replacing the rest offsets of
-    /// [`Skeleton::bone_offset`]. Empty unless the skeleton has `tx`/`ty`/`tz`/`l` bone dofs.
+    /// [`Skeleton::bone_offset`]. Empty unless the skeleton's bones translate or stretch (Acclaim
+    /// `tx`/`ty`/`tz`/`l` bone dofs).
     pub offsets: Vec<Vec3>,
 }
 
 impl Pose {
-    /// The rest pose: root at its ASF `position` and `orientation`, every bone unrotated.
+    /// The rest pose: the root at its rest position and rotation, every bone unrotated.
     pub fn rest(skeleton: &Skeleton) -> Self {
-        let p = skeleton.root.position.map(|v| (v * skeleton.scale) as f32);
         let mut rotations = vec![Quat::IDENTITY; skeleton.joint_count()];
-        rotations[0] = skeleton.root_orientation();
+        rotations[0] = skeleton.rest_orientation();
         let offsets = if skeleton.has_bone_translation() {
-            (0..skeleton.bones.len())
+            (0..skeleton.bone_count())
                 .map(|i| skeleton.bone_offset(i))
                 .collect()
         } else {
             Vec::new()
         };
         Self {
-            root_translation: Vec3::from_array(p),
+            root_translation: skeleton.rest_translation(),
             rotations,
             offsets,
-        }
-    }
-}
-
-/// Converts one frame of AMC channels (root channels first, then each bone's dof in bone order,
-/// as [`crate::Clip`] stores them) into `pose`, reusing its storage.
-///
-/// Rotations are applied in the order their tokens appear (`dof rz rx` means `Rx · Rz`), both for
-/// bones and for the root's `order`; the root's rest `orientation` is applied after its motion
-/// rotation. Translations are scaled to metres by [`Skeleton::scale`]. A bone's `tx ty tz` move
-/// its end within its `axis` frame and `l` lengthens it along its direction.
-pub fn pose_from_channels(skeleton: &Skeleton, channels: &[f64], unit: AngleUnit, pose: &mut Pose) {
-    let n = skeleton.joint_count();
-    pose.rotations.resize(n, Quat::IDENTITY);
-    let scale = skeleton.scale;
-    let mut at = 0;
-    let mut t = [0.0f64; 3];
-    let mut q = Quat::IDENTITY;
-    for &dof in &skeleton.root.order {
-        let v = channels[at];
-        at += 1;
-        if let Some(axis) = dof.rotation_axis() {
-            q = super::axis_quat(axis, unit.to_radians(v)) * q;
-        } else if let Some(axis) = dof.translation_axis() {
-            t[axis as usize] = v * scale;
-        }
-    }
-    pose.root_translation = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32);
-    pose.rotations[0] = skeleton.root_orientation() * q;
-
-    let translated = skeleton.has_bone_translation();
-    if translated {
-        pose.offsets.resize(skeleton.bones.len(), Vec3::ZERO);
-    } else {
-        pose.offsets.clear();
-    }
-    for (i, bone) in skeleton.bones.iter().enumerate() {
-        let mut q = Quat::IDENTITY;
-        let mut t = [0.0f64; 3];
-        let mut stretch = 0.0f64;
-        for &dof in &bone.dof {
-            let v = channels[at];
-            at += 1;
-            match dof {
-                Dof::Rx | Dof::Ry | Dof::Rz => {
-                    let axis = dof.rotation_axis().unwrap_or(super::Axis::X);
-                    q = super::axis_quat(axis, unit.to_radians(v)) * q;
-                }
-                Dof::Tx | Dof::Ty | Dof::Tz => {
-                    let axis = dof.translation_axis().unwrap_or(super::Axis::X);
-                    t[axis as usize] = v * scale;
-                }
-                Dof::L => stretch = v * scale,
-            }
-        }
-        // The AMC angles turn the bone in its `axis` frame C: relative to the parent that is
-        // C · R · C⁻¹.
-        let ci = skeleton.bone_axis_rotation(i);
-        pose.rotations[i + 1] = ci * q * ci.conjugate();
-        if translated {
-            let d = bone.direction;
-            let len = bone.length * scale + stretch;
-            let along = Vec3::new(
-                (d[0] * len) as f32,
-                (d[1] * len) as f32,
-                (d[2] * len) as f32,
-            );
-            let local = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32);
-            pose.offsets[i] = along + skeleton.bone_axis_rotation(i) * local;
         }
     }
 }

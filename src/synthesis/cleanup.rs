@@ -58,7 +58,7 @@ pub(crate) fn clean_foot_skate_raised(
         forward_kinematics(skeleton, pose, &mut fk);
         for (k, f) in feet.iter().enumerate() {
             toes[t * nf + k] = fk.positions[f.toes + 1];
-            let hip = skeleton.bones[f.femur].parent.map_or(0, |p| p + 1);
+            let hip = skeleton.bones()[f.femur].parent.map_or(0, |p| p + 1);
             hips[t * nf + k] = (fk.positions[hip], fk.rotations[hip]);
         }
     }
@@ -156,21 +156,15 @@ fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain 
     }
 }
 
-/// Turns the knee about its first dof axis, then the whole leg about the hip, so the toe
+/// Turns the knee about its hinge ([`crate::skeleton::Bone::hinge`]), then the whole leg about the hip, so the toe
 /// reaches `target`.
 fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat), target: Vec3) {
-    let knee_axis_local = sk.bones[f.tibia]
-        .dof
-        .iter()
-        .find_map(|d| d.rotation_axis())
-        .map_or(Vec3::X, |a| a.unit());
     // Out of reach (a nearly straight stance leg asked to reach further), the correction is
     // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
     // a little instead of the knee snapping straight.
     let ch = chain(sk, f, pose, hip, m_hip);
-    // The knee's dof axis, in the thigh's frame (its `axis` frame C turns it there) and in
-    // the world.
-    let knee_axis = sk.bone_axis_rotation(f.tibia) * knee_axis_local;
+    // The knee's hinge, in the thigh's frame and in the world.
+    let knee_axis = sk.bones()[f.tibia].hinge;
     let w = (ch.m_femur * knee_axis).normalize();
     let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
     let v_par = w * v.dot(w);

@@ -44,7 +44,7 @@ impl PoseTable {
     pub fn with_feet(db: &Database, feet: Vec<Foot>) -> Self {
         let sk = &db.skeleton;
         let joints = sk.joint_count();
-        let bones = sk.bones.len();
+        let bones = sk.bone_count();
         let with_offsets = sk.has_bone_translation();
         let total = db.frame_count();
         let mut t = PoseTable {

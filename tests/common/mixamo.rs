@@ -2,7 +2,7 @@
 //! bone's local frame turned (its `axis`), proportions unlike CMU's (longer spine, shorter
 //! legs). It stands for a game character a user brings.
 
-use bevy_motion_graph::skeleton::{Bone, Dof, Root, RotationOrder, Skeleton, Units};
+use bevy_motion_graph::formats::{Asf, AsfBone, AsfRoot, Dof, RotationOrder, Units};
 
 /// `(name, parent, direction, length in m)`; a parent of `""` is the root (the hips).
 const BONES: [(&str, &str, [f64; 3], f64); 23] = {
@@ -120,15 +120,15 @@ const BONES: [(&str, &str, [f64; 3], f64); 23] = {
 };
 
 /// The rig (metres: `scale` 1).
-pub fn mixamo_rig() -> Skeleton {
+pub fn mixamo_rig() -> Asf {
     let index = |name: &str| BONES.iter().position(|b| b.0 == name);
-    let bones: Vec<Bone> = BONES
+    let bones: Vec<AsfBone> = BONES
         .iter()
         .enumerate()
         .map(|(i, &(name, _, d, length))| {
             let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let link = name.contains('>');
-            Bone {
+            AsfBone {
                 id: Some(i as i64 + 1),
                 name: name.to_string(),
                 direction: d.map(|v| v / n),
@@ -159,7 +159,7 @@ pub fn mixamo_rig() -> Skeleton {
             None => hierarchy.push((p, vec![i])),
         }
     }
-    let mut s = Skeleton::new(
+    let mut s = Asf::new(
         "1.10".into(),
         "mixamo-style".into(),
         Units {
@@ -168,7 +168,7 @@ pub fn mixamo_rig() -> Skeleton {
             angle: Default::default(),
         },
         String::new(),
-        Root::default(),
+        AsfRoot::default(),
         bones,
         hierarchy,
     )

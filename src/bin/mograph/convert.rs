@@ -86,7 +86,7 @@ fn convert_onto(
     } else {
         let (s, c) = crate::read_acclaim_motion(skeleton, motion, scale)?;
         let c = c.to_clip(&s);
-        (s, Some(c))
+        (s.skeleton().clone(), Some(c))
     };
     let clip = clip.ok_or_else(|| Failure(format!("{}: no frames", motion.display())))?;
     let poses = clip.poses();

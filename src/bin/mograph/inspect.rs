@@ -1,9 +1,10 @@
 //! `mograph inspect`, `fk` and `generate-sample`: looking at files, and making the sample.
 
 use crate::Failure;
+use bevy_motion_graph::formats::Asf;
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
 use bevy_motion_graph::formats::{Bvh, find_skeleton_for, read_amc, read_asf, read_bvh};
-use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
+use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -12,8 +13,8 @@ pub(crate) fn is_asf(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("asf"))
 }
 
-pub(crate) fn skeleton_summary(path: &Path, s: &Skeleton, json: bool) -> String {
-    let dof = s.bone_dof_count();
+pub(crate) fn skeleton_summary(path: &Path, s: &Asf, json: bool) -> String {
+    let dof: usize = s.bones.iter().map(|b| b.dof.len()).sum();
     if json {
         crate::json_line(serde_json::json!({
             "kind": "skeleton",

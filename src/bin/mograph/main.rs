@@ -424,7 +424,7 @@ fn read_acclaim_motion(
     scale: Option<f64>,
 ) -> Result<
     (
-        bevy_motion_graph::skeleton::Skeleton,
+        bevy_motion_graph::formats::Asf,
         bevy_motion_graph::formats::Amc,
     ),
     Failure,

@@ -30,7 +30,8 @@ pub(crate) fn read_rig(path: &Path, scale: Option<f64>) -> Result<Rig, Failure> 
             Ok(Rig {
                 reference: Pose::rest(&skeleton),
                 db: Database {
-                    skeleton,
+                    skeleton: skeleton.skeleton().clone(),
+                    asf: skeleton,
                     clips: Vec::new(),
                     bvh: None,
                 },
@@ -117,7 +118,7 @@ pub(crate) fn onto(
     let said = format!(
         "onto `{}`: {mapped} of {} bones mapped, root travel x{:.3} (leg lengths), feet {}",
         target.name,
-        target.bones.len(),
+        target.bone_count(),
         retarget.scale,
         motion.feet.len()
     );
@@ -135,7 +136,7 @@ pub(crate) fn write_onto(
     let written = crate::write::write_motion(&rig.db, clip, None, comments, out, Some(6))?;
     if extension(out) == "amc" && rig.db.bvh.is_none() {
         let asf = out.with_extension("asf");
-        std::fs::write(&asf, write_asf(&rig.db.skeleton))
+        std::fs::write(&asf, write_asf(&rig.db.asf))
             .map_err(|e| Failure(format!("{}: cannot write: {e}", asf.display())))?;
         return Ok(format!("{written} and {}", asf.display()));
     }

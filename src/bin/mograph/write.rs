@@ -52,7 +52,7 @@ pub(crate) fn write_motion(
     let amc = match channels {
         Some(amc) => amc,
         None => {
-            let mut amc = Amc::from_poses(&db.skeleton, &clip.poses(), clip.fps, &clip.name);
+            let mut amc = Amc::from_poses(&db.asf, &clip.poses(), clip.fps, &clip.name);
             amc.comments.extend_from_slice(comments);
             made = amc;
             &made
@@ -65,7 +65,7 @@ pub(crate) fn write_motion(
     let played = match channels {
         Some(_) => clip,
         None => {
-            decoded = amc.to_clip(&db.skeleton);
+            decoded = amc.to_clip(&db.asf);
             &decoded
         }
     };
@@ -96,7 +96,7 @@ pub(crate) fn write_motion(
                 b.unit.clone(),
             ),
             None => (
-                acclaim_to_bvh(&db.skeleton, played)
+                acclaim_to_bvh(&db.asf, played)
                     .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
                 "centimetres".to_string(),
             ),
@@ -108,12 +108,12 @@ pub(crate) fn write_motion(
             bvh.joints.len()
         ));
     }
-    let text = write_amc_with(amc, &db.skeleton, decimals)
+    let text = write_amc_with(amc, &db.asf, decimals)
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     save(out, text)?;
     if db.bvh.is_some() {
         let asf = out.with_extension("asf");
-        save(&asf, write_asf(&db.skeleton))?;
+        save(&asf, write_asf(&db.asf))?;
         return Ok(format!("{} and {}", out.display(), asf.display()));
     }
     Ok(out.display().to_string())

@@ -2,7 +2,8 @@
 //! is a [`Clip`] of poses ([`Amc::to_clip`]).
 
 use crate::clip::Clip;
-use crate::skeleton::{AngleUnit, Pose, Skeleton, pose_from_channels};
+use crate::formats::{AngleUnit, Asf, pose_from_channels};
+use crate::skeleton::Pose;
 
 /// The CMU database's capture rate; AMC files do not record theirs.
 pub const DEFAULT_FPS: f64 = 120.0;
@@ -33,7 +34,7 @@ pub struct Amc {
 
 impl Amc {
     /// An empty clip for `skeleton`, to be filled with [`Amc::push_frame`].
-    pub fn new(name: impl Into<String>, skeleton: &Skeleton, fps: f64, unit: AngleUnit) -> Self {
+    pub fn new(name: impl Into<String>, skeleton: &Asf, fps: f64, unit: AngleUnit) -> Self {
         Self::of_frames(name.into(), skeleton.channel_count(), Vec::new(), fps, unit)
     }
 
@@ -122,18 +123,18 @@ impl Amc {
     }
 
     /// Whether this clip's channel layout fits `skeleton`.
-    pub fn fits(&self, skeleton: &Skeleton) -> bool {
+    pub fn fits(&self, skeleton: &Asf) -> bool {
         self.channels_per_frame == skeleton.channel_count()
     }
 
     /// Writes the pose of frame `i` (0-based) into `pose`.
-    fn pose_into(&self, skeleton: &Skeleton, i: usize, pose: &mut Pose) {
+    fn pose_into(&self, skeleton: &Asf, i: usize, pose: &mut Pose) {
         pose_from_channels(skeleton, self.frame(i), self.angle_unit, pose);
     }
 
     /// The motion: every frame's pose on `skeleton` (which the channels must fit,
     /// [`Amc::fits`]), under the same name and rate.
-    pub fn to_clip(&self, skeleton: &Skeleton) -> Clip {
+    pub fn to_clip(&self, skeleton: &Asf) -> Clip {
         let mut clip = Clip::new(self.name.clone(), self.fps, skeleton.joint_count());
         let mut pose = Pose::rest(skeleton);
         for i in 0..self.frame_count() {

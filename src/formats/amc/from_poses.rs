@@ -2,9 +2,8 @@
 //! `.amc`.
 
 use super::Amc;
-use crate::skeleton::{
-    AngleUnit, Axis, Dof, Pose, RotationOrder, Skeleton, closest_euler, quat_to_euler,
-};
+use crate::formats::asf::{AngleUnit, Asf, Axis, Dof, RotationOrder, closest_euler, quat_to_euler};
+use crate::skeleton::Pose;
 
 /// The rotation order of a dof list: its rotation axes in order, the missing ones after.
 fn order_of(dofs: &[Dof]) -> RotationOrder {
@@ -23,7 +22,7 @@ impl Amc {
     /// rotation dofs keeps the angles of its own axes (exact for poses that came from such
     /// channels, and for blends of them up to the small out-of-plane part a SLERP adds). Bone
     /// offsets are not exported (the CMU skeleton has no translation dofs on bones).
-    pub fn from_poses(skeleton: &Skeleton, poses: &[Pose], fps: f64, name: &str) -> Amc {
+    pub fn from_poses(skeleton: &Asf, poses: &[Pose], fps: f64, name: &str) -> Amc {
         let mut clip = Amc::new(name, skeleton, fps, AngleUnit::Degrees);
         let mut channels = vec![0.0f64; skeleton.channel_count()];
         let root_order = order_of(&skeleton.root.order);
@@ -31,7 +30,7 @@ impl Amc {
         let mut previous: Vec<Option<[f64; 3]>> = vec![None; skeleton.joint_count()];
         for pose in poses {
             let mut at = 0;
-            let root_rot = skeleton.root_orientation().inverse() * pose.rotations[0];
+            let root_rot = skeleton.rest_orientation().inverse() * pose.rotations[0];
             let angles =
                 closest_euler(quat_to_euler(root_rot, root_order), root_order, previous[0]);
             previous[0] = Some(angles);

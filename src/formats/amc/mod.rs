@@ -10,7 +10,7 @@ mod from_poses;
 pub use channels::{Amc, DEFAULT_FPS, NotWholeFrames};
 
 use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8};
-use crate::skeleton::{AngleUnit, Skeleton};
+use crate::formats::{AngleUnit, Asf};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
@@ -35,7 +35,7 @@ impl Default for AmcOptions {
 /// Parses AMC bytes (checked to be UTF-8) against `skeleton`.
 pub fn parse_amc_bytes(
     bytes: &[u8],
-    skeleton: &Skeleton,
+    skeleton: &Asf,
     options: &AmcOptions,
 ) -> Result<Amc, ParseError> {
     parse_amc(decode_utf8(bytes)?, skeleton, options)
@@ -49,7 +49,7 @@ struct Slot {
 }
 
 /// Parses the text of an `.amc` file, validating every line against `skeleton`.
-pub fn parse_amc(text: &str, skeleton: &Skeleton, options: &AmcOptions) -> Result<Amc, ParseError> {
+pub fn parse_amc(text: &str, skeleton: &Asf, options: &AmcOptions) -> Result<Amc, ParseError> {
     let text = &*super::text::plain_text(text);
     if !(options.fps.is_finite() && options.fps > 0.0) {
         return Err(ParseError::new(
@@ -321,7 +321,7 @@ pub struct ClipDoesNotFit {
 /// Writes `clip` as `.amc` text for `skeleton`, values at full precision (lossless).
 ///
 /// Errors when the clip's channel layout does not fit the skeleton.
-pub fn write_amc(clip: &Amc, skeleton: &Skeleton) -> Result<String, ClipDoesNotFit> {
+pub fn write_amc(clip: &Amc, skeleton: &Asf) -> Result<String, ClipDoesNotFit> {
     write_amc_with(clip, skeleton, None)
 }
 
@@ -329,7 +329,7 @@ pub fn write_amc(clip: &Amc, skeleton: &Skeleton) -> Result<String, ClipDoesNotF
 /// files for synthesized motion), else at full precision.
 pub fn write_amc_with(
     clip: &Amc,
-    skeleton: &Skeleton,
+    skeleton: &Asf,
     decimals: Option<usize>,
 ) -> Result<String, ClipDoesNotFit> {
     if !clip.fits(skeleton) {

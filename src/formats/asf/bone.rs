@@ -1,8 +1,8 @@
 //! One `begin … end` block of `:bonedata`: the fields read so far, their number parsing, and
-//! the checks that make it a [`Bone`].
+//! the checks that make it an [`AsfBone`].
 
 use super::super::error::{ParseError, ParseErrorKind, parse_finite};
-use crate::skeleton::{Bone, Dof, RotationOrder};
+use super::{AsfBone, Dof, RotationOrder};
 
 /// A bone block being read.
 #[derive(Default)]
@@ -96,7 +96,7 @@ pub(super) fn parse_limits(
 }
 
 /// The finished bone of a block: its required fields present, one limit per dof.
-pub(super) fn finish_bone(b: PartialBone, line: usize) -> Result<Bone, ParseError> {
+pub(super) fn finish_bone(b: PartialBone, line: usize) -> Result<AsfBone, ParseError> {
     let missing = |what: &str| {
         ParseError::new(
             line,
@@ -119,7 +119,7 @@ pub(super) fn finish_bone(b: PartialBone, line: usize) -> Result<Bone, ParseErro
             ),
         ));
     }
-    Ok(Bone {
+    Ok(AsfBone {
         id: b.id,
         name,
         direction,

@@ -4,17 +4,28 @@
 //! `:documentation`, `:root`, `:bonedata` and `:hierarchy`, `#` comments anywhere.
 
 mod bone;
+mod channels;
+mod compare;
+mod euler;
+mod file;
+mod pose;
 mod write;
 
+pub use channels::{AngleUnit, Axis, Dof, RotationOrder};
+pub use compare::SkeletonDifference;
+pub use euler::closest_euler;
+pub(crate) use euler::quat_to_euler;
+pub use file::{Asf, AsfBone, AsfRoot, Units};
+pub use pose::pose_from_channels;
 pub use write::write_asf;
 
 use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8, parse_finite};
-use crate::skeleton::{AngleUnit, Bone, Dof, Root, RotationOrder, Skeleton, Units};
+
 use bone::{PartialBone, finish_bone, parse_limits, vec3};
 use std::collections::HashMap;
 
 /// Parses ASF bytes (checked to be UTF-8; the line of a bad byte is reported).
-pub fn parse_asf_bytes(bytes: &[u8]) -> Result<Skeleton, ParseError> {
+pub fn parse_asf_bytes(bytes: &[u8]) -> Result<Asf, ParseError> {
     parse_asf(decode_utf8(bytes)?)
 }
 
@@ -32,16 +43,16 @@ enum Section {
 const MIN_UNITS_LENGTH: f64 = 1e-4;
 
 /// Parses the text of an `.asf` file.
-pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
+pub fn parse_asf(text: &str) -> Result<Asf, ParseError> {
     let text = &*super::text::plain_text(text);
     let mut section = Section::Start;
     let mut version = String::new();
     let mut name = String::new();
     let mut units = Units::default();
     let mut documentation: Vec<&str> = Vec::new();
-    let mut root = Root::default();
+    let mut root = AsfRoot::default();
     let mut seen_root = false;
-    let mut bones: Vec<Bone> = Vec::new();
+    let mut bones: Vec<AsfBone> = Vec::new();
     let mut bone_lines: Vec<usize> = Vec::new();
     let mut names: HashMap<String, usize> = HashMap::new();
     let mut current: Option<PartialBone> = None;
@@ -503,7 +514,7 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
     } else {
         last_line
     };
-    Skeleton::new(
+    Asf::new(
         version,
         name,
         units,
@@ -517,8 +528,8 @@ pub fn parse_asf(text: &str) -> Result<Skeleton, ParseError> {
 
 #[cfg(test)]
 mod tests {
+    use super::Axis;
     use super::*;
-    use crate::skeleton::Axis;
 
     const TINY: &str = include_str!("../../../tests/fixtures/tiny.asf");
 

@@ -1,6 +1,6 @@
-//! Writing a [`Skeleton`] as `.asf` text.
+//! Writing an [`Asf`] back as `.asf` text.
 
-use crate::skeleton::{AngleUnit, Skeleton};
+use super::{AngleUnit, Asf};
 use std::fmt::Write as _;
 
 fn join3(v: [f64; 3]) -> String {
@@ -8,7 +8,7 @@ fn join3(v: [f64; 3]) -> String {
 }
 
 /// Writes a skeleton as `.asf` text that [`parse_asf`](super::parse_asf) reads back to the same skeleton.
-pub fn write_asf(skeleton: &Skeleton) -> String {
+pub fn write_asf(skeleton: &Asf) -> String {
     let mut s = String::with_capacity(8 * 1024);
     let _ = writeln!(s, "# ASF written by bevy_motion_graph");
     if !skeleton.version.is_empty() {

@@ -11,9 +11,8 @@
 
 use super::{Bvh, BvhChannel, BvhJoint};
 use crate::clip::Clip;
-use crate::skeleton::{
-    Axis, JointTransforms, RotationOrder, Skeleton, closest_euler, forward_kinematics,
-};
+use crate::formats::asf::{Asf, Axis, RotationOrder, closest_euler};
+use crate::skeleton::{JointTransforms, forward_kinematics};
 use glam::{DQuat, EulerRot};
 
 /// The channels' rotation order in application order: `Zrotation Xrotation Yrotation` is
@@ -42,7 +41,7 @@ pub enum ToBvhError {
 
 /// `clip` (poses of `skeleton`) as BVH with the same world joint positions, in
 /// centimetres at the clip's frame rate.
-pub fn acclaim_to_bvh(skeleton: &Skeleton, clip: &Clip) -> Result<Bvh, ToBvhError> {
+pub fn acclaim_to_bvh(skeleton: &Asf, clip: &Clip) -> Result<Bvh, ToBvhError> {
     if let Some(b) = skeleton
         .bones
         .iter()

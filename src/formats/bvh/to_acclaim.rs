@@ -21,8 +21,8 @@
 use super::fk::local_transform;
 use super::{Bvh, BvhChannel, BvhJoint};
 use crate::formats::Amc;
-use crate::skeleton::{
-    AngleUnit, Axis, Bone, Dof, Root, RotationOrder, Skeleton, Units, quat_to_euler,
+use crate::formats::asf::{
+    AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, RotationOrder, Units, quat_to_euler,
 };
 use glam::{DQuat, DVec3};
 
@@ -127,7 +127,7 @@ impl BvhMapping {
     /// The Acclaim skeleton of `files` (clip name and motion, at least one, all with the first
     /// one's hierarchy), at `scale` metres per file unit (lengths stay in the file's units), and
     /// the mapping between the two.
-    pub fn new(files: &[(&str, &Bvh)], scale: f64) -> Result<(Skeleton, Self), ToAcclaimError> {
+    pub fn new(files: &[(&str, &Bvh)], scale: f64) -> Result<(Asf, Self), ToAcclaimError> {
         let Some(&(first_name, first)) = files.first() else {
             return Err(ToAcclaimError::Empty("no BVH clips".into()));
         };
@@ -222,7 +222,7 @@ impl BvhMapping {
             }
         }
         let e = quat_to_euler(above.1.as_quat(), RotationOrder::XYZ).map(f64::to_degrees);
-        let root = Root {
+        let root = AsfRoot {
             order: root_order,
             axis: RotationOrder::XYZ,
             position: [0.0; 3],
@@ -233,7 +233,7 @@ impl BvhMapping {
             length: 0.0254 / scale,
             angle: AngleUnit::Degrees,
         };
-        let mut skeleton = Skeleton::new(
+        let mut skeleton = Asf::new(
             "1.10".into(),
             joints[motion_root].name.clone(),
             units,
@@ -391,7 +391,7 @@ fn rotation_dofs(joint: &BvhJoint) -> Vec<(Dof, usize)> {
 struct Builder<'a> {
     joints: &'a [BvhJoint],
     row0: &'a [f64],
-    bones: Vec<Bone>,
+    bones: Vec<AsfBone>,
     parents: Vec<Option<usize>>,
 }
 
@@ -417,7 +417,7 @@ impl Builder<'_> {
             [0.0, 1.0, 0.0]
         };
         let dof: Vec<Dof> = dofs.into_iter().map(|(d, _)| d).collect();
-        self.bones.push(Bone {
+        self.bones.push(AsfBone {
             id: Some(self.bones.len() as i64 + 1),
             name: name.to_string(),
             direction,

@@ -24,7 +24,7 @@ fn local_rotation(pose: &Pose, i: usize) -> Quat {
 /// Where bone `i`'s node sits in its parent's frame: the parent bone's vector (from the pose
 /// when bones translate), or nothing for bones of the root.
 fn node_translation(skeleton: &Skeleton, pose: &Pose, i: usize) -> Vec3 {
-    match skeleton.bones[i].parent {
+    match skeleton.bones()[i].parent {
         None => Vec3::ZERO,
         Some(p) if pose.offsets.is_empty() => skeleton.bone_offset(p),
         Some(p) => pose.offsets[p],
@@ -162,14 +162,14 @@ pub fn write_glb(
             .flat_map(|p| continuous(&mut previous, p.rotations[0]).to_array())
             .collect();
         channel(&mut buffer, 0, "rotation", root_r);
-        for i in 0..skeleton.bones.len() {
+        for i in 0..skeleton.bone_count() {
             let mut previous = Quat::IDENTITY;
             let r = poses
                 .iter()
                 .flat_map(|p| continuous(&mut previous, local_rotation(p, i)).to_array())
                 .collect();
             channel(&mut buffer, i + 1, "rotation", r);
-            if skeleton.has_bone_translation() && skeleton.bones[i].parent.is_some() {
+            if skeleton.has_bone_translation() && skeleton.bones()[i].parent.is_some() {
                 let t = poses
                     .iter()
                     .flat_map(|p| node_translation(skeleton, p, i).to_array())

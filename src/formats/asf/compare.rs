@@ -1,7 +1,7 @@
-//! Whether two skeletons are the same, and if not, how far apart: the one comparison the CLI's
-//! database, the runtime's database and the runtime's rebinding all decide by (issue 26).
+//! Whether two `.asf` skeletons are the same, and if not, how far apart: the one comparison the
+//! CLI's database, the runtime's database and the runtime's rebinding all decide by (issue 26).
 
-use super::Skeleton;
+use super::Asf;
 use std::fmt;
 
 /// How two skeletons differ: the coarsest difference found, with what it is.
@@ -42,12 +42,13 @@ impl fmt::Display for SkeletonDifference {
     }
 }
 
-impl Skeleton {
+impl Asf {
     /// How `self` differs from `other` (`None`: the same skeleton, whose clips play on the
     /// other as they are). The first difference of the coarsest kind is the one reported,
     /// said of `self` ("its bone 3 is `lhipjoint`, not `lfemur`").
-    pub fn difference(&self, other: &Skeleton) -> Option<SkeletonDifference> {
-        self.hierarchy_difference(other)
+    pub fn difference(&self, other: &Asf) -> Option<SkeletonDifference> {
+        self.skeleton()
+            .hierarchy_difference(other)
             .map(SkeletonDifference::Hierarchy)
             .or_else(|| {
                 self.channel_difference(other)
@@ -59,26 +60,7 @@ impl Skeleton {
             })
     }
 
-    fn hierarchy_difference(&self, other: &Skeleton) -> Option<String> {
-        if self.joint_count() != other.joint_count() {
-            return Some(format!(
-                "it has {} joints, not {}",
-                self.joint_count(),
-                other.joint_count()
-            ));
-        }
-        (1..self.joint_count()).find_map(|j| {
-            let (a, b) = (self.joint_name(j), other.joint_name(j));
-            if a != b {
-                Some(format!("its bone {j} is `{a}`, not `{b}`"))
-            } else {
-                (self.joint_parent(j) != other.joint_parent(j))
-                    .then(|| format!("its bone `{a}` hangs from another parent"))
-            }
-        })
-    }
-
-    fn channel_difference(&self, other: &Skeleton) -> Option<String> {
+    fn channel_difference(&self, other: &Asf) -> Option<String> {
         if self.root.order != other.root.order {
             return Some("its root channels differ".into());
         }
@@ -89,7 +71,7 @@ impl Skeleton {
             .map(|(a, _)| format!("its bone `{}` has other dofs", a.name))
     }
 
-    fn proportion_difference(&self, other: &Skeleton) -> Option<String> {
+    fn proportion_difference(&self, other: &Asf) -> Option<String> {
         let (a, b) = (&self.root, &other.root);
         if a.axis != b.axis || a.position != b.position || a.orientation != b.orientation {
             return Some("its root's rest differs".into());
@@ -148,8 +130,20 @@ mod tests {
         assert!(matches!(d, SkeletonDifference::Channels(_)), "{d}");
         assert!(!d.same_rig());
 
-        let mut renamed = dofs.clone();
-        renamed.bones[3].name = "elsewhere".into();
+        // The skeleton is derived from the sections when the file is made: a renamed bone is
+        // another file.
+        let mut bones = dofs.bones.clone();
+        bones[3].name = "elsewhere".into();
+        let renamed = Asf::new(
+            dofs.version.clone(),
+            dofs.name.clone(),
+            dofs.units.clone(),
+            dofs.documentation.clone(),
+            dofs.root.clone(),
+            bones,
+            dofs.hierarchy.clone(),
+        )
+        .unwrap();
         let d = renamed.difference(&skeleton).unwrap();
         assert_eq!(
             d,
