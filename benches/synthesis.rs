@@ -40,10 +40,10 @@ fn benches(c: &mut Criterion) {
                         ..Default::default()
                     };
                     let m = synthesize(&db, &graph, &table, &o);
-                    let clip = bevy_motion_graph::formats::Amc::from_poses(
-                        &db.asf, &m.poses, 120.0, "bench",
-                    );
-                    write_amc_with(&clip, &db.asf, Some(6)).unwrap().len()
+                    let asf = db.asf.as_ref().expect("CMU 16 is Acclaim");
+                    let clip =
+                        bevy_motion_graph::formats::Amc::from_poses(asf, &m.poses, 120.0, "bench");
+                    write_amc_with(&clip, asf, Some(6)).unwrap().len()
                 })
             },
         );

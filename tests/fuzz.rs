@@ -168,7 +168,7 @@ fn mutated_graph_files_load_or_fail_cleanly() {
         .take(2)
         .map(|c| bevy_motion_graph::Clip::from_poses(c.name.clone(), c.fps, &c.poses()[..400]))
         .collect();
-    let db = Database::new(full.asf.clone(), clips).unwrap();
+    let db = Database::new(full.skeleton.clone(), clips).unwrap();
     let graph = build_graph(&db, &GraphParams::default()).unwrap();
     let bytes = graph.to_bytes().unwrap();
     campaign("mgraph", &[bytes], 96, 25, &|bytes| {

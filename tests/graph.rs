@@ -173,6 +173,25 @@ fn the_graph_is_the_same_on_one_thread_or_several() {
     }
 }
 
+/// A database is its skeleton and clips, whatever file they came from: the sample's clips on
+/// its bare `Skeleton` (no `.asf` kept) build the graph the files build, and the two hash
+/// apart only by what each can say of its skeleton.
+#[test]
+fn a_database_without_its_file_builds_the_same_graph() {
+    let db = sample();
+    let bare = Database::new(db.skeleton.clone(), db.clips.clone()).unwrap();
+    assert!(db.asf.is_some() && bare.asf.is_none());
+    let params = GraphParams::default();
+    let (a, b) = (on_threads(&db, &params, 1), on_threads(&bare, &params, 1));
+    assert!(!a.edges.is_empty());
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.edges, b.edges);
+    assert_ne!(db.content_hash(), bare.content_hash());
+    let mut other = bare.clone();
+    other.clips.pop();
+    assert_ne!(other.content_hash(), bare.content_hash());
+}
+
 /// The stream's memory budget changes how the matrix is tiled, never the graph: at 1 byte the
 /// stream runs one thread with the narrowest tiles (4,096 diagonals, so every chunk of the
 /// sample's rows is streamed in two or more tiles).
@@ -326,7 +345,7 @@ fn a_long_held_pose_keeps_the_candidates_linear() {
     let c = &db.clips[0];
     let held = Clip::from_poses("held", c.fps, &vec![c.pose(0); held_frames]);
     let clips = vec![head(&db.clips[0], 600), head(&db.clips[1], 600), held];
-    let db = Database::new(db.asf.clone(), clips).unwrap();
+    let db = Database::new(db.skeleton.clone(), clips).unwrap();
     let params = GraphParams {
         window: 10,
         frame_rate: None,
@@ -432,7 +451,7 @@ fn joint_angle_metric_builds_both_graph_shapes() {
     check_invariants(&db, &build_graph(&db, &seg).unwrap());
     // The transition shape evaluates joint angles cell by cell: use a smaller database.
     let small = Database::new(
-        db.asf.clone(),
+        db.skeleton.clone(),
         db.clips.iter().take(3).map(|c| head(c, 700)).collect(),
     )
     .unwrap();
@@ -465,7 +484,7 @@ fn turned_copy(db: &Database, angle_deg: f64, dx: f64, dz: f64) -> Database {
         })
         .collect();
     let copy = Clip::from_poses("turned", c.fps, &poses);
-    Database::new(db.asf.clone(), vec![c, copy]).unwrap()
+    Database::new(db.skeleton.clone(), vec![c, copy]).unwrap()
 }
 
 #[test]

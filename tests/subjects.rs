@@ -47,8 +47,8 @@ fn three_subjects_play_on_one_skeleton_and_build_one_graph() {
         own.iter().map(Database::frame_count).sum::<usize>()
     );
     assert_eq!(
-        bevy_motion_graph::formats::write_asf(&db.asf),
-        bevy_motion_graph::formats::write_asf(&own[0].asf),
+        bevy_motion_graph::formats::write_asf(db.asf.as_ref().unwrap()),
+        bevy_motion_graph::formats::write_asf(own[0].asf.as_ref().unwrap()),
         "the first folder's skeleton plays every clip"
     );
     let g = build_graph(&db, &GraphParams::default()).unwrap();
@@ -141,7 +141,7 @@ fn one_folder_of_several_skeletons_pairs_clips_by_name() {
     // Sorted by name, 09.asf comes first and plays both.
     let nine = read_asf(subject("09").join("09.asf")).unwrap();
     assert_eq!(
-        bevy_motion_graph::formats::write_asf(&db.asf),
+        bevy_motion_graph::formats::write_asf(db.asf.as_ref().unwrap()),
         bevy_motion_graph::formats::write_asf(&nine)
     );
     // A clip no skeleton is named for is an error naming it.

@@ -59,7 +59,7 @@ impl Database {
             .collect::<Result<_, BvhDatabaseError>>()?;
         Ok(Self {
             skeleton: skeleton.skeleton().clone(),
-            asf: skeleton,
+            asf: Some(skeleton),
             clips,
             bvh: Some(mapping),
         })

@@ -21,9 +21,9 @@ pub struct Database {
     /// The skeleton every clip plays on.
     pub skeleton: Skeleton,
     /// The Acclaim skeleton file the clips were read with (for a database of BVH files, the
-    /// one their hierarchy lowers to): what writing motion back as `.amc` needs. Its skeleton
-    /// is [`Database::skeleton`].
-    pub asf: Asf,
+    /// one their hierarchy lowers to): what writing motion back as `.amc` needs, its skeleton
+    /// [`Database::skeleton`]. `None` for a database made from a [`Skeleton`] alone.
+    pub asf: Option<Asf>,
     /// The clips.
     pub clips: Vec<Clip>,
     /// For a database of BVH files, their hierarchy and how it maps onto [`Database::skeleton`]
@@ -46,9 +46,23 @@ pub enum DatabaseError {
 }
 
 impl Database {
-    /// A database from parts; every clip must fit the skeleton and have at least one frame.
-    pub fn new(asf: Asf, clips: Vec<Clip>) -> Result<Self, DatabaseError> {
-        let skeleton = asf.skeleton().clone();
+    /// A database of `clips` on `skeleton`, whatever file (or program) they came from; every
+    /// clip must fit the skeleton and have at least one frame.
+    pub fn new(skeleton: Skeleton, clips: Vec<Clip>) -> Result<Self, DatabaseError> {
+        Self::checked(skeleton, None, clips)
+    }
+
+    /// A database of `clips` read with the Acclaim skeleton `asf`, which it keeps for writing
+    /// motion back as `.amc` (see [`Database::new`]).
+    pub fn from_acclaim(asf: Asf, clips: Vec<Clip>) -> Result<Self, DatabaseError> {
+        Self::checked(asf.skeleton().clone(), Some(asf), clips)
+    }
+
+    fn checked(
+        skeleton: Skeleton,
+        asf: Option<Asf>,
+        clips: Vec<Clip>,
+    ) -> Result<Self, DatabaseError> {
         if clips.is_empty() {
             return Err(DatabaseError::NoClips);
         }
@@ -129,7 +143,7 @@ impl Database {
         Ok((
             Self {
                 skeleton: skeleton.skeleton().clone(),
-                asf: skeleton,
+                asf: Some(skeleton),
                 clips,
                 bvh: None,
             },
@@ -213,8 +227,13 @@ impl Database {
     /// cached graph records it to detect a changed database.
     pub fn content_hash(&self) -> u64 {
         let mut h = Fnv::default();
-        h.write(crate::formats::write_asf(&self.asf).as_bytes());
-        h.write(&self.asf.scale.to_le_bytes());
+        match &self.asf {
+            Some(asf) => {
+                h.write(crate::formats::write_asf(asf).as_bytes());
+                h.write(&asf.scale.to_le_bytes());
+            }
+            None => hash_skeleton(&mut h, &self.skeleton),
+        }
         for c in &self.clips {
             h.write(c.name.as_bytes());
             h.write(&c.fps.to_le_bytes());
@@ -234,6 +253,26 @@ impl Database {
             h.write(crate::formats::write_bvh(&hierarchy).as_bytes());
         }
         h.finish()
+    }
+}
+
+/// Everything kinematics reads of a skeleton, for a database without a file's text to hash.
+fn hash_skeleton(h: &mut Fnv, skeleton: &Skeleton) {
+    h.write(skeleton.name.as_bytes());
+    let rest = skeleton.rest_translation().to_array();
+    let floats = rest
+        .into_iter()
+        .chain(skeleton.rest_orientation().to_array());
+    for v in floats {
+        h.write(&v.to_le_bytes());
+    }
+    for b in skeleton.bones() {
+        h.write(b.name.as_bytes());
+        h.write(&b.parent.map_or(u64::MAX, |p| p as u64).to_le_bytes());
+        h.write(&[u8::from(b.rotates)]);
+        for v in b.offset.to_array().into_iter().chain(b.hinge.to_array()) {
+            h.write(&v.to_le_bytes());
+        }
     }
 }
 

@@ -59,7 +59,7 @@ impl Database {
                 });
             }
         }
-        Database::new(target, clips).map_err(|e| ReadError::NoClips {
+        Database::from_acclaim(target, clips).map_err(|e| ReadError::NoClips {
             path: dirs.first().cloned().unwrap_or_default(),
             cause: e.to_string(),
         })

@@ -13,5 +13,5 @@ pub(crate) fn small_db() -> Database {
         .take(3)
         .map(|c| Clip::from_poses(c.name.clone(), c.fps, &c.poses()[..500]))
         .collect();
-    Database::new(db.asf, clips).unwrap()
+    Database::from_acclaim(db.asf.expect("the sample is Acclaim"), clips).unwrap()
 }

@@ -418,7 +418,8 @@ fn database_from_folder(
                 None => clip,
             })
             .collect();
-        Database::new(skeleton, clips).map_err(|source| BuildError::Database { folder, source })
+        Database::from_acclaim(skeleton, clips)
+            .map_err(|source| BuildError::Database { folder, source })
     };
     Ok(LoadedFolder {
         assemble: Box::new(assemble),

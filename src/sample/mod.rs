@@ -21,6 +21,7 @@ pub(crate) use skeleton::sample_skeleton;
 use crate::clip::Clip;
 use crate::formats::Amc;
 use crate::formats::Asf;
+use crate::skeleton::Skeleton;
 use gait::{CLIPS, generate_clip};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -68,7 +69,7 @@ pub fn write_sample(dir: &std::path::Path, seed: u64) -> std::io::Result<Vec<std
 
 /// At least `frames` frames of synthetic motion at `fps`, in memory: the sample's clip scripts
 /// over and over, each with its own variation (what [`write_minutes`] writes, without files).
-pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Asf, Vec<Clip>) {
+pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Skeleton, Vec<Clip>) {
     let skeleton = sample_skeleton();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut clips = Vec::new();
@@ -84,7 +85,7 @@ pub fn generate_frames(frames: usize, fps: f64, seed: u64) -> (Asf, Vec<Clip>) {
             clips.push(clip.to_clip(&skeleton));
         }
     }
-    (skeleton, clips)
+    (skeleton.skeleton().clone(), clips)
 }
 
 /// Writes `minutes` of synthetic motion at `fps` into `dir`: `sample.asf` and the sample's clip

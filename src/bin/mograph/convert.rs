@@ -49,7 +49,7 @@ pub(crate) fn convert(
     } else {
         let (s, amc) = crate::read_acclaim_motion(skeleton, motion, scale)?;
         let clip = amc.to_clip(&s);
-        let db = Database::new(s, vec![clip])
+        let db = Database::from_acclaim(s, vec![clip])
             .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
         (db, Some(amc))
     };

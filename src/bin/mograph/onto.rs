@@ -31,7 +31,7 @@ pub(crate) fn read_rig(path: &Path, scale: Option<f64>) -> Result<Rig, Failure> 
                 reference: Pose::rest(&skeleton),
                 db: Database {
                     skeleton: skeleton.skeleton().clone(),
-                    asf: skeleton,
+                    asf: Some(skeleton),
                     clips: Vec::new(),
                     bvh: None,
                 },
@@ -134,9 +134,9 @@ pub(crate) fn write_onto(
     out: &Path,
 ) -> Result<String, Failure> {
     let written = crate::write::write_motion(&rig.db, clip, None, comments, out, Some(6))?;
-    if extension(out) == "amc" && rig.db.bvh.is_none() {
+    if let (Some(skeleton), "amc", None) = (&rig.db.asf, extension(out).as_str(), &rig.db.bvh) {
         let asf = out.with_extension("asf");
-        std::fs::write(&asf, write_asf(&rig.db.asf))
+        std::fs::write(&asf, write_asf(skeleton))
             .map_err(|e| Failure(format!("{}: cannot write: {e}", asf.display())))?;
         return Ok(format!("{written} and {}", asf.display()));
     }

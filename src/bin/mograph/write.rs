@@ -48,26 +48,21 @@ pub(crate) fn write_motion(
         std::fs::write(path, text)
             .map_err(|e| Failure(format!("{}: cannot write: {e}", path.display())))
     };
-    let made;
-    let amc = match channels {
-        Some(amc) => amc,
-        None => {
-            let mut amc = Amc::from_poses(&db.asf, &clip.poses(), clip.fps, &clip.name);
-            amc.comments.extend_from_slice(comments);
-            made = amc;
-            &made
-        }
-    };
     // Every format gets the motion an .amc of it plays: the poses as the bones' dofs hold them
     // (a blend's slerp turns a one-dof knee a little about its other axes, too). A clip read
-    // with its channels is already that.
-    let decoded;
-    let played = match channels {
-        Some(_) => clip,
-        None => {
-            decoded = amc.to_clip(&db.asf);
-            &decoded
+    // with its channels is already that; a database without an Acclaim skeleton plays its
+    // poses as they are.
+    let (made, decoded);
+    let (amc, played) = match (channels, &db.asf) {
+        (Some(amc), _) => (Some(amc), clip),
+        (None, Some(asf)) => {
+            let mut amc = Amc::from_poses(asf, &clip.poses(), clip.fps, &clip.name);
+            amc.comments.extend_from_slice(comments);
+            made = amc;
+            decoded = made.to_clip(asf);
+            (Some(&made), &decoded)
         }
+        (None, None) => (None, clip),
     };
     if extension(out) == "glb" {
         let poses = played.poses();
@@ -88,6 +83,14 @@ pub(crate) fn write_motion(
             poses.len()
         ));
     }
+    // .bvh and .amc are written through the Acclaim skeleton every file-read database has.
+    let (Some(amc), Some(acclaim)) = (amc, &db.asf) else {
+        return Err(Failure(format!(
+            "{}: the database has no Acclaim skeleton to write .{} with (write .glb)",
+            out.display(),
+            extension(out)
+        )));
+    };
     if extension(out) == "bvh" {
         let (bvh, unit) = match &db.bvh {
             Some(b) => (
@@ -96,7 +99,7 @@ pub(crate) fn write_motion(
                 b.unit.clone(),
             ),
             None => (
-                acclaim_to_bvh(&db.asf, played)
+                acclaim_to_bvh(acclaim, played)
                     .map_err(|e| Failure(format!("{}: {e}", out.display())))?,
                 "centimetres".to_string(),
             ),
@@ -108,12 +111,12 @@ pub(crate) fn write_motion(
             bvh.joints.len()
         ));
     }
-    let text = write_amc_with(amc, &db.asf, decimals)
+    let text = write_amc_with(amc, acclaim, decimals)
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     save(out, text)?;
     if db.bvh.is_some() {
         let asf = out.with_extension("asf");
-        save(&asf, write_asf(&db.asf))?;
+        save(&asf, write_asf(acclaim))?;
         return Ok(format!("{} and {}", out.display(), asf.display()));
     }
     Ok(out.display().to_string())
