@@ -79,11 +79,35 @@ fn a_glb_animation_reproduces_the_synthesized_joint_positions() {
     let (json, bin) = chunks(&glb);
     let n = sk.joint_count();
     let nodes = json["nodes"].as_array().unwrap();
-    assert_eq!(nodes.len(), n + 1, "a node per joint and the mannequin's");
+    // Leaf bones (toes, fingers, the head) end at a node of their own, after the mannequin's.
+    let leaves: Vec<usize> = (0..sk.bone_count())
+        .filter(|&i| sk.bones().iter().all(|b| b.parent != Some(i)))
+        .collect();
+    assert!(leaves.len() >= 5, "{leaves:?}");
+    assert_eq!(
+        nodes.len(),
+        n + 1 + leaves.len(),
+        "a node per joint, the mannequin's, one per leaf's end"
+    );
     for (j, node) in nodes.iter().take(n).enumerate() {
         assert_eq!(node["name"], sk.joint_name(j));
     }
-    assert_eq!(json["skins"][0]["joints"].as_array().unwrap().len(), n);
+    for (k, &i) in leaves.iter().enumerate() {
+        let end = &nodes[n + 1 + k];
+        assert_eq!(end["name"], format!("{}_end", sk.bones()[i].name));
+        let v: Vec<f32> = serde_json::from_value(end["translation"].clone()).unwrap();
+        assert_eq!(Vec3::from_slice(&v), sk.bone_offset(i));
+        assert!(
+            nodes[i + 1]["children"]
+                .as_array()
+                .unwrap()
+                .contains(&(n + 1 + k).into())
+        );
+    }
+    assert_eq!(
+        json["skins"][0]["joints"].as_array().unwrap().len(),
+        n + leaves.len()
+    );
     // Each node's translation and rotation, at rest, then as the animation keys them.
     let mut t: Vec<Vec<Vec3>> = (0..n)
         .map(|j| {

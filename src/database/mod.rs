@@ -151,6 +151,16 @@ impl Database {
         ))
     }
 
+    /// The skin of a `.glb` or `.gltf` file and its animations, one clip each, sampled at one
+    /// rate ([`crate::formats::gltf::read_gltf`]); no Acclaim skeleton is kept.
+    pub fn load_gltf(path: &Path) -> Result<Self, ReadError> {
+        let motion = crate::formats::gltf::read_gltf(path)?;
+        Self::new(motion.skeleton, motion.clips).map_err(|e| ReadError::NoClips {
+            path: path.to_path_buf(),
+            cause: e.to_string(),
+        })
+    }
+
     /// The frame rate every clip plays at (the first clip's; BVH databases resample to one
     /// rate, and Acclaim clips are all read at the rate given).
     pub fn fps(&self) -> f64 {

@@ -1,10 +1,10 @@
-//! Reading Acclaim files from disk, with the file name in every error.
+//! Reading motion files from disk, with the file name in every error.
 
 use super::{Amc, AmcOptions, Bvh, ParseError, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes};
 use crate::formats::Asf;
 use std::path::{Path, PathBuf};
 
-/// An error reading an Acclaim file: the file could not be read, or its text is malformed.
+/// An error reading a motion file: the file could not be read, or what it holds is malformed.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file could not be opened or read.
@@ -44,6 +44,10 @@ pub enum ReadError {
         /// The first difference.
         cause: String,
     },
+    /// A glTF file gives no motion (no skin, no animation, broken accessors; the error names
+    /// the file).
+    #[error(transparent)]
+    Gltf(#[from] super::gltf::GltfError),
     /// A folder yields no clip: it has no `.amc` files, or none of them reads.
     #[error("{}:0: {cause}", path.display())]
     NoClips {

@@ -12,7 +12,7 @@
 //! the goals a game gives (speeds, targets, paths) are in the character's own metres.
 
 use crate::retarget::{JointMap, Retarget, reference_pose};
-use crate::skeleton::{Bone, Pose, Skeleton, is_thigh};
+use crate::skeleton::{Pose, Skeleton, is_thigh, skeleton_of_nodes};
 use bevy::prelude::*;
 use glam::{Affine3A, Quat, Vec3};
 
@@ -192,47 +192,8 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
             }
         };
     }
-    let first_child = |k: usize| (0..n).find(|&c| nodes.parent[c] == Some(k));
-    let mut bones: Vec<Bone> = Vec::new();
-    let mut bone_of = vec![usize::MAX; n];
-    let bone = |name: String, offset: Vec3, parent: Option<usize>, rotates: bool| Bone {
-        name,
-        parent,
-        offset,
-        rotates,
-        hinge: Vec3::X,
-    };
-    for k in 1..n {
-        let p = nodes.parent[k].unwrap_or(0);
-        // Where the parent's bone ends: its first child.
-        let p_end = if p == 0 {
-            world[0].0
-        } else {
-            first_child(p).map_or(world[p].0, |c| world[c].0)
-        };
-        let mut hang = if p == 0 { None } else { Some(bone_of[p]) };
-        let gap = world[k].0 - p_end;
-        if gap.length() > 1e-6 {
-            let link = format!("{}>{}", nodes.names[p], nodes.names[k]);
-            bones.push(bone(link, gap, hang, false));
-            hang = Some(bones.len() - 1);
-        }
-        let v = first_child(k).map_or(Vec3::ZERO, |c| world[c].0 - world[k].0);
-        if !v.is_finite() || !gap.is_finite() {
-            return Err(format!(
-                "joint `{}` is not at a finite place",
-                nodes.names[k]
-            ));
-        }
-        bones.push(bone(nodes.names[k].clone(), v, hang, true));
-        bone_of[k] = bones.len() - 1;
-    }
-    let skeleton = Skeleton::new(nodes.names[0].clone(), bones, world[0].0, Quat::IDENTITY)
-        .map_err(|e| e.to_string())?;
-    let joint = (0..n)
-        .map(|k| if k == 0 { 0 } else { bone_of[k] + 1 })
-        .collect();
-    Ok((skeleton, joint))
+    let positions: Vec<Vec3> = world.iter().map(|w| w.0).collect();
+    skeleton_of_nodes(&nodes.names, &nodes.parent, &positions)
 }
 
 impl RigBinding {

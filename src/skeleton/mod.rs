@@ -8,11 +8,13 @@
 
 mod fk;
 mod foot;
+mod nodes;
 mod pose;
 
 pub use fk::{JointTransforms, forward_kinematics};
 pub use foot::Foot;
 pub(crate) use foot::is_thigh;
+pub(crate) use nodes::{pose_of_nodes, skeleton_of_nodes};
 pub use pose::Pose;
 
 use glam::{Quat, Vec3};

@@ -50,12 +50,63 @@ pub(crate) fn skeleton_summary(path: &Path, s: &Asf, json: bool) -> String {
     }
 }
 
+/// Whether `path` names a glTF file (`.glb` or `.gltf`).
+pub(crate) fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
+}
+
+/// A glTF file as motion: its skeleton's joints and each animation's clip.
+fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
+    let m =
+        bevy_motion_graph::formats::gltf::read_gltf(path).map_err(|e| Failure(e.to_string()))?;
+    let clips: Vec<(String, usize, f64)> = m
+        .clips
+        .iter()
+        .map(|c| {
+            (
+                c.name.clone(),
+                c.frame_count(),
+                c.frame_count() as f64 / m.fps,
+            )
+        })
+        .collect();
+    if json {
+        return Ok(crate::json_line(serde_json::json!({
+            "kind": "gltf",
+            "file": path.display().to_string(),
+            "joints": m.skeleton.joint_count(),
+            "root": m.skeleton.name,
+            "fps": m.fps,
+            "clips": clips.iter().map(|(n, f, s)| serde_json::json!({
+                "name": n, "frames": f, "seconds": s,
+            })).collect::<Vec<_>>(),
+        })));
+    }
+    let mut s = format!(
+        "{}: glTF skin from `{}`, {} joints; {} clip{} at {} fps\n",
+        path.display(),
+        m.skeleton.name,
+        m.skeleton.joint_count(),
+        clips.len(),
+        if clips.len() == 1 { "" } else { "s" },
+        m.fps
+    );
+    for (n, f, secs) in &clips {
+        let _ = writeln!(s, "  {n}: {f} frames, {secs:.2} s");
+    }
+    Ok(s)
+}
+
 pub(crate) fn inspect(
     file: &Path,
     skeleton: Option<&Path>,
     fps: f64,
     json: bool,
 ) -> Result<String, Failure> {
+    if is_gltf(file) {
+        return gltf_summary(file, json);
+    }
     if is_asf(file) {
         let s = read_asf(file)?;
         return Ok(skeleton_summary(file, &s, json));

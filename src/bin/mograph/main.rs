@@ -382,6 +382,15 @@ impl GraphArgs {
 
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         check_fps(self.fps)?;
+        if dir.is_file() && crate::inspect::is_gltf(dir) {
+            if self.skeleton.is_some() || self.scale.is_some() {
+                return Err(Failure(format!(
+                    "{}: a glTF file states its own skeleton and units (no --skeleton, --scale)",
+                    dir.display()
+                )));
+            }
+            return Ok(Database::load_gltf(dir)?);
+        }
         if !dir.is_dir() {
             return Err(Failure(format!(
                 "{}: {}; --db names the folder of .asf and .amc (or .bvh) files",

@@ -10,6 +10,9 @@
 //! to those nodes with inverse bind matrices of the rest pose.
 
 mod buffer;
+mod read;
+
+pub use read::{GltfError, GltfMotion, parse_gltf, read_gltf};
 
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use buffer::{ARRAY_BUFFER, Buffer, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, UNSIGNED_SHORT, glb};
@@ -123,13 +126,37 @@ pub fn write_glb(
             .joint_parent(j)
             .map_or(fk.positions[0], |p| fk.positions[p])
     };
-    let inverse_bind: Vec<f32> = (0..n)
+    // Every leaf bone's end is a node too (as BVH's End Site): a reader that takes a node's
+    // bone to end at its first child then finds the toe tips, the head top and the hands.
+    let ends: Vec<usize> = (0..skeleton.bone_count())
+        .filter(|&i| skeleton.first_child(i).is_none() && skeleton.bone_offset(i) != Vec3::ZERO)
+        .collect();
+    let mut inverse_bind: Vec<f32> = (0..n)
         .flat_map(|j| {
             Mat4::from_rotation_translation(fk.rotations[j], start(j))
                 .inverse()
                 .to_cols_array()
         })
         .collect();
+    let mut skin_joints: Vec<usize> = (0..n).collect();
+    for (k, &i) in ends.iter().enumerate() {
+        // After the joints and the mesh's node.
+        let end = n + 1 + k;
+        nodes[i + 1]["children"] = match nodes[i + 1].get("children") {
+            Some(c) => {
+                let mut c: Vec<serde_json::Value> = c.as_array().cloned().unwrap_or_default();
+                c.push(json!(end));
+                json!(c)
+            }
+            None => json!([end]),
+        };
+        inverse_bind.extend(
+            Mat4::from_rotation_translation(fk.rotations[i + 1], fk.positions[i + 1])
+                .inverse()
+                .to_cols_array(),
+        );
+        skin_joints.push(end);
+    }
     let inverse_bind = buffer.floats(&inverse_bind, 16, "MAT4", None, false);
 
     // The motion: one key per frame.
@@ -180,12 +207,18 @@ pub fn write_glb(
     }
 
     nodes.push(json!({"name": "mannequin", "mesh": 0, "skin": 0}));
+    for &i in &ends {
+        nodes.push(json!({
+            "name": format!("{}_end", skeleton.bones()[i].name),
+            "translation": skeleton.bone_offset(i).to_array(),
+        }));
+    }
     let mut document = json!({
         "asset": {"version": "2.0", "generator": "bevy_motion_graph"},
         "scene": 0,
         "scenes": [{"name": skeleton.name, "nodes": [0, n]}],
         "nodes": nodes,
-        "skins": [{"joints": (0..n).collect::<Vec<_>>(), "inverseBindMatrices": inverse_bind, "skeleton": 0}],
+        "skins": [{"joints": skin_joints, "inverseBindMatrices": inverse_bind, "skeleton": 0}],
         "meshes": [{"name": "mannequin", "primitives": [{
             "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
             "indices": indices,

@@ -1,0 +1,173 @@
+//! glTF in: the `.glb` the library writes, read back as a skin and its animation, puts every
+//! joint where forward kinematics of the written motion puts it; broken files are one-line
+//! errors.
+
+mod common;
+
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::gltf::{parse_gltf, write_glb};
+use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
+use glam::Vec3;
+
+/// World positions of every joint by name, frame after frame.
+fn positions(skeleton: &Skeleton, poses: &[bevy_motion_graph::Pose]) -> Vec<Vec<(String, Vec3)>> {
+    let mut fk = JointTransforms::default();
+    poses
+        .iter()
+        .map(|p| {
+            forward_kinematics(skeleton, p, &mut fk);
+            (0..skeleton.joint_count())
+                .map(|j| (skeleton.joint_name(j).to_string(), fk.positions[j]))
+                .collect()
+        })
+        .collect()
+}
+
+/// Writes `db`'s first clip as `.glb`, reads it back and returns the largest distance between a
+/// joint written and the same joint read, over every frame and every joint the file holds.
+fn round_trip(db: &Database, frames: usize) -> (f32, usize) {
+    let clip = &db.clips[0];
+    let poses: Vec<_> = clip.poses().into_iter().take(frames).collect();
+    let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+    let glb = write_glb(&db.skeleton, &mesh, &poses, clip.fps, &clip.name);
+    let read = parse_gltf(&glb, None).expect("our own .glb reads");
+    assert_eq!(read.clips.len(), 1);
+    assert_eq!(read.fps, clip.fps);
+    assert_eq!(read.clips[0].name, clip.name);
+    assert_eq!(read.clips[0].frame_count(), poses.len());
+    let written = positions(&db.skeleton, &poses);
+    let back = positions(&read.skeleton, &read.clips[0].poses());
+    let mut worst = 0.0f32;
+    let mut compared = 0;
+    for (w, b) in written.iter().zip(&back) {
+        for (name, p) in b {
+            if let Some((_, q)) = w.iter().find(|(n, _)| n == name) {
+                worst = worst.max(p.distance(*q));
+                compared += 1;
+            }
+        }
+    }
+    (worst, compared / poses.len())
+}
+
+#[test]
+fn the_sample_written_as_glb_reads_back_joint_for_joint() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    let (worst, joints) = round_trip(&db, 240);
+    assert!(
+        joints >= db.skeleton.joint_count() - 1,
+        "{joints} joints compared"
+    );
+    assert!(worst < 1e-4, "worst joint {worst} m");
+}
+
+/// Every frame of every CMU 16 clip, written as `.glb` and read back: the joints within 1e-4 m
+/// (measured: 1.2e-6 m) of forward kinematics of the clip.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn cmu_16_clips_written_as_glb_read_back_joint_for_joint() {
+    let db = Database::load_dir(&common::cmu_16("gltf_in"), None, 120.0).unwrap();
+    let mut worst = 0.0f32;
+    for clip in &db.clips {
+        let one = Database::new(db.skeleton.clone(), vec![clip.clone()]).unwrap();
+        let (w, joints) = round_trip(&one, usize::MAX);
+        assert_eq!(joints, db.skeleton.joint_count(), "{}", clip.name);
+        worst = worst.max(w);
+    }
+    eprintln!("CMU 16, {} clips: worst joint {worst:e} m", db.clips.len());
+    assert!(worst < 1e-4, "worst joint {worst} m");
+}
+
+/// A `.gltf` in `dir` with its buffer beside it (`buf.bin`): two joints (`hips`, its child
+/// `spine`), an animation turning the spine through the keys `times`, `values` (quaternions).
+fn two_joints(dir: &std::path::Path, times: &[f32], values: &[[f32; 4]]) -> std::path::PathBuf {
+    let mut bin: Vec<u8> = times.iter().flat_map(|t| t.to_le_bytes()).collect();
+    let at = bin.len();
+    bin.extend(values.iter().flatten().flat_map(|v| v.to_le_bytes()));
+    std::fs::write(dir.join("buf.bin"), &bin).unwrap();
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "hips", "children": [1], "translation": [0.0, 1.0, 0.0]},
+            {"name": "spine", "translation": [0.0, 0.3, 0.0]},
+        ],
+        "skins": [{"joints": [0, 1]}],
+        "buffers": [{"uri": "buf.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": at},
+            {"buffer": 0, "byteOffset": at, "byteLength": bin.len() - at},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": times.len(), "type": "SCALAR",
+             "min": [times[0]], "max": [times[times.len() - 1]]},
+            {"bufferView": 1, "componentType": 5126, "count": values.len(), "type": "VEC4"},
+        ],
+        "animations": [{"name": "bend", "samplers": [{"input": 0, "output": 1}],
+                        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}],
+    });
+    let path = dir.join("two.gltf");
+    std::fs::write(&path, json.to_string()).unwrap();
+    path
+}
+
+/// A `.gltf` with an external buffer reads (keys resampled to the file's rate, the bone
+/// turning as the keys say); a broken one is a one-line error naming the file and the fault.
+#[test]
+fn a_gltf_file_reads_or_says_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let quarter = glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2).to_array();
+    let path = two_joints(
+        dir.path(),
+        &[0.0, 0.5, 1.0],
+        &[[0.0, 0.0, 0.0, 1.0], quarter, quarter],
+    );
+    let m = bevy_motion_graph::formats::gltf::read_gltf(&path).unwrap();
+    assert_eq!(m.fps, 2.0);
+    assert_eq!(m.clips[0].name, "bend");
+    assert_eq!(m.clips[0].frame_count(), 3);
+    let mut fk = JointTransforms::default();
+    forward_kinematics(&m.skeleton, &m.clips[0].pose(0), &mut fk);
+    assert!(
+        fk.positions[0].distance(Vec3::Y) < 1e-6,
+        "{:?}",
+        fk.positions
+    );
+
+    let error = |times: &[f32], values: &[[f32; 4]]| {
+        let path = two_joints(dir.path(), times, values);
+        let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+        e
+    };
+    let still = [0.0, 0.0, 0.0, 1.0];
+    let e = error(&[0.0, 0.0], &[still, still]);
+    assert!(e.contains("do not increase"), "{e}");
+    let e = error(&[0.0, 1.0], &[still, [f32::NAN, 0.0, 0.0, 1.0]]);
+    assert!(e.contains("not finite"), "{e}");
+    std::fs::remove_file(dir.path().join("buf.bin")).unwrap();
+    let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("buf.bin"), "{e}");
+
+    // Our own .glb, cut short, without its animation, or with no skin at all.
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+    let poses = db.clips[0].poses();
+    let glb = write_glb(&db.skeleton, &mesh, &poses[..10], 120.0, "walk");
+    let e = parse_gltf(&glb[..glb.len() / 2], None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("not a glTF file"), "{e}");
+    let still = write_glb(&db.skeleton, &mesh, &[], 120.0, "none");
+    let e = parse_gltf(&still, None).unwrap_err().to_string();
+    assert_eq!(e, "the file has no animations");
+    let bare = br#"{"asset": {"version": "2.0"}, "nodes": [{"name": "a"}]}"#;
+    let e = parse_gltf(bare, None).unwrap_err().to_string();
+    assert!(e.contains("no skin"), "{e}");
+}
