@@ -3,9 +3,11 @@
 //! and FK over the Bandai locomotion set (`$MOCAP_ROOT/bandai/locomotion-normal`, default
 //! `../shared/mocap/…`), skipped when it is absent.
 //!
-//! Targets (one core): parse ≥ 100 MB/s, FK ≥ 1 M frames/s.
+//! Targets (one core): parse ≥ 100 MB/s, FK ≥ 1 M frames/s; a 2 MB `.glb` of seven clips read
+//! in under 50 ms.
 
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
+use bevy_motion_graph::formats::gltf::{parse_gltf, write_glb_clips};
 use bevy_motion_graph::formats::pose_from_channels;
 use bevy_motion_graph::formats::{
     AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, parse_bvh_bytes,
@@ -100,6 +102,7 @@ fn benches(c: &mut Criterion) {
         })
     });
     g.finish();
+    gltf_in(c, &label, &skeleton, &amcs);
     bvh_benches(c);
 }
 
@@ -149,6 +152,48 @@ fn bvh_benches(c: &mut Criterion) {
             sum
         })
     });
+    g.finish();
+}
+
+/// glTF in: the seven longest clips, at the capture's 120 fps, in one `.glb`
+/// with the skinned mannequin, as a game character's file holds its clips, parsed into a
+/// skeleton and clips. Target: 2 MB with seven clips under 50 ms on the reference machine.
+fn gltf_in(
+    c: &mut Criterion,
+    label: &str,
+    skeleton: &bevy_motion_graph::formats::Asf,
+    amcs: &[String],
+) {
+    let options = AmcOptions::default();
+    let mut clips: Vec<(String, Vec<Pose>)> = amcs
+        .iter()
+        .enumerate()
+        .map(|(i, text)| {
+            let amc = parse_amc(text, skeleton, &options).unwrap();
+            (format!("clip_{i}"), amc.to_clip(skeleton).poses())
+        })
+        .collect();
+    // The seven longest: about the 2 MB the target names (CMU 16's clips are 2-5 s walks).
+    clips.sort_by_key(|(_, p)| std::cmp::Reverse(p.len()));
+    clips.truncate(7);
+    let named: Vec<(&str, &[Pose])> = clips
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
+        .collect();
+    let mesh = bevy_motion_graph::mannequin::mannequin(skeleton);
+    let glb = write_glb_clips(skeleton, &mesh, &named, 120.0);
+    let frames: usize = clips.iter().map(|(_, p)| p.len()).sum();
+    let mut g = c.benchmark_group(format!("glTF in {label}"));
+    g.throughput(Throughput::Bytes(glb.len() as u64));
+    g.sample_size(20);
+    g.bench_function(
+        format!(
+            "{:.1} MB .glb, {} clips, {frames} frames at 120 fps",
+            glb.len() as f64 / 1e6,
+            clips.len()
+        ),
+        |b| b.iter(|| parse_gltf(black_box(&glb), None).unwrap().clips.len()),
+    );
     g.finish();
 }
 

@@ -171,3 +171,39 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
     let e = parse_gltf(bare, None).unwrap_err().to_string();
     assert!(e.contains("no skin"), "{e}");
 }
+
+/// A character's file holds several clips: each animation reads back as its own clip, by name,
+/// with its own length, joint for joint.
+#[test]
+fn each_animation_of_a_file_is_a_clip() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    let clips: Vec<(String, Vec<bevy_motion_graph::Pose>)> = db
+        .clips
+        .iter()
+        .take(3)
+        .enumerate()
+        .map(|(i, c)| (c.name.clone(), c.poses()[..100 + 50 * i].to_vec()))
+        .collect();
+    let named: Vec<(&str, &[bevy_motion_graph::Pose])> = clips
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
+        .collect();
+    let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+    let glb = bevy_motion_graph::formats::gltf::write_glb_clips(&db.skeleton, &mesh, &named, 120.0);
+    let read = parse_gltf(&glb, None).unwrap();
+    assert_eq!(read.clips.len(), 3);
+    for ((name, poses), clip) in clips.iter().zip(&read.clips) {
+        assert_eq!(&clip.name, name);
+        assert_eq!(clip.frame_count(), poses.len());
+        let (w, b) = (
+            positions(&db.skeleton, poses),
+            positions(&read.skeleton, &clip.poses()),
+        );
+        for (w, b) in w.iter().zip(&b) {
+            for (n, p) in b {
+                let q = w.iter().find(|(m, _)| m == n).map(|(_, q)| *q);
+                assert!(q.is_none_or(|q| q.distance(*p) < 1e-4), "{name} {n}");
+            }
+        }
+    }
+}

@@ -2,12 +2,14 @@
 //! opens in Blender, web viewers and Bevy's own glTF loader.
 //!
 //! One node per joint, named as the skeleton names it, metres, Y up: node 0 is the root (its
-//! translation and rotation animated), node `1 + i` is bone `i`, placed at the bone's start (its
-//! parent's end) and turned by the bone's rotation relative to its parent ([`Pose`]'s), so its
-//! children sit at the bone's rest vector in its frame and every joint position of [`forward_kinematics`] is a node's origin or a bone vector from one. The
-//! animation has one key per motion frame for every rotation (and the root's translation),
-//! linearly interpolated. The mesh (the mannequin of [`crate::mannequin::mannequin`]) is skinned
-//! to those nodes with inverse bind matrices of the rest pose.
+//! translation and rotation animated), node `1 + i` is bone `i`, placed at the bone's start
+//! (its parent's end) and turned by the bone's rotation relative to its parent ([`Pose`]'s),
+//! so its children sit at the bone's rest vector in its frame and every joint position of
+//! [`forward_kinematics`] is a node's origin or a bone vector from one; a leaf bone's end is a
+//! node of its own. Each animation (one per clip, [`write_glb_clips`]) has one key per motion
+//! frame for every rotation (and the root's translation), linearly interpolated. The mesh (the
+//! mannequin of [`crate::mannequin::mannequin`]) is skinned to those nodes with inverse bind
+//! matrices of the rest pose.
 
 mod buffer;
 mod read;
@@ -51,13 +53,24 @@ pub struct SkinnedMesh {
 }
 
 /// `skeleton`, `mesh` skinned to its joints and `poses` (played at `fps`) as a GLB file; the
-/// animation is called `name`.
+/// animation is called `name` (none when there are no poses).
 pub fn write_glb(
     skeleton: &Skeleton,
     mesh: &SkinnedMesh,
     poses: &[Pose],
     fps: f64,
     name: &str,
+) -> Vec<u8> {
+    write_glb_clips(skeleton, mesh, &[(name, poses)], fps)
+}
+
+/// [`write_glb`] with one animation per clip `(name, poses)`, all at `fps`, as a game
+/// character's file holds its idle, walk and run.
+pub fn write_glb_clips(
+    skeleton: &Skeleton,
+    mesh: &SkinnedMesh,
+    clips: &[(&str, &[Pose])],
+    fps: f64,
 ) -> Vec<u8> {
     let n = skeleton.joint_count();
     let rest = Pose::rest(skeleton);
@@ -159,51 +172,14 @@ pub fn write_glb(
     }
     let inverse_bind = buffer.floats(&inverse_bind, 16, "MAT4", None, false);
 
-    // The motion: one key per frame.
-    let times: Vec<f32> = (0..poses.len()).map(|f| (f as f64 / fps) as f32).collect();
-    let mut samplers = Vec::new();
-    let mut channels = Vec::new();
-    if !poses.is_empty() {
-        let input = buffer.floats(&times, 1, "SCALAR", None, true);
-        let mut channel = |buffer: &mut Buffer, node: usize, path: &str, values: Vec<f32>| {
-            let (width, kind) = if path == "rotation" {
-                (4, "VEC4")
-            } else {
-                (3, "VEC3")
-            };
-            let output = buffer.floats(&values, width, kind, None, false);
-            samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
-            channels.push(json!({
-                "sampler": samplers.len() - 1,
-                "target": {"node": node, "path": path},
-            }));
-        };
-        let root_t = poses
-            .iter()
-            .flat_map(|p| p.root_translation.to_array())
-            .collect();
-        channel(&mut buffer, 0, "translation", root_t);
-        let mut previous = Quat::IDENTITY;
-        let root_r = poses
-            .iter()
-            .flat_map(|p| continuous(&mut previous, p.rotations[0]).to_array())
-            .collect();
-        channel(&mut buffer, 0, "rotation", root_r);
-        for i in 0..skeleton.bone_count() {
-            let mut previous = Quat::IDENTITY;
-            let r = poses
-                .iter()
-                .flat_map(|p| continuous(&mut previous, local_rotation(p, i)).to_array())
-                .collect();
-            channel(&mut buffer, i + 1, "rotation", r);
-            if skeleton.has_bone_translation() && skeleton.bones()[i].parent.is_some() {
-                let t = poses
-                    .iter()
-                    .flat_map(|p| node_translation(skeleton, p, i).to_array())
-                    .collect();
-                channel(&mut buffer, i + 1, "translation", t);
-            }
+    // The motion: one animation per clip, one key per frame.
+    let mut animations = Vec::new();
+    for &(name, poses) in clips {
+        if poses.is_empty() {
+            continue;
         }
+        let (samplers, channels) = animation(&mut buffer, skeleton, poses, fps);
+        animations.push(json!({"name": name, "samplers": samplers, "channels": channels}));
     }
 
     nodes.push(json!({"name": "mannequin", "mesh": 0, "skin": 0}));
@@ -231,11 +207,64 @@ pub fn write_glb(
         "bufferViews": buffer.views,
         "accessors": buffer.accessors,
     });
-    if !channels.is_empty() {
-        document["animations"] =
-            json!([{"name": name, "samplers": samplers, "channels": channels}]);
+    if !animations.is_empty() {
+        document["animations"] = json!(animations);
     }
     glb(&document, &buffer.bytes)
+}
+
+/// The samplers and channels of one animation playing `poses` at `fps`: every bone's
+/// rotation and the root's translation (and bone translations where bones translate).
+fn animation(
+    buffer: &mut Buffer,
+    skeleton: &Skeleton,
+    poses: &[Pose],
+    fps: f64,
+) -> (Vec<serde_json::Value>, Vec<serde_json::Value>) {
+    let times: Vec<f32> = (0..poses.len()).map(|f| (f as f64 / fps) as f32).collect();
+    let mut samplers = Vec::new();
+    let mut channels = Vec::new();
+    let input = buffer.floats(&times, 1, "SCALAR", None, true);
+    let mut channel = |buffer: &mut Buffer, node: usize, path: &str, values: Vec<f32>| {
+        let (width, kind) = if path == "rotation" {
+            (4, "VEC4")
+        } else {
+            (3, "VEC3")
+        };
+        let output = buffer.floats(&values, width, kind, None, false);
+        samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
+        channels.push(json!({
+            "sampler": samplers.len() - 1,
+            "target": {"node": node, "path": path},
+        }));
+    };
+    let root_t = poses
+        .iter()
+        .flat_map(|p| p.root_translation.to_array())
+        .collect();
+    channel(buffer, 0, "translation", root_t);
+    let mut previous = Quat::IDENTITY;
+    let root_r = poses
+        .iter()
+        .flat_map(|p| continuous(&mut previous, p.rotations[0]).to_array())
+        .collect();
+    channel(buffer, 0, "rotation", root_r);
+    for i in 0..skeleton.bone_count() {
+        let mut previous = Quat::IDENTITY;
+        let r = poses
+            .iter()
+            .flat_map(|p| continuous(&mut previous, local_rotation(p, i)).to_array())
+            .collect();
+        channel(buffer, i + 1, "rotation", r);
+        if skeleton.has_bone_translation() && skeleton.bones()[i].parent.is_some() {
+            let t = poses
+                .iter()
+                .flat_map(|p| node_translation(skeleton, p, i).to_array())
+                .collect();
+            channel(buffer, i + 1, "translation", t);
+        }
+    }
+    (samplers, channels)
 }
 
 /// `q`, or `-q` where that is nearer the previous key (the same rotation; linear interpolation
