@@ -936,3 +936,73 @@ fn synth_follows_a_stick_and_names_a_bad_entry() {
         assert!(!tmp.path().join("x.amc").exists());
     }
 }
+
+/// A `.glb` is a database for every command that takes `--db`: `inspect` lists its joints and
+/// clips, `build` and `synth` run on it, and what needs an Acclaim skeleton says so in one line.
+#[test]
+fn a_glb_is_a_database() {
+    let dir = tempfile::tempdir().unwrap();
+    let sample = common::sample_dir();
+    let glb = dir.path().join("walk.glb");
+    let glb_s = glb.to_str().unwrap();
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--db",
+        sample.to_str().unwrap(),
+        "--seconds",
+        "10",
+        "--out",
+        glb_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = mograph(&["inspect", glb_s, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["kind"], "gltf");
+    assert_eq!(v["fps"], 120.0);
+    assert_eq!(v["clips"][0]["name"], "walk");
+    assert_eq!(v["clips"][0]["frames"], 1200);
+    let graph = dir.path().join("walk.mgraph");
+    let (code, out, err) = mograph(&[
+        "build",
+        "--db",
+        glb_s,
+        "--out",
+        graph.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert!(v["edges"].as_u64().unwrap() > 0, "{out}");
+    let again = dir.path().join("again.glb");
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--db",
+        glb_s,
+        "--graph",
+        graph.to_str().unwrap(),
+        "--seconds",
+        "5",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let back = bevy_motion_graph::formats::gltf::read_gltf(&again).unwrap();
+    assert_eq!(back.clips[0].frame_count(), 600);
+    let amc = dir.path().join("walk.amc");
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--db",
+        glb_s,
+        "--seconds",
+        "5",
+        "--out",
+        amc.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("no Acclaim skeleton") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert!(!amc.exists());
+}
