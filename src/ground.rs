@@ -86,7 +86,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// [`wrap_angle`] in `f32`, into `[-π, π)`, for angles computed in `f32` (the leg IK's knee).
-pub fn wrap_angle_f32(a: f32) -> f32 {
+pub(crate) fn wrap_angle_f32(a: f32) -> f32 {
     use std::f32::consts::{PI as PI32, TAU as TAU32};
     (a + PI32).rem_euclid(TAU32) - PI32
 }

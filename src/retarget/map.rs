@@ -55,7 +55,7 @@ impl JointMap {
     /// The map found from both rigs' parts: legs to legs, arms to arms (side by side), spine to
     /// spine and neck to neck by position along the chain; target bones without rotation
     /// channels stay unmapped.
-    pub fn by_parts(source: &Skeleton, target: &Skeleton) -> JointMap {
+    pub(crate) fn by_parts(source: &Skeleton, target: &Skeleton) -> JointMap {
         let (s, t) = (BodyParts::find(source), BodyParts::find(target));
         let mut source_of = vec![None; target.joint_count()];
         source_of[0] = Some(0);
@@ -92,9 +92,9 @@ impl JointMap {
         JointMap { source_of }
     }
 
-    /// [`JointMap::by_parts`] (target bones without rotation channels left out), then each
-    /// `(source bone, target bone)` name pair replaces what the
-    /// target bone had (`root` names the root). An empty source name leaves the target bone
+    /// The bones paired by body part (target bones without rotation channels left out), then
+    /// each `(source bone, target bone)` name pair replaces what the target bone had (`root`
+    /// names the root). An empty source name leaves the target bone
     /// unmapped. Errors on a name a rig lacks, or when only the roots pair.
     pub fn new(
         source: &Skeleton,

@@ -38,21 +38,6 @@ impl Foot {
             })
             .collect()
     }
-
-    /// The leg whose four bones are named, for skeletons whose names [`Foot::find`] does not
-    /// know; `None` when a name is missing or the bones do not form a chain.
-    pub fn from_names(skeleton: &Skeleton, [thigh, shin, foot, toes]: [&str; 4]) -> Option<Foot> {
-        let f = Foot {
-            femur: skeleton.bone_index(thigh)?,
-            tibia: skeleton.bone_index(shin)?,
-            foot: skeleton.bone_index(foot)?,
-            toes: skeleton.bone_index(toes)?,
-        };
-        let chain = skeleton.bones[f.tibia].parent == Some(f.femur)
-            && skeleton.bones[f.foot].parent == Some(f.tibia)
-            && skeleton.bones[f.toes].parent == Some(f.foot);
-        chain.then_some(f)
-    }
 }
 
 /// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,

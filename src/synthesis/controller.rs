@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-/// How many of the last nodes entered count as recent for [`Controller::random_edge`].
+/// How many of the last nodes entered count as recent for `random_edge`.
 pub(crate) const RECENT_NODES: usize = 24;
 /// Target speeds whose cost-to-go a controller keeps.
 const PACE_CACHE: usize = 4;
@@ -166,7 +166,7 @@ impl Controller {
     /// 0.2 (fewer loops), and each edge weighted by how seldom its target node and its kind of
     /// motion have been played (`variety.rs`), so a
     /// walk reaches the runs and jumps a graph holds behind a few bridges.
-    pub fn random_edge(&mut self, graph: &MotionGraph, node: usize) -> usize {
+    pub(crate) fn random_edge(&mut self, graph: &MotionGraph, node: usize) -> usize {
         let start = graph.edge_start[node] as usize;
         let out = graph.out_edges(node);
         let back = |e: &crate::graph::Edge| Some(e.to as usize) == self.previous;
@@ -391,7 +391,7 @@ impl Controller {
         self.variety.route(graph, node, k)
     }
 
-    /// A random-walk step: [`Controller::random_edge`], remembered as taken.
+    /// A random-walk step: `random_edge`, remembered as taken.
     pub fn walk(&mut self, graph: &MotionGraph, node: usize) -> usize {
         let edge = self.random_edge(graph, node);
         self.record(graph, node, edge);

@@ -53,7 +53,7 @@ impl GroundPath {
     }
 
     /// A path through `points` with a ground speed (m/s) to keep at each, interpolated along
-    /// the path ([`GroundPath::speed_at`]): "run along this street, walk across the square".
+    /// the path (`GroundPath::speed_at`): "run along this street, walk across the square".
     pub fn with_speeds(points: &[[f64; 2]], speeds: &[f64]) -> Result<Self, PathError> {
         if let Some(i) =
             (0..points.len()).find(|&i| speeds.get(i).is_none_or(|v| !(v.is_finite() && *v >= 0.0)))
@@ -95,7 +95,7 @@ impl GroundPath {
     }
 
     /// The speed to keep at arc length `s` (linear between points), when the path has speeds.
-    pub fn speed_at(&self, s: f64) -> Option<f64> {
+    pub(crate) fn speed_at(&self, s: f64) -> Option<f64> {
         if self.speeds.is_empty() {
             return None;
         }

@@ -39,9 +39,9 @@ impl PoseTable {
         Self::with_feet(db, Foot::find(&db.skeleton))
     }
 
-    /// [`PoseTable::new`] with the feet named (see [`Foot::from_names`]); no feet turns the
+    /// [`PoseTable::new`] with the feet named; no feet turns the
     /// contacts, and so the foot-skate cleanup, off.
-    pub fn with_feet(db: &Database, feet: Vec<Foot>) -> Self {
+    pub(crate) fn with_feet(db: &Database, feet: Vec<Foot>) -> Self {
         let sk = &db.skeleton;
         let joints = sk.joint_count();
         let bones = sk.bone_count();
