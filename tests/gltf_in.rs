@@ -81,6 +81,22 @@ fn cmu_16_clips_written_as_glb_read_back_joint_for_joint() {
 /// A `.gltf` in `dir` with its buffer beside it (`buf.bin`): two joints (`hips`, its child
 /// `spine`), an animation turning the spine through the keys `times`, `values` (quaternions).
 fn two_joints(dir: &std::path::Path, times: &[f32], values: &[[f32; 4]]) -> std::path::PathBuf {
+    let nodes = serde_json::json!([
+        {"name": "hips", "children": [1], "translation": [0.0, 1.0, 0.0]},
+        {"name": "spine", "translation": [0.0, 0.3, 0.0]},
+    ]);
+    gltf_file(dir, nodes, times, values)
+}
+
+/// A `.gltf` of `nodes` (node 0 the scene's root, every node a joint of the skin) whose
+/// animation turns node 1 through the keys `times`, `values`.
+fn gltf_file(
+    dir: &std::path::Path,
+    nodes: serde_json::Value,
+    times: &[f32],
+    values: &[[f32; 4]],
+) -> std::path::PathBuf {
+    let joints: Vec<usize> = (0..nodes.as_array().unwrap().len()).collect();
     let mut bin: Vec<u8> = times.iter().flat_map(|t| t.to_le_bytes()).collect();
     let at = bin.len();
     bin.extend(values.iter().flatten().flat_map(|v| v.to_le_bytes()));
@@ -89,11 +105,8 @@ fn two_joints(dir: &std::path::Path, times: &[f32], values: &[[f32; 4]]) -> std:
         "asset": {"version": "2.0"},
         "scene": 0,
         "scenes": [{"nodes": [0]}],
-        "nodes": [
-            {"name": "hips", "children": [1], "translation": [0.0, 1.0, 0.0]},
-            {"name": "spine", "translation": [0.0, 0.3, 0.0]},
-        ],
-        "skins": [{"joints": [0, 1]}],
+        "nodes": nodes,
+        "skins": [{"joints": joints}],
         "buffers": [{"uri": "buf.bin", "byteLength": bin.len()}],
         "bufferViews": [
             {"buffer": 0, "byteOffset": 0, "byteLength": at},
@@ -206,4 +219,44 @@ fn each_animation_of_a_file_is_a_clip() {
             }
         }
     }
+}
+
+/// A node's bone ends at its first child in the file's order (the chest at the neck, not at a
+/// shoulder listed after it), and a hierarchy with a cycle is an error, not a hang.
+#[test]
+fn a_bone_ends_at_its_first_child_in_file_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let still = [0.0, 0.0, 0.0, 1.0];
+    let nodes = serde_json::json!([
+        {"name": "hips", "children": [1], "translation": [0.0, 1.0, 0.0]},
+        {"name": "chest", "children": [2, 3], "translation": [0.0, 0.3, 0.0]},
+        {"name": "neck", "translation": [0.0, 0.2, 0.0]},
+        {"name": "shoulder", "translation": [0.2, 0.1, 0.0]},
+    ]);
+    let path = gltf_file(dir.path(), nodes, &[0.0, 1.0], &[still, still]);
+    let m = bevy_motion_graph::formats::gltf::read_gltf(&path).unwrap();
+    let chest = m.skeleton.bone_index("chest").unwrap();
+    assert!(
+        m.skeleton
+            .bone_offset(chest)
+            .distance(Vec3::new(0.0, 0.2, 0.0))
+            < 1e-6
+    );
+    let shoulder = m.skeleton.bone_index("chest>shoulder").unwrap();
+    assert!(
+        m.skeleton
+            .bone_offset(shoulder)
+            .distance(Vec3::new(0.2, -0.1, 0.0))
+            < 1e-6
+    );
+
+    let cycle = serde_json::json!([
+        {"name": "a", "children": [1]},
+        {"name": "b", "children": [0]},
+    ]);
+    let path = gltf_file(dir.path(), cycle, &[0.0, 1.0], &[still, still]);
+    let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains('\n'), "{e}");
 }

@@ -36,7 +36,7 @@ pub struct GltfMotion {
     pub fps: f64,
 }
 
-/// The most frames per second a file is sampled at, and the fewest.
+/// The fewest and the most frames per second a file is sampled at.
 const FPS_RANGE: (f64, f64) = (1.0, 240.0);
 
 /// Reads a `.glb` or `.gltf` file (external buffers beside it).
@@ -58,7 +58,8 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
         0 => return Err(err("the file has no skin (no skeleton to move)".into())),
         _ => doc.skins().next().expect("counted"),
     };
-    let n_nodes = doc.nodes().count();
+    let nodes: Vec<gltf::Node> = doc.nodes().collect();
+    let n_nodes = nodes.len();
     let mut parent = vec![None; n_nodes];
     for node in doc.nodes() {
         for c in node.children() {
@@ -81,32 +82,32 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
     };
     let hips = hips_of(&parent, &names, &is_joint)
         .ok_or_else(|| err("the skin has no joints, or several roots".into()))?;
-    // The skeleton's nodes: the hips and the joints below it, breadth first.
+    // The skeleton's nodes: the hips and the joints below it, breadth first, children in the
+    // file's order (a node's bone ends at its first child). A node met twice (a cycle, which
+    // glTF forbids) is an error, not a loop.
+    let mut seen = vec![false; n_nodes];
+    seen[hips] = true;
+    // A node's children, last first (a stack pops them in the file's order).
+    let reversed = |k: usize| {
+        let mut c: Vec<usize> = nodes[k].children().map(|c| c.index()).collect();
+        c.reverse();
+        c
+    };
     let mut order = vec![hips];
     let mut node_parent = vec![None];
     let mut at = 0;
     while at < order.len() {
-        let k = order[at];
-        let mut below: Vec<usize> = doc
-            .nodes()
-            .nth(k)
-            .expect("index")
-            .children()
-            .map(|c| c.index())
-            .collect();
-        while let Some(c) = below.pop() {
+        let mut stack = reversed(order[at]);
+        while let Some(c) = stack.pop() {
+            if std::mem::replace(&mut seen[c], true) {
+                return Err(err(format!("node `{}` is reached twice", names[c])));
+            }
             if is_joint[c] {
                 order.push(c);
                 node_parent.push(Some(at));
             } else {
-                // A node inside the skin that is no joint: its joints hang from `k`.
-                below.extend(
-                    doc.nodes()
-                        .nth(c)
-                        .expect("index")
-                        .children()
-                        .map(|g| g.index()),
-                );
+                // A node inside the skin that is no joint: its joints hang from the one above.
+                stack.extend(reversed(c));
             }
         }
         at += 1;
@@ -247,9 +248,10 @@ fn node_frames(world: &[Affine3A], order: &[usize]) -> (Vec<Vec3>, Vec<Quat>) {
 
 /// The hips: the deepest joint above two thighs, or else the one joint without a joint above it.
 fn hips_of(parent: &[Option<usize>], names: &[String], is_joint: &[bool]) -> Option<usize> {
+    // The nodes from `k` up (a cycle, which glTF forbids, ends the walk).
     let chain = |mut k: usize| {
         let mut up = vec![k];
-        while let Some(p) = parent[k] {
+        while let Some(p) = parent[k].filter(|_| up.len() <= parent.len()) {
             up.push(p);
             k = p;
         }
