@@ -962,6 +962,11 @@ fn a_glb_is_a_database() {
     assert_eq!(v["fps"], 120.0);
     assert_eq!(v["clips"][0]["name"], "walk");
     assert_eq!(v["clips"][0]["frames"], 1200);
+    let speed = v["clips"][0]["root_speed"].as_f64().unwrap();
+    assert!(
+        (0.5..3.0).contains(&speed) && v["clips"][0]["in_place"] == false,
+        "{out}"
+    );
     let graph = dir.path().join("walk.mgraph");
     let (code, out, err) = mograph(&[
         "build",
@@ -1005,4 +1010,37 @@ fn a_glb_is_a_database() {
         "{err}"
     );
     assert!(!amc.exists());
+}
+
+/// `inspect` says which clips of a glTF file travel and which stay in place (a game pack's
+/// walk whose hips never leave the spot).
+#[test]
+fn inspect_says_a_glb_clip_is_in_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = bevy_motion_graph::database::Database::load_dir(&common::sample_dir(), None, 120.0)
+        .unwrap();
+    let mut poses = db.clips[0].poses();
+    for p in &mut poses {
+        (p.root_translation.x, p.root_translation.z) = (0.0, 0.0);
+    }
+    let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+    let glb = bevy_motion_graph::formats::gltf::write_glb(
+        &db.skeleton,
+        &mesh,
+        &poses,
+        120.0,
+        "on_the_spot",
+    );
+    let path = dir.path().join("spot.glb");
+    std::fs::write(&path, glb).unwrap();
+    let (code, out, err) = mograph(&["inspect", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["clips"][0]["in_place"], true, "{out}");
+    let (code, out, _) = mograph(&["inspect", path.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("on_the_spot") && out.contains("in place"),
+        "{out}"
+    );
 }

@@ -60,17 +60,7 @@ pub(crate) fn is_gltf(path: &Path) -> bool {
 fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
     let m =
         bevy_motion_graph::formats::gltf::read_gltf(path).map_err(|e| Failure(e.to_string()))?;
-    let clips: Vec<(String, usize, f64)> = m
-        .clips
-        .iter()
-        .map(|c| {
-            (
-                c.name.clone(),
-                c.frame_count(),
-                c.frame_count() as f64 / m.fps,
-            )
-        })
-        .collect();
+    let clips: Vec<GltfClip> = m.clips.iter().map(|c| GltfClip::of(c, m.fps)).collect();
     if json {
         return Ok(crate::json_line(serde_json::json!({
             "kind": "gltf",
@@ -78,8 +68,9 @@ fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
             "joints": m.skeleton.joint_count(),
             "root": m.skeleton.name,
             "fps": m.fps,
-            "clips": clips.iter().map(|(n, f, s)| serde_json::json!({
-                "name": n, "frames": f, "seconds": s,
+            "clips": clips.iter().map(|c| serde_json::json!({
+                "name": c.name, "frames": c.frames, "seconds": c.seconds,
+                "root_speed": c.root_speed, "in_place": c.in_place(),
             })).collect::<Vec<_>>(),
         })));
     }
@@ -92,10 +83,57 @@ fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
         if clips.len() == 1 { "" } else { "s" },
         m.fps
     );
-    for (n, f, secs) in &clips {
-        let _ = writeln!(s, "  {n}: {f} frames, {secs:.2} s");
+    for c in &clips {
+        let travel = if c.in_place() {
+            "in place (the root does not travel)".to_string()
+        } else {
+            format!("the root travels {:.2} m/s", c.root_speed)
+        };
+        let _ = writeln!(
+            s,
+            "  {}: {} frames, {:.2} s, {travel}",
+            c.name, c.frames, c.seconds
+        );
     }
     Ok(s)
+}
+
+/// What `inspect` says of one clip of a glTF file.
+struct GltfClip {
+    name: String,
+    frames: usize,
+    seconds: f64,
+    /// The root's ground path length per second (m/s).
+    root_speed: f64,
+}
+
+impl GltfClip {
+    /// Below this ground speed (m/s) a clip is in place: game packs' walks whose hips never
+    /// travel, idles.
+    const IN_PLACE: f64 = 0.05;
+
+    fn of(clip: &bevy_motion_graph::Clip, fps: f64) -> Self {
+        let poses = clip.poses();
+        let path: f64 = poses
+            .windows(2)
+            .map(|w| {
+                let d = w[1].root_translation - w[0].root_translation;
+                f64::from(d.x.hypot(d.z))
+            })
+            .sum();
+        let seconds = clip.frame_count() as f64 / fps;
+        let moving = (clip.frame_count().saturating_sub(1)) as f64 / fps;
+        Self {
+            name: clip.name.clone(),
+            frames: clip.frame_count(),
+            seconds,
+            root_speed: if moving > 0.0 { path / moving } else { 0.0 },
+        }
+    }
+
+    fn in_place(&self) -> bool {
+        self.root_speed < Self::IN_PLACE
+    }
 }
 
 pub(crate) fn inspect(
