@@ -147,6 +147,12 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
         "{:?}",
         fk.positions
     );
+    // The spine turns as its keys say: at rest, then a quarter turn at 0.5 s and held.
+    let spine = m.skeleton.bone_index("spine").unwrap() + 1;
+    let turned = |f: usize| m.clips[0].pose(f).rotations[spine];
+    let quarter = glam::Quat::from_array(quarter);
+    assert!(turned(0).angle_between(glam::Quat::IDENTITY) < 1e-5);
+    assert!(turned(1).angle_between(quarter) < 1e-5 && turned(2).angle_between(quarter) < 1e-5);
 
     let error = |times: &[f32], values: &[[f32; 4]]| {
         let path = two_joints(dir.path(), times, values);
@@ -258,5 +264,5 @@ fn a_bone_ends_at_its_first_child_in_file_order() {
     let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
         .unwrap_err()
         .to_string();
-    assert!(!e.contains('\n'), "{e}");
+    assert!(e.contains("several roots") && !e.contains('\n'), "{e}");
 }

@@ -153,16 +153,9 @@ pub fn write_glb_clips(
         .collect();
     let mut skin_joints: Vec<usize> = (0..n).collect();
     for (k, &i) in ends.iter().enumerate() {
-        // After the joints and the mesh's node.
+        // After the joints and the mesh's node; a leaf bone's node has no other child.
         let end = n + 1 + k;
-        nodes[i + 1]["children"] = match nodes[i + 1].get("children") {
-            Some(c) => {
-                let mut c: Vec<serde_json::Value> = c.as_array().cloned().unwrap_or_default();
-                c.push(json!(end));
-                json!(c)
-            }
-            None => json!([end]),
-        };
+        nodes[i + 1]["children"] = json!([end]);
         inverse_bind.extend(
             Mat4::from_rotation_translation(fk.rotations[i + 1], fk.positions[i + 1])
                 .inverse()
