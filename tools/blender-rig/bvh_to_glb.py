@@ -12,8 +12,12 @@ exported (no animation): the runtime drives the rig.
 import builtins
 import sys
 
+import os
+
 import bpy
-from mathutils import Vector
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from body_mesh import body_mesh  # noqa: E402
 
 args = sys.argv[sys.argv.index("--") + 1 :]
 src, out = args[0], args[1]
@@ -29,52 +33,11 @@ arm = bpy.context.selected_objects[0]
 arm.animation_data_clear()
 bpy.context.scene.frame_set(0)
 
-# A vertex at each bone's head and tail (rest, world), an edge along each bone.
-verts, edges, radius = [], [], []
-index = {}
-
-
-def vertex(p, r):
-    key = tuple(round(c, 5) for c in p)
-    if key not in index:
-        index[key] = len(verts)
-        verts.append(Vector(p))
-        radius.append(r)
-    return index[key]
-
-
-# Radii (metres, before scaling) by what a bone's name says it is, else a limb's.
+# The mesh, from the body's bones at rest (body_mesh.py).
 RADII = [("pelvis", 0.11), ("hip", 0.10), ("spine", 0.11), ("neck", 0.05), ("head", 0.09),
          ("clavicle", 0.06), ("thigh", 0.075), ("calf", 0.055), ("foot", 0.045),
          ("ball", 0.035), ("upperarm", 0.05), ("lowerarm", 0.04)]
-
-
-def bone_radius(name):
-    name = name.lower()
-    return next((r for key, r in RADII if key in name), 0.03)
-
-
-for bone in arm.data.bones:
-    length = (bone.tail_local - bone.head_local).length
-    if length < 1e-4:
-        continue
-    r = bone_radius(bone.name)
-    a = vertex(arm.matrix_world @ bone.head_local, r)
-    b = vertex(arm.matrix_world @ bone.tail_local, r * 0.85)
-    edges.append((a, b))
-
-mesh = bpy.data.meshes.new("Body")
-mesh.from_pydata([tuple(v) for v in verts], edges, [])
-body = bpy.data.objects.new("Body", mesh)
-bpy.context.scene.collection.objects.link(body)
-skin = body.modifiers.new("Skin", "SKIN")
-for v, r in zip(body.data.skin_vertices[0].data, radius):
-    v.radius = (r, r)
-body.modifiers.new("Smooth", "SUBSURF").levels = 1
-bpy.context.view_layer.objects.active = body
-body.select_set(True)
-bpy.ops.object.modifier_apply(modifier="Skin")
-bpy.ops.object.modifier_apply(modifier="Smooth")
+body = body_mesh(arm, RADII)
 
 # Skinned to the armature by automatic weights.
 bpy.ops.object.select_all(action="DESELECT")
