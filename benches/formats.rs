@@ -192,7 +192,14 @@ fn gltf_in(
             glb.len() as f64 / 1e6,
             clips.len()
         ),
-        |b| b.iter(|| parse_gltf(black_box(&glb), None).unwrap().clips.len()),
+        |b| {
+            b.iter(|| {
+                parse_gltf(black_box(&glb), None, &Default::default())
+                    .unwrap()
+                    .clips
+                    .len()
+            })
+        },
     );
     g.finish();
 }

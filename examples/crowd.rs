@@ -7,7 +7,9 @@
 //! or of `.bvh` files with one hierarchy (e.g. `../shared/mocap/bandai/locomotion-normal`).
 //! `--screenshot FILE --frames N` saves a screenshot after N frames and exits; `--speed M/S`
 //! starts every character at that ground speed (`DesiredSpeed`); `--character FILE.glb` dresses
-//! every character in that glTF scene, driven through a joint map (`crowd_character/`).
+//! every character in that glTF scene, driven through a joint map (`crowd_character/`);
+//! `--db FILE.glb` takes a game character's own file as both: its clips the database, its
+//! scene the body (e.g. `tests/fixtures/cmu16_character.glb`).
 //!
 //! Controls: left-drag orbits, right- or middle-drag pans (`F` follows the crowd again), the
 //! wheel zooms; click the ground to
@@ -77,6 +79,12 @@ fn parse_args() -> Args {
             "--frames" => a.frames = value().parse().unwrap_or(300),
             "--speed" => a.speed = value().parse().ok(),
             "--character" => a.character = Some(PathBuf::from(value())),
+            "--db" => {
+                // A game character's own file: its clips are the database, its scene the body.
+                let file = PathBuf::from(value());
+                a.mocap = file.clone();
+                a.character = Some(file);
+            }
             other => {
                 eprintln!("unknown argument {other}");
                 std::process::exit(2)

@@ -992,7 +992,7 @@ fn a_glb_is_a_database() {
         again.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    let back = bevy_motion_graph::formats::gltf::read_gltf(&again).unwrap();
+    let back = bevy_motion_graph::formats::gltf::read_gltf(&again, &Default::default()).unwrap();
     assert_eq!(back.clips[0].frame_count(), 600);
     let amc = dir.path().join("walk.amc");
     let (code, _, err) = mograph(&[

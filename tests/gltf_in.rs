@@ -30,7 +30,7 @@ fn round_trip(db: &Database, frames: usize) -> (f32, usize) {
     let poses: Vec<_> = clip.poses().into_iter().take(frames).collect();
     let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
     let glb = write_glb(&db.skeleton, &mesh, &poses, clip.fps, &clip.name);
-    let read = parse_gltf(&glb, None).expect("our own .glb reads");
+    let read = parse_gltf(&glb, None, &Default::default()).expect("our own .glb reads");
     assert_eq!(read.clips.len(), 1);
     assert_eq!(read.fps, clip.fps);
     assert_eq!(read.clips[0].name, clip.name);
@@ -136,7 +136,7 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
         &[0.0, 0.5, 1.0],
         &[[0.0, 0.0, 0.0, 1.0], quarter, quarter],
     );
-    let m = bevy_motion_graph::formats::gltf::read_gltf(&path).unwrap();
+    let m = bevy_motion_graph::formats::gltf::read_gltf(&path, &Default::default()).unwrap();
     assert_eq!(m.fps, 2.0);
     assert_eq!(m.clips[0].name, "bend");
     assert_eq!(m.clips[0].frame_count(), 3);
@@ -156,7 +156,7 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
 
     let error = |times: &[f32], values: &[[f32; 4]]| {
         let path = two_joints(dir.path(), times, values);
-        let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+        let e = bevy_motion_graph::formats::gltf::read_gltf(&path, &Default::default())
             .unwrap_err()
             .to_string();
         assert!(e.starts_with(&path.display().to_string()), "{e}");
@@ -169,7 +169,7 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
     let e = error(&[0.0, 1.0], &[still, [f32::NAN, 0.0, 0.0, 1.0]]);
     assert!(e.contains("not finite"), "{e}");
     std::fs::remove_file(dir.path().join("buf.bin")).unwrap();
-    let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+    let e = bevy_motion_graph::formats::gltf::read_gltf(&path, &Default::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("buf.bin"), "{e}");
@@ -179,15 +179,19 @@ fn a_gltf_file_reads_or_says_what_is_wrong() {
     let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
     let poses = db.clips[0].poses();
     let glb = write_glb(&db.skeleton, &mesh, &poses[..10], 120.0, "walk");
-    let e = parse_gltf(&glb[..glb.len() / 2], None)
+    let e = parse_gltf(&glb[..glb.len() / 2], None, &Default::default())
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("not a glTF file"), "{e}");
     let still = write_glb(&db.skeleton, &mesh, &[], 120.0, "none");
-    let e = parse_gltf(&still, None).unwrap_err().to_string();
+    let e = parse_gltf(&still, None, &Default::default())
+        .unwrap_err()
+        .to_string();
     assert_eq!(e, "the file has no animations");
     let bare = br#"{"asset": {"version": "2.0"}, "nodes": [{"name": "a"}]}"#;
-    let e = parse_gltf(bare, None).unwrap_err().to_string();
+    let e = parse_gltf(bare, None, &Default::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no skin"), "{e}");
 }
 
@@ -209,7 +213,7 @@ fn each_animation_of_a_file_is_a_clip() {
         .collect();
     let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
     let glb = bevy_motion_graph::formats::gltf::write_glb_clips(&db.skeleton, &mesh, &named, 120.0);
-    let read = parse_gltf(&glb, None).unwrap();
+    let read = parse_gltf(&glb, None, &Default::default()).unwrap();
     assert_eq!(read.clips.len(), 3);
     for ((name, poses), clip) in clips.iter().zip(&read.clips) {
         assert_eq!(&clip.name, name);
@@ -240,7 +244,7 @@ fn a_bone_ends_at_its_first_child_in_file_order() {
         {"name": "shoulder", "translation": [0.2, 0.1, 0.0]},
     ]);
     let path = gltf_file(dir.path(), nodes, &[0.0, 1.0], &[still, still]);
-    let m = bevy_motion_graph::formats::gltf::read_gltf(&path).unwrap();
+    let m = bevy_motion_graph::formats::gltf::read_gltf(&path, &Default::default()).unwrap();
     let chest = m.skeleton.bone_index("chest").unwrap();
     assert!(
         m.skeleton
@@ -261,7 +265,7 @@ fn a_bone_ends_at_its_first_child_in_file_order() {
         {"name": "b", "children": [0]},
     ]);
     let path = gltf_file(dir.path(), cycle, &[0.0, 1.0], &[still, still]);
-    let e = bevy_motion_graph::formats::gltf::read_gltf(&path)
+    let e = bevy_motion_graph::formats::gltf::read_gltf(&path, &Default::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("several roots") && !e.contains('\n'), "{e}");

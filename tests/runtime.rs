@@ -265,7 +265,9 @@ fn a_folder_without_clips_fails_with_a_message() {
         }
     );
     assert!(
-        error.to_string().contains("no .amc or .bvh clips"),
+        error
+            .to_string()
+            .contains("no .amc, .bvh, .glb or .gltf clips"),
         "{error}"
     );
 }

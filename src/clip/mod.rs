@@ -127,6 +127,11 @@ impl Clip {
         &self.roots
     }
 
+    /// Every frame's root translation, to move the clip on the ground.
+    pub(crate) fn roots_mut(&mut self) -> &mut [Vec3] {
+        &mut self.roots
+    }
+
     /// Every frame's rotations, frame after frame ([`Clip::joint_count`] a frame).
     pub fn rotations(&self) -> &[Quat] {
         &self.rotations

@@ -3,9 +3,11 @@
 //! on one skeleton ([`Database::load_subjects`]).
 
 mod bvh;
+mod gltf;
 mod subjects;
 
 pub use bvh::BvhDatabaseError;
+pub use gltf::{gltf_sources, is_gltf_file};
 pub use subjects::{carry_clip, leg_length};
 
 use crate::clip::Clip;
@@ -149,16 +151,6 @@ impl Database {
             },
             skipped,
         ))
-    }
-
-    /// The skin of a `.glb` or `.gltf` file and its animations, one clip each, sampled at one
-    /// rate ([`crate::formats::gltf::read_gltf`]); no Acclaim skeleton is kept.
-    pub fn load_gltf(path: &Path) -> Result<Self, ReadError> {
-        let motion = crate::formats::gltf::read_gltf(path)?;
-        Self::new(motion.skeleton, motion.clips).map_err(|e| ReadError::NoClips {
-            path: path.to_path_buf(),
-            cause: e.to_string(),
-        })
     }
 
     /// The frame rate every clip plays at (the first clip's; BVH databases resample to one

@@ -9,6 +9,7 @@ mod asf;
 pub mod bvh;
 mod error;
 pub mod gltf;
+mod in_place;
 pub(crate) mod text;
 
 pub use amc::{
@@ -21,6 +22,9 @@ pub use asf::{
 };
 pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
 pub use error::{ParseError, ParseErrorKind};
+#[cfg(test)]
+pub(crate) use in_place::CONTACT_HEIGHT as IN_PLACE_CONTACT_HEIGHT;
+pub use in_place::{IN_PLACE_SPEED, root_ground_speed, travel_from_feet};
 mod files;
 pub(crate) use files::default_skeleton_name;
 pub use files::{

@@ -129,9 +129,9 @@ impl MotionGraph {
     }
 
     /// Whether this graph was built from exactly `db` with exactly `params` (compared in the
-    /// database's frames, as [`GraphParams::at_rate`] gives them).
+    /// database's frames, as [`GraphParams::for_database`] gives them).
     pub fn is_current(&self, db: &Database, params: &GraphParams) -> bool {
-        let params = &params.at_rate(db.fps());
+        let params = &params.for_database(db);
         self.params == *params
             && params_hash(&self.params) == params_hash(params)
             && self.database_hash == db.content_hash()

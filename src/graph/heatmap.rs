@@ -34,7 +34,7 @@ pub fn write_heatmap(
     out: &Path,
     options: &HeatmapOptions,
 ) -> std::io::Result<(usize, usize)> {
-    let params = &params.at_rate(db.fps());
+    let params = &params.for_database(db);
     let k = params.window;
     let (features, layout) = Features::for_params(db, params);
     let starts = db.clip_starts();

@@ -190,6 +190,13 @@ pub(crate) const SEARCH_FRAMES: usize = 200_000;
 /// 8,000 nodes of 2–3 frames, 10-frame windows 75,000 on 7,800).
 pub(crate) const MIN_SCALED_WINDOW: usize = 10;
 
+/// A database of at most this many clips is a small clip set (a game pack: idle, walk, run, a
+/// jump, turns): its window fits its shortest clip ([`GraphParams::for_database`]).
+pub(crate) const SMALL_CLIP_SET: usize = 16;
+
+/// The fewest frames a window fitted to a small clip set keeps: 0.2 s at 24 fps.
+pub(crate) const MIN_FITTED_WINDOW: usize = 5;
+
 /// The default [`GraphParams::bridge_cap`].
 pub(crate) const BRIDGE_CAP: f64 = 16.0;
 
@@ -243,6 +250,24 @@ impl GraphParams {
             }
             _ => by_rate,
         }
+    }
+
+    /// These parameters in frames of `db` ([`GraphParams::at_rate`] at its rate); for a small
+    /// clip set (at most 16 clips, as a game's pack of idle, walk, run and jump loops is) whose
+    /// window was given as a duration, the window is also at most a quarter of the shortest
+    /// clip (not under 5 frames), so a one-second loop at 24–30 fps still holds a node between
+    /// the blends into and out of it. What a built graph records.
+    pub fn for_database(&self, db: &crate::database::Database) -> GraphParams {
+        let fitted = self.frame_rate.is_some() && db.clips.len() <= SMALL_CLIP_SET;
+        let mut params = self.at_rate(db.fps());
+        if fitted {
+            let shortest = db.clips.iter().map(|c| c.frame_count()).min().unwrap_or(0);
+            params.window = params
+                .window
+                .min(shortest / 4)
+                .max(MIN_FITTED_WINDOW.min(params.window));
+        }
+        params
     }
 
     /// These parameters in frames of a database playing at `fps`: the frame counts scaled

@@ -72,3 +72,16 @@ pub(crate) fn contact_runs(
     }
     runs
 }
+
+#[cfg(test)]
+mod same_height {
+    /// Travel from the feet (a stage below, which cannot import this one) plants toes as low as
+    /// this rule does.
+    #[test]
+    fn travel_from_the_feet_plants_toes_at_the_contact_height() {
+        assert_eq!(
+            crate::formats::IN_PLACE_CONTACT_HEIGHT,
+            super::CONTACT_HEIGHT
+        );
+    }
+}

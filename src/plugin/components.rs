@@ -21,7 +21,9 @@ use bevy::prelude::*;
 pub struct MotionDatabase {
     /// The name characters use ([`MotionCharacter::database`]).
     pub name: String,
-    /// Asset folder with the skeleton and clips (e.g. `"mocap/sample"`).
+    /// Asset folder with the skeleton and clips (e.g. `"mocap/sample"`; `.asf`/`.amc`, `.bvh`,
+    /// or `.glb`/`.gltf` files), or one glTF file (`"characters/hero.glb"`,
+    /// [`MotionDatabase::gltf`]).
     pub folder: String,
     /// Further asset folders whose clips join the same database (other subjects).
     pub more_folders: Vec<String>,
@@ -43,6 +45,14 @@ impl MotionDatabase {
             params: GraphParams::default(),
             prebuilt: None,
         }
+    }
+
+    /// A database of a game character's own clips: the skin and animations of one `.glb` or
+    /// `.gltf` asset (a rig's helper bones dropped, clips made in place given the travel of
+    /// their feet; [`crate::formats::gltf::read_gltf`]). Characters can wear the same file's
+    /// scene through [`super::CharacterRig`].
+    pub fn gltf(name: impl Into<String>, file: impl Into<String>) -> Self {
+        Self::new(name, file)
     }
 
     /// The same database with the clips of `folder` too.

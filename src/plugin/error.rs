@@ -19,8 +19,8 @@ pub enum BuildError {
         /// What the asset source said.
         reason: String,
     },
-    /// The folder holds no `.amc` or `.bvh` clips.
-    #[error("{folder}: no .amc or .bvh clips in the folder")]
+    /// The folder holds no `.amc`, `.bvh` or `.glb`/`.gltf` clips.
+    #[error("{folder}: no .amc, .bvh, .glb or .gltf clips in the folder")]
     NoClips {
         /// The database's folder.
         folder: String,

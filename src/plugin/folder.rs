@@ -1,11 +1,13 @@
 //! A database's folder: listed through its asset source on the IO task pool (a slow or remote
-//! source does not stall the frame), its `.asf`, `.amc` and `.bvh` files then loaded one by one;
+//! source does not stall the frame), its `.asf`, `.amc` and `.bvh` files (or, where it has
+//! none, its `.glb` and `.gltf` files; or the one glTF file the database names) then loaded
+//! one by one;
 //! with the `file_watcher` feature, listed again every few seconds so a file added to the
 //! folder joins the database (Bevy's watcher reports changes to files already loaded, not new
 //! ones).
 
 use super::error::BuildError;
-use super::loaders::{BvhAsset, ClipAsset, SkeletonAsset};
+use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, SkeletonAsset};
 use bevy::asset::{AssetPath, UntypedHandle};
 use bevy::prelude::*;
 use bevy::tasks::{Task, block_on, poll_once};
@@ -104,6 +106,10 @@ fn start_listing(server: &AssetServer, folder: &str) -> Listing {
     let folder = folder.to_string();
     bevy::tasks::IoTaskPool::get().spawn(async move {
         let path = AssetPath::parse(&folder).into_owned();
+        if is_gltf_path(&folder) {
+            // One file, not a folder: it is the listing.
+            return Ok(vec![path.path().to_path_buf()]);
+        }
         let fail = |reason: String| BuildError::ListFolder {
             folder: folder.clone(),
             reason,
@@ -125,10 +131,17 @@ fn start_listing(server: &AssetServer, folder: &str) -> Listing {
     })
 }
 
-/// Which kind of file a path is, by extension: `amc`, `asf` or `bvh`.
+/// Which kind of file a path is, by extension: `amc`, `asf`, `bvh`, `glb` or `gltf`.
 fn kind(p: &std::path::Path) -> Option<&'static str> {
     let ext = p.extension()?.to_string_lossy().to_ascii_lowercase();
-    ["amc", "asf", "bvh"].into_iter().find(|k| *k == ext)
+    ["amc", "asf", "bvh", "glb", "gltf"]
+        .into_iter()
+        .find(|k| *k == ext)
+}
+
+/// Whether a database "folder" names one glTF file instead (`MotionDatabase::gltf`).
+pub(crate) fn is_gltf_path(folder: &str) -> bool {
+    matches!(kind(AssetPath::parse(folder).path()), Some("glb" | "gltf"))
 }
 
 /// Starts loading every motion and skeleton file of a listing.
@@ -138,10 +151,18 @@ fn listed_files(
     listed: Result<Vec<PathBuf>, BuildError>,
 ) -> FolderFiles {
     let source = AssetPath::parse(folder).source().clone_owned();
-    let paths: Vec<PathBuf> = match &listed {
+    let mut paths: Vec<PathBuf> = match &listed {
         Ok(l) => l.iter().filter(|p| kind(p).is_some()).cloned().collect(),
         Err(_) => Vec::new(),
     };
+    // A folder with capture files is capture, whatever glTF files lie beside them (as
+    // `mograph` reads it).
+    if paths
+        .iter()
+        .any(|p| matches!(kind(p), Some("amc" | "asf" | "bvh")))
+    {
+        paths.retain(|p| !matches!(kind(p), Some("glb" | "gltf")));
+    }
     let files = listed.map(|_| {
         paths
             .iter()
@@ -150,7 +171,8 @@ fn listed_files(
                 Some(match kind(p)? {
                     "amc" => server.load::<ClipAsset>(asset).untyped(),
                     "asf" => server.load::<SkeletonAsset>(asset).untyped(),
-                    _ => server.load::<BvhAsset>(asset).untyped(),
+                    "bvh" => server.load::<BvhAsset>(asset).untyped(),
+                    _ => server.load::<GltfMotionAsset>(asset).untyped(),
                 })
             })
             .collect()

@@ -5,7 +5,7 @@
 use super::components::{GraphFailed, GraphReady, GraphStatus, MotionDatabase};
 use super::error::BuildError;
 use super::folder::{FolderFiles, list_folder};
-use super::loaders::{BvhAsset, ClipAsset, MotionGraphAsset, SkeletonAsset};
+use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip};
@@ -28,6 +28,7 @@ pub(crate) struct MocapAssets<'w> {
     server: Res<'w, AssetServer>,
     clips: Res<'w, Assets<ClipAsset>>,
     bvhs: Res<'w, Assets<BvhAsset>>,
+    gltfs: Res<'w, Assets<GltfMotionAsset>>,
     skeletons: Res<'w, Assets<SkeletonAsset>>,
     prebuilt: Res<'w, Assets<MotionGraphAsset>>,
 }
@@ -264,7 +265,7 @@ pub(crate) fn drive_databases(
             let database = assemble()?;
             let pre = pre.filter(|g| {
                 g.database_hash == database.content_hash()
-                    && g.params == params.at_rate(database.fps())
+                    && g.params == params.for_database(&database)
                     && g.check_database(&database).is_ok()
             });
             let graph = match pre {
@@ -326,6 +327,7 @@ fn database_from_folder(
     let mut ids = Vec::new();
     let mut loaded: Vec<(usize, &ClipAsset, AssetId<SkeletonAsset>)> = Vec::new();
     let mut bvh: Vec<(usize, String, &BvhAsset)> = Vec::new();
+    let mut gltf: Vec<(usize, String, &GltfMotionAsset)> = Vec::new();
     let files = folders
         .iter()
         .enumerate()
@@ -343,6 +345,12 @@ fn database_from_folder(
                     .file_stem()
                     .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
                 bvh.push((at, name, b));
+            }
+            continue;
+        }
+        if let Ok(typed) = h.clone().try_typed::<GltfMotionAsset>() {
+            if let (Some(g), Some(path)) = (assets.gltfs.get(&typed), h.path()) {
+                gltf.push((at, path.to_string(), g));
             }
             continue;
         }
@@ -366,6 +374,10 @@ fn database_from_folder(
         bvh.sort_by(|a, b| (a.0, &a.1).cmp(&(b.0, &b.1)));
         let bvh = bvh.into_iter().map(|(_, n, b)| (n, b)).collect();
         return bvh_database(folder, bvh, skipped, ids);
+    }
+    if loaded.is_empty() && bvh.is_empty() && !gltf.is_empty() {
+        gltf.sort_by(|a, b| (a.0, &a.1).cmp(&(b.0, &b.1)));
+        return Ok(gltf_database(folder, gltf, skipped, ids));
     }
     loaded.sort_by(|a, b| (a.0, &a.1.clip.name).cmp(&(b.0, &b.1.clip.name)));
     let Some(&(_, _, skeleton_id)) = loaded.first() else {
@@ -449,6 +461,54 @@ fn bvh_database(
     })
 }
 
+/// A database of glTF files, as `mograph` and [`Database::load_gltf`] assemble one: the first
+/// file's skin plays every clip, files in folder order and then by path; a file whose skin
+/// has other joints, or whose rate is another, is skipped with the reason; a clip whose name
+/// an earlier file took is `NAME (FILE STEM)`.
+fn gltf_database(
+    folder: &str,
+    files: Vec<(usize, String, &GltfMotionAsset)>,
+    mut skipped: Vec<String>,
+    ids: Vec<UntypedAssetId>,
+) -> LoadedFolder {
+    let first = &files[0].2.0;
+    let skeleton = first.skeleton.clone();
+    let mut clips: Vec<Clip> = Vec::new();
+    for (_, path, g) in &files {
+        let m = &g.0;
+        if let Some(why) = m.skeleton.hierarchy_difference(&skeleton) {
+            skipped.push(format!("{path}: its skin is not {}'s ({why})", files[0].1));
+            continue;
+        }
+        if m.fps != first.fps {
+            skipped.push(format!(
+                "{path}: sampled at {} fps, not {}'s {}",
+                m.fps, files[0].1, first.fps
+            ));
+            continue;
+        }
+        let stem = std::path::Path::new(path)
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        for clip in &m.clips {
+            let mut clip = clip.clone();
+            if clips.iter().any(|c| c.name == clip.name) {
+                clip.name = format!("{} ({stem})", clip.name);
+            }
+            clips.push(clip);
+        }
+    }
+    let folder = folder.to_string();
+    let assemble = move || {
+        Database::new(skeleton, clips).map_err(|source| BuildError::Database { folder, source })
+    };
+    LoadedFolder {
+        assemble: Box::new(assemble),
+        skipped,
+        ids,
+    }
+}
+
 /// Bevy's load errors carry a backtrace after the message.
 fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or_default().to_string()
@@ -475,6 +535,7 @@ pub(crate) fn watch_files(
     mut clip_events: MessageReader<AssetEvent<ClipAsset>>,
     mut skeleton_events: MessageReader<AssetEvent<SkeletonAsset>>,
     mut bvh_events: MessageReader<AssetEvent<BvhAsset>>,
+    mut gltf_events: MessageReader<AssetEvent<GltfMotionAsset>>,
     mut loads: Query<&mut DatabaseLoad>,
 ) {
     let mut changed: Vec<UntypedAssetId> = Vec::new();
@@ -489,6 +550,11 @@ pub(crate) fn watch_files(
         }
     }
     for e in bvh_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            changed.push(id.untyped());
+        }
+    }
+    for e in gltf_events.read() {
         if let AssetEvent::Modified { id } = e {
             changed.push(id.untyped());
         }

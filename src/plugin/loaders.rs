@@ -1,8 +1,9 @@
-//! Asset loaders for `.asf` (skeleton), `.amc` (clip), `.bvh` (BVH motion) and `.mgraph`
-//! (prebuilt graph) files.
+//! Asset loaders for `.asf` (skeleton), `.amc` (clip), `.bvh` (BVH motion), `.mgraph`
+//! (prebuilt graph) and, asked for by type, `.glb`/`.gltf` (a character's clips) files.
 
 use crate::clip::Clip;
 use crate::formats::Asf;
+use crate::formats::gltf::{GltfMotion, GltfOptions, external_buffer_uris, parse_gltf_reading};
 use crate::formats::{
     AmcOptions, Bvh, DEFAULT_FPS, ParseError, default_skeleton_name, parse_amc_bytes,
     parse_asf_bytes, parse_bvh_bytes,
@@ -330,5 +331,77 @@ impl AssetLoader for BvhLoader {
 
     fn extensions(&self) -> &[&str] {
         &["bvh"]
+    }
+}
+
+/// A glTF file's skin and animations as motion ([`crate::formats::gltf::read_gltf`]): a game
+/// character's own clips, for a [`super::MotionDatabase`] of `.glb`/`.gltf` files.
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct GltfMotionAsset(pub GltfMotion);
+
+/// Loads `.glb` and `.gltf` files as [`GltfMotionAsset`]s, external buffers through the
+/// asset source. It claims no extension, so Bevy's own glTF loader keeps loading scenes
+/// (`hero.glb#Scene0`): a load asking for a [`GltfMotionAsset`] by type comes here.
+#[derive(Default, TypePath)]
+pub struct GltfMotionLoader;
+
+/// Why a glTF file gave no motion (`FILE: cause`, one line).
+#[derive(Debug, thiserror::Error)]
+pub enum GltfMotionLoaderError {
+    /// The bytes could not be read.
+    #[error("could not read the glTF file: {0}")]
+    Io(#[from] std::io::Error),
+    /// The file gives no motion.
+    #[error("{path}: {cause}")]
+    Gltf {
+        /// The asset path.
+        path: String,
+        /// Why.
+        cause: String,
+    },
+}
+
+impl AssetLoader for GltfMotionLoader {
+    type Asset = GltfMotionAsset;
+    type Settings = ();
+    type Error = GltfMotionLoaderError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        _settings: &(),
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<GltfMotionAsset, GltfMotionLoaderError> {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).await?;
+        let path = load_context.path().clone_owned();
+        let fail = |cause: String| GltfMotionLoaderError::Gltf {
+            path: path.to_string(),
+            cause,
+        };
+        let mut external = std::collections::HashMap::new();
+        for uri in external_buffer_uris(&bytes).map_err(|e| fail(e.to_string()))? {
+            let at = path
+                .resolve_embed_str(&uri)
+                .map_err(|e| fail(format!("buffer `{uri}`: {e}")))?;
+            let data = load_context
+                .read_asset_bytes(at)
+                .await
+                .map_err(|e| e.to_string());
+            external.insert(uri, data);
+        }
+        let mut read = |uri: &str| {
+            external
+                .get(uri)
+                .cloned()
+                .unwrap_or_else(|| Err(format!("buffer `{uri}` was not read")))
+        };
+        parse_gltf_reading(&bytes, &mut read, &GltfOptions::default())
+            .map(GltfMotionAsset)
+            .map_err(|e| fail(e.to_string()))
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &[]
     }
 }

@@ -36,8 +36,8 @@ pub use rig_spawn::spawn_skeleton_rig;
 
 pub use loaders::{
     BvhAsset, BvhLoader, BvhLoaderError, BvhLoaderSettings, ClipAsset, ClipLoader, ClipLoaderError,
-    ClipLoaderSettings, MotionGraphAsset, MotionGraphLoader, MotionGraphLoaderError, SkeletonAsset,
-    SkeletonLoader, SkeletonLoaderError,
+    ClipLoaderSettings, GltfMotionAsset, GltfMotionLoader, GltfMotionLoaderError, MotionGraphAsset,
+    MotionGraphLoader, MotionGraphLoaderError, SkeletonAsset, SkeletonLoader, SkeletonLoaderError,
 };
 
 use crate::synthesis::matching::MatchConfig;
@@ -50,9 +50,10 @@ use bevy::ecs::schedule::{IntoScheduleConfigs, SystemSet};
 use bevy::transform::TransformSystems;
 use bevy::transform::systems::{mark_dirty_trees, propagate_parent_transforms};
 
-/// Registers the [`SkeletonAsset`], [`ClipAsset`], [`BvhAsset`] and [`MotionGraphAsset`]
-/// asset types and their loaders ([`SkeletonLoader`] for `.asf`, [`ClipLoader`] for `.amc`,
-/// [`BvhLoader`] for `.bvh`, [`MotionGraphLoader`] for prebuilt `.mgraph` graphs).
+/// Registers the [`SkeletonAsset`], [`ClipAsset`], [`BvhAsset`], [`MotionGraphAsset`] and
+/// [`GltfMotionAsset`] asset types and their loaders ([`SkeletonLoader`] for `.asf`,
+/// [`ClipLoader`] for `.amc`, [`BvhLoader`] for `.bvh`, [`MotionGraphLoader`] for prebuilt
+/// `.mgraph` graphs, [`GltfMotionLoader`] for a `.glb`/`.gltf` asked for by type).
 ///
 /// Needs Bevy's `AssetPlugin`. It adds no systems. Loading a `.amc` file also loads its
 /// skeleton (a load dependency), so `LoadedWithDependencies` on a clip means both are ready;
@@ -69,10 +70,12 @@ impl Plugin for MocapAssetPlugin {
             .init_asset::<ClipAsset>()
             .init_asset::<MotionGraphAsset>()
             .init_asset::<BvhAsset>()
+            .init_asset::<GltfMotionAsset>()
             .register_asset_loader(SkeletonLoader)
             .register_asset_loader(ClipLoader)
             .register_asset_loader(MotionGraphLoader)
-            .register_asset_loader(BvhLoader);
+            .register_asset_loader(BvhLoader)
+            .register_asset_loader(GltfMotionLoader);
     }
 }
 

@@ -38,7 +38,7 @@ pub(crate) fn build_with_bar(args: &GraphArgs) -> Result<(Database, MotionGraph,
     if let Some(mib) = args.stream_memory {
         options.stream_memory = mib as usize * (1 << 20);
     }
-    let graph = build_graph_with(&db, &args.params(db.fps()), options).map_err(|e| {
+    let graph = build_graph_with(&db, &args.params(&db), options).map_err(|e| {
         Failure(format!(
             "{}: {e}",
             args.db()
@@ -160,7 +160,7 @@ pub(crate) fn heatmap(args: &GraphArgs, out: &Path, size: usize) -> Result<Strin
     let (db, graph, _) = build_with_bar(args)?;
     let (w, h) = write_heatmap(
         &db,
-        &args.params(db.fps()),
+        &args.params(&db),
         Some(&graph),
         out,
         &HeatmapOptions { size },

@@ -1,9 +1,12 @@
 //! `mograph inspect`, `fk` and `generate-sample`: looking at files, and making the sample.
 
 use crate::Failure;
+use bevy_motion_graph::database::is_gltf_file;
 use bevy_motion_graph::formats::Asf;
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
+use bevy_motion_graph::formats::gltf::GltfOptions;
 use bevy_motion_graph::formats::{Bvh, find_skeleton_for, read_amc, read_asf, read_bvh};
+use bevy_motion_graph::formats::{IN_PLACE_SPEED, root_ground_speed};
 use bevy_motion_graph::skeleton::{JointTransforms, forward_kinematics};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -50,27 +53,34 @@ pub(crate) fn skeleton_summary(path: &Path, s: &Asf, json: bool) -> String {
     }
 }
 
-/// Whether `path` names a glTF file (`.glb` or `.gltf`).
-pub(crate) fn is_gltf(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
-}
-
 /// A glTF file as motion: its skeleton's joints and each animation's clip.
-fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
-    let m =
-        bevy_motion_graph::formats::gltf::read_gltf(path).map_err(|e| Failure(e.to_string()))?;
-    let clips: Vec<GltfClip> = m.clips.iter().map(|c| GltfClip::of(c, m.fps)).collect();
+fn gltf_summary(path: &Path, json: bool, options: &GltfOptions) -> Result<String, Failure> {
+    let m = bevy_motion_graph::formats::gltf::read_gltf(path, options)
+        .map_err(|e| Failure(e.to_string()))?;
+    let kept: Vec<&str> = (1..m.skeleton.joint_count())
+        .map(|j| m.skeleton.joint_name(j))
+        .filter(|n| !n.contains('>'))
+        .collect();
+    let clips: Vec<GltfClip> = m
+        .clips
+        .iter()
+        .zip(&m.from_feet)
+        .map(|(c, &from_feet)| GltfClip::of(c, m.fps, from_feet))
+        .collect();
     if json {
         return Ok(crate::json_line(serde_json::json!({
             "kind": "gltf",
             "file": path.display().to_string(),
             "joints": m.skeleton.joint_count(),
             "root": m.skeleton.name,
+            "joints_kept": kept,
+            "joints_dropped": m.dropped_joints,
+            "skipped": m.skipped,
             "fps": m.fps,
             "clips": clips.iter().map(|c| serde_json::json!({
                 "name": c.name, "frames": c.frames, "seconds": c.seconds,
                 "root_speed": c.root_speed, "in_place": c.in_place(),
+                "travel_from_feet": c.from_feet,
             })).collect::<Vec<_>>(),
         })));
     }
@@ -83,9 +93,27 @@ fn gltf_summary(path: &Path, json: bool) -> Result<String, Failure> {
         if clips.len() == 1 { "" } else { "s" },
         m.fps
     );
+    if !m.dropped_joints.is_empty() {
+        let _ = writeln!(
+            s,
+            "  {} joint{} dropped (above the root, or a rig's helpers; --keep-all-joints keeps \
+             them): {}",
+            m.dropped_joints.len(),
+            if m.dropped_joints.len() == 1 { "" } else { "s" },
+            m.dropped_joints.join(", ")
+        );
+    }
+    for line in &m.skipped {
+        let _ = writeln!(s, "  not read: {line}");
+    }
     for c in &clips {
-        let travel = if c.in_place() {
-            "in place (the root does not travel)".to_string()
+        let travel = if c.from_feet {
+            format!(
+                "in place in the file; its feet carry it {:.2} m/s",
+                c.root_speed
+            )
+        } else if c.in_place() {
+            "in place (the root does not travel, nor do its feet carry it)".to_string()
         } else {
             format!("the root travels {:.2} m/s", c.root_speed)
         };
@@ -103,36 +131,27 @@ struct GltfClip {
     name: String,
     frames: usize,
     seconds: f64,
-    /// The root's ground path length per second (m/s).
+    /// The root's ground path length per second (m/s), as read (with travel from the feet
+    /// where the file has the clip in place).
     root_speed: f64,
+    /// In place in the file; the travel is its feet's.
+    from_feet: bool,
 }
 
 impl GltfClip {
-    /// Below this ground speed (m/s) a clip is in place: game packs' walks whose hips never
-    /// travel, idles.
-    const IN_PLACE: f64 = 0.05;
-
-    fn of(clip: &bevy_motion_graph::Clip, fps: f64) -> Self {
-        let poses = clip.poses();
-        let path: f64 = poses
-            .windows(2)
-            .map(|w| {
-                let d = w[1].root_translation - w[0].root_translation;
-                f64::from(d.x.hypot(d.z))
-            })
-            .sum();
-        let seconds = clip.frame_count() as f64 / fps;
-        let moving = (clip.frame_count().saturating_sub(1)) as f64 / fps;
+    fn of(clip: &bevy_motion_graph::Clip, fps: f64, from_feet: bool) -> Self {
         Self {
             name: clip.name.clone(),
             frames: clip.frame_count(),
-            seconds,
-            root_speed: if moving > 0.0 { path / moving } else { 0.0 },
+            seconds: clip.frame_count() as f64 / fps,
+            root_speed: root_ground_speed(clip),
+            from_feet,
         }
     }
 
+    /// In place in the file (travel from the feet, or none at all).
     fn in_place(&self) -> bool {
-        self.root_speed < Self::IN_PLACE
+        self.from_feet || self.root_speed < IN_PLACE_SPEED
     }
 }
 
@@ -141,9 +160,10 @@ pub(crate) fn inspect(
     skeleton: Option<&Path>,
     fps: f64,
     json: bool,
+    gltf: &GltfOptions,
 ) -> Result<String, Failure> {
-    if is_gltf(file) {
-        return gltf_summary(file, json);
+    if is_gltf_file(file) {
+        return gltf_summary(file, json, gltf);
     }
     if is_asf(file) {
         let s = read_asf(file)?;

@@ -2,6 +2,7 @@
 
 mod build;
 mod convert;
+mod gltf_args;
 mod inspect;
 mod onto;
 mod synth;
@@ -12,6 +13,7 @@ use bevy_motion_graph::formats::DEFAULT_FPS;
 use bevy_motion_graph::formats::ReadError;
 use bevy_motion_graph::graph::{GraphMode, GraphParams, Metric, Threshold};
 use clap::{Parser, Subcommand};
+use gltf_args::GltfArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -28,7 +30,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Summarise a skeleton (.asf) or a clip (.amc).
+    /// Summarise a skeleton (.asf), a clip (.amc, .bvh) or a character's glTF file (.glb,
+    /// .gltf: joints kept and dropped, clips, root motion).
     Inspect {
         /// The .asf or .amc file.
         file: PathBuf,
@@ -41,6 +44,8 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        gltf: GltfArgs,
     },
     /// World joint positions (metres, Y up) of one frame.
     Fk {
@@ -279,6 +284,8 @@ struct GraphArgs {
     /// 128; the graph is the same for any value, fewer threads run below ~6 MiB each).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
     stream_memory: Option<u32>,
+    #[command(flatten)]
+    gltf: GltfArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -300,10 +307,11 @@ enum MetricArg {
 }
 
 impl GraphArgs {
-    /// The graph parameters for a database playing at `fps`: the defaults are durations
-    /// (scaled from 120 fps), frame counts given on the command line are the database's frames.
-    fn params(&self, fps: f64) -> GraphParams {
-        let defaults = GraphParams::default().at_rate(fps);
+    /// The graph parameters for `db`: the defaults are durations (scaled from 120 fps, the
+    /// window fitted to a small clip set's shortest clip), frame counts given on the command
+    /// line are the database's frames.
+    fn params(&self, db: &Database) -> GraphParams {
+        let defaults = GraphParams::default().for_database(db);
         GraphParams {
             mode: match self.mode {
                 ModeArg::Segments => GraphMode::Segments,
@@ -358,6 +366,9 @@ impl GraphArgs {
     }
 
     fn load(&self) -> Result<Database, Failure> {
+        if bevy_motion_graph::database::gltf_sources(&self.db).is_some() {
+            return self.load_gltf(&self.db);
+        }
         if self.db.len() < 2 {
             return self.load_from(self.db()?);
         }
@@ -380,16 +391,23 @@ impl GraphArgs {
         )?)
     }
 
+    /// The database of glTF files (or folders of them) `sources`.
+    fn load_gltf(&self, sources: &[PathBuf]) -> Result<Database, Failure> {
+        let files = bevy_motion_graph::database::gltf_sources(sources)
+            .ok_or_else(|| Failure("--db: not glTF files".into()))?;
+        if self.skeleton.is_some() || self.scale.is_some() {
+            return Err(Failure(format!(
+                "{}: a glTF file states its own skeleton and units (no --skeleton, --scale)",
+                files[0].display()
+            )));
+        }
+        Ok(Database::load_gltf(&files, &self.gltf.options())?)
+    }
+
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         check_fps(self.fps)?;
-        if dir.is_file() && crate::inspect::is_gltf(dir) {
-            if self.skeleton.is_some() || self.scale.is_some() {
-                return Err(Failure(format!(
-                    "{}: a glTF file states its own skeleton and units (no --skeleton, --scale)",
-                    dir.display()
-                )));
-            }
-            return Ok(Database::load_gltf(dir)?);
+        if bevy_motion_graph::database::gltf_sources(&[dir.to_path_buf()]).is_some() {
+            return self.load_gltf(&[dir.to_path_buf()]);
         }
         if !dir.is_dir() {
             return Err(Failure(format!(
@@ -473,7 +491,8 @@ fn main() -> ExitCode {
             skeleton,
             fps,
             json,
-        } => inspect::inspect(&file, skeleton.as_deref(), fps, json),
+            gltf,
+        } => inspect::inspect(&file, skeleton.as_deref(), fps, json, &gltf.options()),
         Command::Fk {
             skeleton,
             motion,

@@ -12,9 +12,14 @@
 //! matrices of the rest pose.
 
 mod buffer;
+mod error;
+mod joints;
 mod read;
+mod sampler;
 
-pub use read::{GltfError, GltfMotion, parse_gltf, read_gltf};
+pub use error::GltfError;
+pub use read::{GltfMotion, GltfOptions, parse_gltf, read_gltf};
+pub(crate) use read::{external_buffer_uris, parse_gltf_reading};
 
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use buffer::{ARRAY_BUFFER, Buffer, ELEMENT_ARRAY_BUFFER, UNSIGNED_INT, UNSIGNED_SHORT, glb};

@@ -13,57 +13,167 @@
 //! Read with the `gltf` crate (both containers, every accessor layout); buffers are the GLB's
 //! binary chunk, `data:` URIs or files beside the `.gltf`.
 
+use super::error::GltfError;
+use super::joints::{deforming_nodes, is_helper_name, kept_joints};
+use super::sampler::{Animation, FPS_RANGE, Local, rate_of, read_animation};
 use crate::clip::Clip;
+use crate::formats::{IN_PLACE_SPEED, root_ground_speed, travel_from_feet};
 use crate::skeleton::{Pose, Skeleton, is_thigh, pose_of_nodes, skeleton_of_nodes};
 use glam::{Affine3A, Quat, Vec3};
-use gltf::animation::{Interpolation, util::ReadOutputs};
 use std::path::Path;
-
-/// Why a glTF file gave no motion: what is wrong, in one line.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct GltfError(String);
 
 /// What a glTF file's skin and animations are as motion: the skeleton, one clip per animation
 /// (named by the animation), at `fps`.
 #[derive(Debug, Clone)]
 pub struct GltfMotion {
-    /// The skin's joints from the hips down, as bones.
+    /// The skin's joints that carry the body, from the hips down, as bones.
     pub skeleton: Skeleton,
     /// One clip per animation, in file order.
     pub clips: Vec<Clip>,
     /// The rate every clip was sampled at.
     pub fps: f64,
+    /// The skin's joints left out of the skeleton: those above the root joint, and the rig's
+    /// helpers ([`GltfOptions::keep_all_joints`] keeps them).
+    pub dropped_joints: Vec<String>,
+    /// For each clip, whether the file has it in place and its root travel came from its feet.
+    pub from_feet: Vec<bool>,
+    /// What the file holds that the motion does not need and was not read, one line each (a
+    /// required extension for meshes, mesh weights that could not be read).
+    pub skipped: Vec<String>,
 }
 
-/// The fewest and the most frames per second a file is sampled at.
-const FPS_RANGE: (f64, f64) = (1.0, 240.0);
+/// How a glTF file is read as motion. The default reads the first skin, roots the skeleton at
+/// the hips and keeps the joints that carry the body.
+#[derive(Debug, Clone, Default)]
+pub struct GltfOptions {
+    /// The skin to read, by name, where a file has several (default: the first, when every
+    /// skin has the same joints).
+    pub skin: Option<String>,
+    /// The joint whose motion is the root's (default: the hips, the deepest joint above the
+    /// two thighs).
+    pub root_joint: Option<String>,
+    /// Keep every joint of the skin below the root, a control rig's helpers included.
+    pub keep_all_joints: bool,
+    /// Sample every clip at this rate (default: the file's own, its median key interval).
+    pub fps: Option<f64>,
+    /// Leave clips made in place as they are (by default a clip whose root does not travel
+    /// gets the travel its planted feet imply, [`crate::formats::travel_from_feet`]).
+    pub keep_in_place: bool,
+}
+
+/// The longest animation read (seconds): keys far apart in time would otherwise ask for
+/// frames without bound (an hour at 240 fps is under a million).
+const MAX_SECONDS: f32 = 3600.0;
 
 /// Reads a `.glb` or `.gltf` file (external buffers beside it).
-pub fn read_gltf(path: impl AsRef<Path>) -> Result<GltfMotion, GltfError> {
+pub fn read_gltf(path: impl AsRef<Path>, options: &GltfOptions) -> Result<GltfMotion, GltfError> {
     let path = path.as_ref();
     let fail = |cause: String| GltfError(format!("{}: {cause}", path.display()));
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
-    parse_gltf(&bytes, path.parent()).map_err(|GltfError(cause)| fail(cause))
+    parse_gltf(&bytes, path.parent(), options).map_err(|GltfError(cause)| fail(cause))
+}
+
+/// What a required extension concerns, for the line that says it was not read.
+fn extension_reach(name: &str) -> &'static str {
+    const MESH: [&str; 3] = [
+        "KHR_draco_mesh_compression",
+        "KHR_mesh_quantization",
+        "EXT_mesh_gpu_instancing",
+    ];
+    if MESH.contains(&name) {
+        "mesh data: the motion does not need it"
+    } else if name.starts_with("KHR_materials") || name.contains("texture") {
+        "materials: the motion does not need them"
+    } else {
+        "not read: a motion it changes is read without it"
+    }
+}
+
+/// The skin `options` names, or the file's first when all its skins have the same joints.
+fn chosen_skin<'a>(
+    doc: &'a gltf::Document,
+    options: &GltfOptions,
+) -> Result<gltf::Skin<'a>, GltfError> {
+    let err = |s: String| GltfError(s);
+    let name = |s: &gltf::Skin| {
+        s.name()
+            .map_or_else(|| format!("skin {}", s.index()), str::to_string)
+    };
+    if let Some(wanted) = &options.skin {
+        return doc
+            .skins()
+            .find(|s| s.name() == Some(wanted.as_str()))
+            .ok_or_else(|| err(format!("no skin is named `{wanted}`")));
+    }
+    let mut skins = doc.skins();
+    let first = skins
+        .next()
+        .ok_or_else(|| err("the file has no skin (no skeleton to move)".into()))?;
+    let joints = |s: &gltf::Skin| {
+        let mut j: Vec<usize> = s.joints().map(|n| n.index()).collect();
+        j.sort_unstable();
+        j
+    };
+    if let Some(other) = skins.find(|s| joints(s) != joints(&first)) {
+        return Err(err(format!(
+            "the file has {} skins with different joints (`{}`, `{}`, ...); name the one to read",
+            doc.skins().count(),
+            name(&first),
+            name(&other)
+        )));
+    }
+    Ok(first)
 }
 
 /// Parses glTF bytes (JSON or GLB); `dir` is where relative buffer URIs are read from.
-pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfError> {
+pub fn parse_gltf(
+    bytes: &[u8],
+    dir: Option<&Path>,
+    options: &GltfOptions,
+) -> Result<GltfMotion, GltfError> {
+    let mut read = |uri: &str| {
+        let path = dir.unwrap_or(Path::new(".")).join(uri);
+        std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    parse_gltf_reading(bytes, &mut read, options)
+}
+
+/// The relative URIs of a glTF file's external buffers (what a reader must fetch), in order.
+pub(crate) fn external_buffer_uris(bytes: &[u8]) -> Result<Vec<String>, GltfError> {
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| GltfError(format!("not a glTF file: {e}")))?;
+    Ok(gltf
+        .buffers()
+        .filter_map(|b| match b.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => Some(uri.to_string()),
+            _ => None,
+        })
+        .collect())
+}
+
+/// [`parse_gltf`] with external buffers fetched by `read` (a relative URI to its bytes, or
+/// why not).
+pub(crate) fn parse_gltf_reading(
+    bytes: &[u8],
+    read: &mut dyn FnMut(&str) -> Result<Vec<u8>, String>,
+    options: &GltfOptions,
+) -> Result<GltfMotion, GltfError> {
     let err = |s: String| GltfError(s);
     let gltf = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| err(format!("not a glTF file: {e}")))?;
-    let buffers = load_buffers(&gltf, dir)?;
+    let buffers = load_buffers(&gltf, read)?;
     let doc = &gltf.document;
-    let skin = match doc.skins().count() {
-        0 => return Err(err("the file has no skin (no skeleton to move)".into())),
-        _ => doc.skins().next().expect("counted"),
-    };
+    let skin = chosen_skin(doc, options)?;
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
     let n_nodes = nodes.len();
     let mut parent = vec![None; n_nodes];
-    for node in doc.nodes() {
-        for c in node.children() {
-            parent[c.index()] = Some(node.index());
+    let children: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|n| n.children().map(|c| c.index()).collect())
+        .collect();
+    for (k, c) in children.iter().enumerate() {
+        for &c in c {
+            parent[c] = Some(k);
         }
     }
     let names: Vec<String> = doc
@@ -80,16 +190,39 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
         }
         j
     };
-    let hips = hips_of(&parent, &names, &is_joint)
-        .ok_or_else(|| err("the skin has no joints, or several roots".into()))?;
-    // The skeleton's nodes: the hips and the joints below it, breadth first, children in the
-    // file's order (a node's bone ends at its first child). A node met twice (a cycle, which
-    // glTF forbids) is an error, not a loop.
+    let hips = match &options.root_joint {
+        Some(root) => (0..n_nodes)
+            .find(|&k| is_joint[k] && &names[k] == root)
+            .ok_or_else(|| err(format!("the skin has no joint named `{root}`")))?,
+        None => hips_of(&parent, &names, &is_joint)
+            .ok_or_else(|| err("the skin has no joints, or several roots".into()))?,
+    };
+    let mut skipped: Vec<String> = doc
+        .extensions_required()
+        .map(|e| format!("required extension {e} ({})", extension_reach(e)))
+        .collect();
+    let deforms = deforming_nodes(doc, &skin, &buffers);
+    if deforms.is_none() && !options.keep_all_joints {
+        skipped.push(
+            "mesh weights (none readable on this skin): helper joints were told by name".into(),
+        );
+    }
+    let kept = kept_joints(
+        &children,
+        &names,
+        &is_joint,
+        hips,
+        deforms.as_deref(),
+        options.keep_all_joints,
+    );
+    // The skeleton's nodes: the hips and the joints kept below it, breadth first, children
+    // in the file's order (a node's bone ends at its first child). A node met twice (a cycle,
+    // which glTF forbids) is an error, not a loop.
     let mut seen = vec![false; n_nodes];
     seen[hips] = true;
     // A node's children, last first (a stack pops them in the file's order).
     let reversed = |k: usize| {
-        let mut c: Vec<usize> = nodes[k].children().map(|c| c.index()).collect();
+        let mut c = children[k].clone();
         c.reverse();
         c
     };
@@ -102,16 +235,21 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
             if std::mem::replace(&mut seen[c], true) {
                 return Err(err(format!("node `{}` is reached twice", names[c])));
             }
-            if is_joint[c] {
+            if kept[c] {
                 order.push(c);
                 node_parent.push(Some(at));
             } else {
-                // A node inside the skin that is no joint: its joints hang from the one above.
+                // A node that is no joint, or a dropped one: the joints kept below it hang
+                // from the one above.
                 stack.extend(reversed(c));
             }
         }
         at += 1;
     }
+    let dropped_joints = (0..n_nodes)
+        .filter(|&k| is_joint[k] && !order.contains(&k))
+        .map(|k| names[k].clone())
+        .collect();
     let rest: Vec<Local> = doc
         .nodes()
         .map(|n| {
@@ -138,11 +276,28 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
     if animations.is_empty() {
         return Err(err("the file has no animations".into()));
     }
-    let fps = rate_of(&animations);
+    let fps = match options.fps {
+        Some(f) if !(FPS_RANGE.0..=FPS_RANGE.1).contains(&f) => {
+            return Err(err(format!(
+                "a rate of {f} frames per second is not within {} to {}",
+                FPS_RANGE.0, FPS_RANGE.1
+            )));
+        }
+        Some(f) => f,
+        None => rate_of(&animations),
+    };
     let mut clips = Vec::with_capacity(animations.len());
+    let mut from_feet = Vec::with_capacity(animations.len());
     let mut local = rest.clone();
     let mut pose = Pose::default();
     for a in &animations {
+        if a.end - a.start > MAX_SECONDS {
+            return Err(err(format!(
+                "animation `{}` lasts {:.0} s (the most read is {MAX_SECONDS:.0} s)",
+                a.name,
+                a.end - a.start
+            )));
+        }
         let frames = ((a.end - a.start) * fps as f32 + 1e-3).floor() as usize + 1;
         let mut poses = Vec::with_capacity(frames);
         for f in 0..frames {
@@ -162,21 +317,29 @@ pub fn parse_gltf(bytes: &[u8], dir: Option<&Path>) -> Result<GltfMotion, GltfEr
             }
             poses.push(pose.clone());
         }
-        clips.push(Clip::from_poses(a.name.clone(), fps, &poses));
+        let mut clip = Clip::from_poses(a.name.clone(), fps, &poses);
+        if root_ground_speed(&clip) < IN_PLACE_SPEED && !options.keep_in_place {
+            // In place: the travel its feet imply, unless they imply none (an idle).
+            let mut moved = clip.clone();
+            if travel_from_feet(&skeleton, &mut moved).is_some_and(|v| v >= IN_PLACE_SPEED) {
+                clip = moved;
+                from_feet.push(true);
+            } else {
+                from_feet.push(false);
+            }
+        } else {
+            from_feet.push(false);
+        }
+        clips.push(clip);
     }
     Ok(GltfMotion {
         skeleton,
         clips,
         fps,
+        dropped_joints,
+        from_feet,
+        skipped,
     })
-}
-
-/// A node's transform.
-#[derive(Debug, Clone, Copy)]
-struct Local {
-    t: Vec3,
-    r: Quat,
-    s: Vec3,
 }
 
 fn check_finite(rest: &[Local], names: &[String]) -> Result<(), GltfError> {
@@ -258,7 +421,7 @@ fn hips_of(parent: &[Option<usize>], names: &[String], is_joint: &[bool]) -> Opt
         up
     };
     let thighs: Vec<usize> = (0..parent.len())
-        .filter(|&k| is_joint[k] && is_thigh(&names[k]))
+        .filter(|&k| is_joint[k] && is_thigh(&names[k]) && !is_helper_name(&names[k]))
         .collect();
     if let [a, b, ..] = thighs[..] {
         let (ca, cb) = (chain(a), chain(b));
@@ -272,186 +435,11 @@ fn hips_of(parent: &[Option<usize>], names: &[String], is_joint: &[bool]) -> Opt
     tops.next().is_none().then_some(top)
 }
 
-/// One animation's channels, read and checked.
-struct Animation {
-    name: String,
-    start: f32,
-    end: f32,
-    channels: Vec<Channel>,
-}
-
-/// One channel: a node's translation, rotation or scale over time.
-struct Channel {
-    node: usize,
-    times: Vec<f32>,
-    /// Per key, four floats (xyz and 0, or a quaternion); for CUBICSPLINE, three per key
-    /// (in-tangent, value, out-tangent).
-    values: Vec<[f32; 4]>,
-    property: Property,
-    interpolation: Interpolation,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-enum Property {
-    Translation,
-    Rotation,
-    Scale,
-}
-
-impl Channel {
-    /// Sets `local`'s property to the channel's value at `t`.
-    fn apply(&self, t: f32, local: &mut Local) {
-        let v = self.sample(t);
-        match self.property {
-            Property::Translation => local.t = Vec3::new(v[0], v[1], v[2]),
-            Property::Scale => local.s = Vec3::new(v[0], v[1], v[2]),
-            Property::Rotation => local.r = Quat::from_array(v).normalize(),
-        }
-    }
-
-    fn value(&self, k: usize) -> [f32; 4] {
-        match self.interpolation {
-            Interpolation::CubicSpline => self.values[3 * k + 1],
-            _ => self.values[k],
-        }
-    }
-
-    fn sample(&self, t: f32) -> [f32; 4] {
-        let last = self.times.len() - 1;
-        let next = self.times.partition_point(|&x| x <= t);
-        if next == 0 {
-            return self.value(0);
-        }
-        if next > last {
-            return self.value(last);
-        }
-        let k = next - 1;
-        let dt = self.times[next] - self.times[k];
-        let u = ((t - self.times[k]) / dt).clamp(0.0, 1.0);
-        let (a, b) = (self.value(k), self.value(next));
-        match self.interpolation {
-            Interpolation::Step => a,
-            Interpolation::Linear if self.property == Property::Rotation => {
-                Quat::from_array(a).slerp(Quat::from_array(b), u).to_array()
-            }
-            Interpolation::Linear => std::array::from_fn(|i| a[i] + (b[i] - a[i]) * u),
-            Interpolation::CubicSpline => {
-                let (out_a, in_b) = (self.values[3 * k + 2], self.values[3 * next]);
-                let (u2, u3) = (u * u, u * u * u);
-                let (h00, h10, h01, h11) = (
-                    2.0 * u3 - 3.0 * u2 + 1.0,
-                    u3 - 2.0 * u2 + u,
-                    -2.0 * u3 + 3.0 * u2,
-                    u3 - u2,
-                );
-                std::array::from_fn(|i| {
-                    h00 * a[i] + h10 * dt * out_a[i] + h01 * b[i] + h11 * dt * in_b[i]
-                })
-            }
-        }
-    }
-}
-
-fn read_animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Animation, GltfError> {
-    let name = a
-        .name()
-        .map_or_else(|| format!("animation_{}", a.index()), str::to_string);
-    let fail = |what: String| GltfError(format!("animation `{name}`: {what}"));
-    let mut channels = Vec::new();
-    for c in a.channels() {
-        let reader = c.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-        let node = c.target().node().index();
-        let times: Vec<f32> = reader
-            .read_inputs()
-            .ok_or_else(|| fail("a sampler's key times cannot be read".into()))?
-            .collect();
-        if times.is_empty() || times.iter().any(|t| !t.is_finite()) {
-            return Err(fail(
-                "a sampler has no keys or key times that are not finite".into(),
-            ));
-        }
-        if times.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(fail(format!(
-                "a sampler's key times do not increase (node {node})"
-            )));
-        }
-        let (property, values): (Property, Vec<[f32; 4]>) = match reader.read_outputs() {
-            Some(ReadOutputs::Translations(v)) => (
-                Property::Translation,
-                v.map(|[x, y, z]| [x, y, z, 0.0]).collect(),
-            ),
-            Some(ReadOutputs::Scales(v)) => {
-                (Property::Scale, v.map(|[x, y, z]| [x, y, z, 0.0]).collect())
-            }
-            Some(ReadOutputs::Rotations(v)) => (Property::Rotation, v.into_f32().collect()),
-            Some(ReadOutputs::MorphTargetWeights(_)) => continue,
-            None => return Err(fail("a sampler's values cannot be read".into())),
-        };
-        let interpolation = c.sampler().interpolation();
-        let per_key = if interpolation == Interpolation::CubicSpline {
-            3
-        } else {
-            1
-        };
-        if values.len() != times.len() * per_key {
-            return Err(fail(format!(
-                "a sampler has {} values for {} keys",
-                values.len(),
-                times.len()
-            )));
-        }
-        if values.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(fail(format!(
-                "a sampler has values that are not finite (node {node})"
-            )));
-        }
-        channels.push(Channel {
-            node,
-            times,
-            values,
-            property,
-            interpolation,
-        });
-    }
-    if channels.is_empty() {
-        return Err(fail("no channel moves a node".into()));
-    }
-    let start = channels
-        .iter()
-        .map(|c| c.times[0])
-        .fold(f32::INFINITY, f32::min);
-    let end = channels
-        .iter()
-        .map(|c| c.times[c.times.len() - 1])
-        .fold(f32::NEG_INFINITY, f32::max);
-    Ok(Animation {
-        name,
-        start,
-        end,
-        channels,
-    })
-}
-
-/// One rate for every clip: the median interval between keys over every channel, as whole
-/// frames per second.
-fn rate_of(animations: &[Animation]) -> f64 {
-    let mut dts: Vec<f32> = animations
-        .iter()
-        .flat_map(|a| &a.channels)
-        .flat_map(|c| c.times.windows(2).map(|w| w[1] - w[0]))
-        .collect();
-    if dts.is_empty() {
-        return 30.0;
-    }
-    let mid = dts.len() / 2;
-    let (_, dt, _) = dts.select_nth_unstable_by(mid, f32::total_cmp);
-    (1.0 / f64::from(*dt))
-        .round()
-        .clamp(FPS_RANGE.0, FPS_RANGE.1)
-}
-
-/// The file's buffers: the GLB binary chunk, `data:` URIs, or files under `dir`.
-fn load_buffers(gltf: &gltf::Gltf, dir: Option<&Path>) -> Result<Vec<Vec<u8>>, GltfError> {
+/// The file's buffers: the GLB binary chunk, `data:` URIs, or what `read` fetches.
+fn load_buffers(
+    gltf: &gltf::Gltf,
+    read: &mut dyn FnMut(&str) -> Result<Vec<u8>, String>,
+) -> Result<Vec<Vec<u8>>, GltfError> {
     use base64::Engine as _;
     let mut out = Vec::new();
     for b in gltf.buffers() {
@@ -472,10 +460,7 @@ fn load_buffers(gltf: &gltf::Gltf, dir: Option<&Path>) -> Result<Vec<Vec<u8>>, G
                         .decode(encoded)
                         .map_err(|e| GltfError(format!("buffer {}: {e}", b.index())))?
                 } else {
-                    let path = dir.unwrap_or(Path::new(".")).join(uri);
-                    std::fs::read(&path).map_err(|e| {
-                        GltfError(format!("buffer {} ({}): {e}", b.index(), path.display()))
-                    })?
+                    read(uri).map_err(|e| GltfError(format!("buffer {}: {e}", b.index())))?
                 }
             }
         };

@@ -119,7 +119,7 @@ pub fn build_graph_with(
     let cancel = options.cancel.unwrap_or(&never);
     let mut control = Control::new(options.threads, progress, cancel);
     control.stream_memory = options.stream_memory;
-    let params = &params.at_rate(db.fps());
+    let params = &params.for_database(db);
     validate(db, params)?;
     let t0 = Instant::now();
     let mut seconds = Timings::default();

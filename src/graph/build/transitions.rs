@@ -6,7 +6,7 @@ use super::super::features::Features;
 use super::super::layout::WindowLayout;
 use super::super::metric::Metric;
 use super::super::stream::{Screen, sample_every, stream};
-use super::super::{BuildReport, GraphError, GraphParams, Threshold};
+use super::super::{BuildReport, GraphError, GraphParams, SMALL_CLIP_SET, Threshold};
 use super::bridges;
 use super::candidate::{TransitionCandidate, pair};
 use super::coarse::Coarse;
@@ -151,6 +151,19 @@ pub(super) fn transition_points(
         }
         false
     });
+    // A small clip set's loops (a game pack's walk cycle, an idle): each short clip's last
+    // window against its first is a candidate even where the valley has no local minimum, so
+    // a clip of one cycle transitions back into itself.
+    if starts.len() - 1 <= SMALL_CLIP_SET {
+        for m in clip_loops(features, params, layout, starts) {
+            let r = relative(&m);
+            if r <= threshold + slack {
+                minima.push(m);
+            } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
+                above.push(m);
+            }
+        }
+    }
     minima.shrink_to_fit();
     if coarse {
         control.stage(at(0.7), at(0.75));
@@ -340,4 +353,41 @@ fn settle_coarse(
     minima.sort_unstable_by_key(|m| (m.a, m.b));
     minima.dedup_by_key(|m| (m.a, m.b));
     Ok(minima)
+}
+
+/// A clip shorter than this many windows holds about one cycle of its motion (a game pack's
+/// walk loop of 1 s at 30 fps is under 4): nothing in it repeats, so the distance matrix has
+/// no minimum between its cycles, and only its end against its start makes it loop. Longer
+/// clips find their own loops; forcing theirs (the bundled sample's 6–8 s clips, whose ends
+/// are other motions than their starts) only adds costly bridges (p99 joint acceleration of a
+/// random walk on the sample 1.2x the clips' with them).
+const LOOP_WINDOWS: usize = 6;
+
+/// The window pair of each short clip's first and last window, as a minimum of the distance
+/// matrix (exact, so no descent moves it), where the two can be compared.
+fn clip_loops(
+    features: &Features,
+    params: &GraphParams,
+    layout: &WindowLayout,
+    starts: &[usize],
+) -> Vec<LocalMinimum> {
+    let k = params.window;
+    starts
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (w[0], w[1].checked_sub(k)?);
+            let short = w[1] - w[0] < LOOP_WINDOWS * k;
+            (short && b > a && layout.comparable(a, b)).then(|| {
+                let (d, _) = features.exact(params.metric, a, b);
+                LocalMinimum {
+                    a: a as u32,
+                    b: b as u32,
+                    d: d as f32,
+                    margin: f32::INFINITY,
+                    strict: true,
+                    approximate: false,
+                }
+            })
+        })
+        .collect()
 }

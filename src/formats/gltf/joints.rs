@@ -1,0 +1,226 @@
+//! Which of a skin's joints carry the body. A game character's skin often lists every bone of
+//! its rig, and a Blender control rig adds bones that never deform the mesh: controls
+//! (`Ctrl_Hand_L`), IK chains and their targets and poles (`Leg_IK_L`, `Knee_Pole_L`), roll
+//! cursors under the feet, Rigify's `MCH-`/`ORG-`/`WGT-` bones. They move, but they are not
+//! the motion: a graph that compared them would weigh a pole's swing like a hand's.
+//!
+//! Where the mesh's vertex weights can be read they decide: a joint is kept when it, or a
+//! joint below it, weights a vertex, and a joint that weights none is kept only as a bone's
+//! end (the one child of a weighted joint, as `HeadTop_End` or a toe's tip, which place the
+//! end of the bone above them). Where they cannot (no mesh on the skin, or a compressed mesh
+//! the reader does not decode) a bone's name decides: a joint whose name says it is a helper
+//! is dropped with every joint below it. A skin's `inverseBindMatrices` list helpers too, so
+//! they decide nothing. A dropped joint is passed through: the joints kept below it hang from
+//! the kept joint above, at their own places.
+
+use gltf::mesh::Semantic;
+
+/// Words that make a bone a rig's helper, as Blender control rigs, Rigify and Auto-Rig Pro
+/// name them (a name's words: split at `_ . - :`, spaces and lower-to-upper case changes).
+const HELPER_WORDS: [&str; 16] = [
+    "ctrl", "ctl", "control", "ik", "fk", "pole", "target", "tgt", "roll", "cursor", "mch", "org",
+    "wgt", "helper", "ikpole", "iktarget",
+];
+
+/// Whether a bone name says it is a rig's helper rather than a part of the body
+/// (`Ctrl_Foot_L`, `leg_IK.R`, `KneePole_L`, `MCH-spine`, `foot_roll_cursor.l`).
+pub(crate) fn is_helper_name(name: &str) -> bool {
+    let plain = name.rsplit(':').next().unwrap_or(name);
+    let mut words: Vec<String> = Vec::new();
+    let mut word = String::new();
+    let mut last_lower = false;
+    for c in plain.chars() {
+        let split = !c.is_alphanumeric() || (c.is_uppercase() && last_lower);
+        if split && !word.is_empty() {
+            words.push(std::mem::take(&mut word));
+        }
+        if c.is_alphanumeric() {
+            word.push(c.to_ascii_lowercase());
+        }
+        last_lower = c.is_lowercase() || c.is_ascii_digit();
+    }
+    words.push(word);
+    words.iter().any(|w| HELPER_WORDS.contains(&w.as_str()))
+}
+
+/// Which nodes (of `children`'s hierarchy) weight a vertex of a mesh skinned by `skin`, or
+/// `None` when no mesh uses the skin or some primitive's weights cannot be read (a
+/// `KHR_draco_mesh_compression` primitive keeps them in its compressed stream).
+pub(super) fn deforming_nodes(
+    doc: &gltf::Document,
+    skin: &gltf::Skin,
+    buffers: &[Vec<u8>],
+) -> Option<Vec<bool>> {
+    let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+    let mut deforms = vec![false; doc.nodes().count()];
+    let mut seen = false;
+    for node in doc.nodes() {
+        let (Some(mesh), Some(s)) = (node.mesh(), node.skin()) else {
+            continue;
+        };
+        if s.index() != skin.index() {
+            continue;
+        }
+        for primitive in mesh.primitives() {
+            let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+            let mut set = 0;
+            while primitive.get(&Semantic::Joints(set)).is_some() {
+                let joint_sets = reader.read_joints(set)?.into_u16();
+                let weight_sets = reader.read_weights(set)?.into_f32();
+                for (j, w) in joint_sets.zip(weight_sets) {
+                    for (&j, &w) in j.iter().zip(&w) {
+                        if w > 1e-4 {
+                            *deforms.get_mut(*joints.get(usize::from(j))?)? = true;
+                        }
+                    }
+                }
+                seen = true;
+                set += 1;
+            }
+        }
+    }
+    seen.then_some(deforms)
+}
+
+/// Which joints from `hips` down are kept (see the module documentation): `children` are each
+/// node's children, `is_joint` the skin's joints, `deforms` what the mesh weights say when
+/// they could be read; `keep_all` keeps every joint.
+pub(super) fn kept_joints(
+    children: &[Vec<usize>],
+    names: &[String],
+    is_joint: &[bool],
+    hips: usize,
+    deforms: Option<&[bool]>,
+    keep_all: bool,
+) -> Vec<bool> {
+    let n = children.len();
+    // Whether a node or one below it weights a vertex (a node met twice, which glTF forbids,
+    // is left to the caller's walk to report).
+    let mut below = vec![false; n];
+    if let Some(d) = deforms {
+        let mut order = vec![hips];
+        let mut at = 0;
+        let mut seen = vec![false; n];
+        while at < order.len() {
+            for &c in &children[order[at]] {
+                if !std::mem::replace(&mut seen[c], true) {
+                    order.push(c);
+                }
+            }
+            at += 1;
+        }
+        for &k in order.iter().rev() {
+            below[k] = (is_joint[k] && d[k]) || children[k].iter().any(|&c| below[c]);
+        }
+    }
+    let mut keep = vec![false; n];
+    keep[hips] = true;
+    // (node, its parent node, whether a helper is above it)
+    let mut stack: Vec<(usize, usize, bool)> =
+        children[hips].iter().map(|&c| (c, hips, false)).collect();
+    let mut steps = 0;
+    while let Some((k, parent, under_helper)) = stack.pop() {
+        steps += 1;
+        if steps > n {
+            break;
+        }
+        let helper = is_joint[k] && is_helper_name(&names[k]);
+        keep[k] = is_joint[k]
+            && (keep_all
+                || match deforms {
+                    Some(d) => {
+                        d[k] || (!helper && below[k])
+                            || (!helper
+                                && children[k].is_empty()
+                                && d[parent]
+                                && children[parent].len() == 1)
+                    }
+                    None => !helper && !under_helper,
+                });
+        stack.extend(children[k].iter().map(|&c| (c, k, under_helper || helper)));
+    }
+    keep
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn helper_names_are_told_from_body_names() {
+        for helper in [
+            "Ctrl_Foot_L",
+            "leg_IK.R",
+            "KneePole_L",
+            "MCH-spine",
+            "foot_roll_cursor.l",
+            "rig:Hand_IK_Target_R",
+            "ORG-thigh.L",
+            "IKTarget",
+        ] {
+            assert!(is_helper_name(helper), "{helper}");
+        }
+        for body in [
+            "mixamorig:LeftUpLeg",
+            "Hips",
+            "LeftToe_End",
+            "spine_01",
+            "lfemur",
+            "thigh_l",
+            "HeadTop_End",
+            "Pinky1_L",
+            "DEF-upper_arm.L",
+            "Spike",
+            "Tikki",
+        ] {
+            assert!(!is_helper_name(body), "{body}");
+        }
+    }
+
+    /// hips(0) → spine(1) → head(2) → head_end(3); hips → thigh(4) → ik_pole(5);
+    /// hips → ctrl(6) → ctrl_child(7).
+    fn rig() -> (Vec<Vec<usize>>, Vec<String>) {
+        let children = vec![
+            vec![1, 4, 6],
+            vec![2],
+            vec![3],
+            vec![],
+            vec![5],
+            vec![],
+            vec![7],
+            vec![],
+        ];
+        let names = [
+            "hips",
+            "spine",
+            "head",
+            "head_end",
+            "thigh",
+            "knee_pole",
+            "Ctrl_X",
+            "child",
+        ];
+        (children, names.map(String::from).to_vec())
+    }
+
+    #[test]
+    fn names_drop_helpers_and_what_hangs_from_them() {
+        let (children, names) = rig();
+        let joints = vec![true; 8];
+        let keep = kept_joints(&children, &names, &joints, 0, None, false);
+        assert_eq!(keep, [true, true, true, true, true, false, false, false]);
+        let all = kept_joints(&children, &names, &joints, 0, None, true);
+        assert!(all.iter().all(|&k| k));
+    }
+
+    #[test]
+    fn weights_keep_what_deforms_and_the_end_of_a_bone() {
+        let (children, names) = rig();
+        let joints = vec![true; 8];
+        // The helper's child weights vertices (kept, hanging from the hips); the pole and the
+        // helper weight none; head_end is the head's one child.
+        let deforms = [true, true, true, false, true, false, false, true];
+        let keep = kept_joints(&children, &names, &joints, 0, Some(&deforms), false);
+        assert_eq!(keep, [true, true, true, true, true, false, false, true]);
+    }
+}

@@ -1,0 +1,214 @@
+//! A game character as its own motion database: `tests/fixtures/cmu16_character.glb`, six clips
+//! cut from CMU subject 16 at 30 fps (idle, walk, jog, run, turn_left, jump) and exported by
+//! Blender under a control rig's ten helper bones (`tools/blender-rig/make-character.sh`). The
+//! helpers are dropped, every clip keeps a node of the graph, a long random walk plays every
+//! clip as smoothly as the clips themselves, asked ground speeds are reached, and the same
+//! clips made in place walk from their feet.
+
+mod common;
+
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::formats::gltf::{GltfOptions, parse_gltf, read_gltf};
+use bevy_motion_graph::formats::root_ground_speed;
+use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
+use bevy_motion_graph::stats::quantile;
+use bevy_motion_graph::synthesis::{
+    PoseTable, SynthesisOptions, Synthesized, ground_speeds, motion_stats, synthesize,
+};
+use std::path::PathBuf;
+
+fn fixture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb")
+}
+
+fn character() -> (Database, MotionGraph) {
+    let db = Database::load_gltf(&[fixture()], &GltfOptions::default()).unwrap();
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    (db, g)
+}
+
+fn walk(db: &Database, g: &MotionGraph, seconds: f64, speed: Option<f64>) -> Synthesized {
+    let t = PoseTable::new(db);
+    synthesize(
+        db,
+        g,
+        &t,
+        &SynthesisOptions {
+            frames: (seconds * t.fps) as usize,
+            seed: Some(3),
+            speed,
+            ..Default::default()
+        },
+    )
+}
+
+/// The skin lists 41 bones; the ten a control rig adds (IK controls and poles under `Master`,
+/// foot-roll cursors under the feet, a spine mechanism bone) weight no vertex and are dropped,
+/// and the body's 31 joints are CMU's.
+#[test]
+fn the_character_reads_without_its_control_rig() {
+    let m = read_gltf(fixture(), &GltfOptions::default()).unwrap();
+    let names: Vec<&str> = m.clips.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["idle", "jog", "jump", "run", "turn_left", "walk"],
+        "one clip per animation, by name"
+    );
+    assert_eq!(m.fps, 30.0);
+    let mut dropped = m.dropped_joints.clone();
+    dropped.sort();
+    assert_eq!(
+        dropped,
+        [
+            "Ctrl_Foot_IK.L",
+            "Ctrl_Foot_IK.R",
+            "Ctrl_Hand_IK.L",
+            "Ctrl_Hand_IK.R",
+            "Foot_Roll_Cursor.L",
+            "Foot_Roll_Cursor.R",
+            "Knee_Pole.L",
+            "Knee_Pole.R",
+            "MCH-Spine_Twist",
+            "Master",
+        ]
+    );
+    assert_eq!(m.skeleton.name, "root");
+    for j in 1..m.skeleton.joint_count() {
+        let n = m.skeleton.joint_name(j);
+        assert!(
+            !n.contains("Ctrl") && !n.contains("Roll") && !n.contains("MCH"),
+            "{n}"
+        );
+    }
+    for bone in [
+        "lfemur", "ltibia", "lfoot", "ltoes", "head", "rhand", "lthumb",
+    ] {
+        assert!(m.skeleton.bone_index(bone).is_some(), "{bone}");
+    }
+    // Kept on request: the helpers below the hips join the skeleton.
+    let all = read_gltf(
+        fixture(),
+        &GltfOptions {
+            keep_all_joints: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for helper in ["Foot_Roll_Cursor.L", "MCH-Spine_Twist"] {
+        assert!(all.skeleton.bone_index(helper).is_some(), "{helper}");
+    }
+}
+
+/// Every clip keeps a node (the window fits the one-second idle at 30 fps), ten minutes of
+/// random walk play every clip, and its p99 joint acceleration is within 1.1x the clips' own.
+#[test]
+fn every_clip_is_in_the_graph_and_played() {
+    let (db, g) = character();
+    let kept = g.frames_kept_per_clip();
+    eprintln!(
+        "kept: {:?}",
+        db.clips
+            .iter()
+            .map(|c| &c.name)
+            .zip(&kept)
+            .collect::<Vec<_>>()
+    );
+    for (c, k) in db.clips.iter().zip(&kept) {
+        assert!(*k > 0, "clip {} keeps no node", c.name);
+    }
+    let m = walk(&db, &g, 600.0, None);
+    let mut played = vec![0usize; db.clips.len()];
+    for &n in &m.nodes {
+        played[g.nodes[n as usize].clip as usize] += 1;
+    }
+    eprintln!("nodes played per clip: {played:?}");
+    assert!(played.iter().all(|&p| p > 0), "{played:?}");
+    let fps = db.fps();
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
+    let src = motion_stats(&db.skeleton, &source, fps);
+    let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), fps);
+    eprintln!(
+        "accel p99: {} synthesized, {} source",
+        syn.accel_p99, src.accel_p99
+    );
+    assert!(syn.accel_p99 <= 1.1 * src.accel_p99, "{syn:?} vs {src:?}");
+}
+
+/// An asked ground speed is reached through the graph: standing (below 0.3 m/s), walking at
+/// 1.4 and running at 3 m/s (within 25 %), the median half-second speed after 3 s.
+#[test]
+fn asked_speeds_are_reached() {
+    let (db, g) = character();
+    for target in [0.0, 1.4, 3.0] {
+        let m = walk(&db, &g, 30.0, Some(target));
+        let mut v = ground_speeds(&m.poses, db.fps(), 0.5).split_off(6);
+        let median = f64::from(quantile(&mut v, 0.5).unwrap());
+        eprintln!("speed {target}: median {median:.2} m/s");
+        if target == 0.0 {
+            assert!(median < 0.3, "speed 0: median {median}");
+        } else {
+            assert!(
+                (median - target).abs() <= 0.25 * target,
+                "speed {target}: median {median}"
+            );
+        }
+    }
+}
+
+/// A pack whose clips are in place (the hips never travel, as most game packs have them):
+/// written as a `.glb` of the character's clips held on the spot and read back, each walk, jog
+/// and run gets the travel its feet imply, within 12 % of the capture's own speed; the idle
+/// stays put, and `keep_in_place` leaves them all as the file has them.
+#[test]
+fn an_in_place_pack_walks_from_its_feet() {
+    let (db, _) = character();
+    let held: Vec<(String, Vec<bevy_motion_graph::Pose>)> = db
+        .clips
+        .iter()
+        .map(|c| {
+            let mut poses = c.poses();
+            let start = poses[0].root_translation;
+            for p in &mut poses {
+                p.root_translation.x = start.x;
+                p.root_translation.z = start.z;
+            }
+            (c.name.clone(), poses)
+        })
+        .collect();
+    let named: Vec<(&str, &[bevy_motion_graph::Pose])> = held
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
+        .collect();
+    let mesh = bevy_motion_graph::mannequin::mannequin(&db.skeleton);
+    let glb = bevy_motion_graph::formats::gltf::write_glb_clips(&db.skeleton, &mesh, &named, 30.0);
+    let read = parse_gltf(&glb, None, &GltfOptions::default()).unwrap();
+    for ((clip, own), from_feet) in read.clips.iter().zip(&db.clips).zip(&read.from_feet) {
+        let (v, want) = (root_ground_speed(clip), root_ground_speed(own));
+        eprintln!(
+            "{}: {want:.2} m/s captured, {v:.2} m/s from the feet ({from_feet})",
+            clip.name
+        );
+        if ["walk", "jog", "run"].contains(&clip.name.as_str()) {
+            assert!(*from_feet, "{}", clip.name);
+            assert!(
+                (v - want).abs() <= 0.12 * want,
+                "{}: {v} vs {want}",
+                clip.name
+            );
+        }
+        if clip.name == "idle" {
+            assert!(v < 0.2, "the idle travels {v} m/s");
+        }
+    }
+    let kept = parse_gltf(
+        &glb,
+        None,
+        &GltfOptions {
+            keep_in_place: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(kept.from_feet.iter().all(|f| !f));
+    assert!(kept.clips.iter().all(|c| root_ground_speed(c) < 0.05));
+}

@@ -1,0 +1,124 @@
+//! A game character's own `.glb` as the runtime's database: `MotionDatabase::gltf` builds the
+//! graph of the file's clips off the main thread (the same graph `mograph build` gives), a
+//! character wears the same file's scene through `CharacterRig`, and `DesiredSpeed` paces it
+//! through its own clips. A file without animations fails the database with the reader's line.
+
+mod common;
+
+use bevy::gltf::GltfAssetLabel;
+use bevy::prelude::*;
+use bevy::world_serialization::WorldAssetRoot;
+use bevy_motion_graph::database::Database;
+use bevy_motion_graph::graph::{GraphParams, build_graph};
+use bevy_motion_graph::prelude::*;
+use bevy_motion_graph::stats::quantile;
+use common::app::{headless_gltf_app, wait_ready};
+use std::path::Path;
+
+fn app() -> App {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    headless_gltf_app(&assets, MotionGraphPlugin::default())
+}
+
+/// Median ground speed (m/s) over one-second steps of `track` (60 updates a second).
+fn median_speed(track: &[Vec3]) -> f32 {
+    let mut v: Vec<f32> = track
+        .windows(31)
+        .step_by(30)
+        .map(|w| (w[30] - w[0]).with_y(0.0).length() * 2.0)
+        .collect();
+    quantile(&mut v, 0.5).unwrap()
+}
+
+#[test]
+fn a_characters_own_glb_is_its_database_and_its_body() {
+    let mut app = app();
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::gltf(
+            "hero",
+            "fixtures://cmu16_character.glb",
+        ))
+        .id();
+    let status = wait_ready(&mut app, db);
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb");
+    let offline = build_graph(
+        &Database::load_gltf(&[file], &Default::default()).unwrap(),
+        &GraphParams::default(),
+    )
+    .unwrap();
+    let GraphStatus::Ready { nodes, edges, .. } = status else {
+        panic!("not built: {status:?}");
+    };
+    assert_eq!(
+        (nodes, edges),
+        (offline.nodes.len(), offline.edges.len()),
+        "the runtime's graph is mograph's"
+    );
+    let scene = app
+        .world()
+        .resource::<AssetServer>()
+        .load(GltfAssetLabel::Scene(0).from_asset("fixtures://cmu16_character.glb"));
+    let hero = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("hero").with_seed(4),
+            CharacterRig::default(),
+            WorldAssetRoot(scene),
+            DesiredSpeed(0.0),
+        ))
+        .id();
+    for _ in 0..5_000 {
+        if app.world().get::<CharacterMotion>(hero).is_some() {
+            break;
+        }
+        app.update();
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    let unbound = app.world().get::<RigUnbound>(hero).map(|r| r.0.clone());
+    assert!(
+        app.world().get::<CharacterMotion>(hero).is_some(),
+        "the character's own scene never bound: {unbound:?}"
+    );
+    // 0, 1.4 and 3 m/s in turn, 20 s each; the median over the last 12 s of each.
+    for target in [0.0f32, 1.4, 3.0] {
+        app.world_mut()
+            .entity_mut(hero)
+            .insert(DesiredSpeed(target));
+        let mut track = Vec::new();
+        for _ in 0..60 * 20 {
+            app.update();
+            track.push(app.world().get::<Transform>(hero).unwrap().translation);
+        }
+        let v = median_speed(&track[60 * 8..]);
+        eprintln!("runtime DesiredSpeed({target}): median {v:.2} m/s");
+        if target == 0.0 {
+            assert!(v < 0.3, "DesiredSpeed(0): {v} m/s");
+        } else {
+            assert!(
+                (v - target).abs() <= 0.25 * target,
+                "DesiredSpeed({target}): {v} m/s"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_glb_without_animations_fails_the_database_with_the_readers_line() {
+    let mut app = app();
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::gltf("rig", "fixtures://blender_rig.glb"))
+        .id();
+    match wait_ready(&mut app, db) {
+        GraphStatus::Failed(e) => {
+            let e = e.to_string();
+            assert!(
+                e.contains("blender_rig.glb") && e.contains("no animations"),
+                "{e}"
+            );
+            assert!(!e.contains('\n'), "{e}");
+        }
+        s => panic!("built from a file without animations: {s:?}"),
+    }
+}
