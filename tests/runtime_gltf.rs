@@ -122,3 +122,66 @@ fn a_glb_without_animations_fails_the_database_with_the_readers_line() {
         s => panic!("built from a file without animations: {s:?}"),
     }
 }
+
+/// A pack with one file per clip, as `MotionDatabase::new` names a folder: the first file's
+/// skin plays every file's clips (a `.gltf` with its buffer beside it among them, read
+/// through the asset source), in file-name order; a file of another skin is skipped, said.
+#[test]
+fn a_folder_of_gltf_files_is_one_database() {
+    use bevy_motion_graph::formats::gltf::{parse_gltf, write_glb_clips};
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb");
+    let m = parse_gltf(&std::fs::read(&fixture).unwrap(), None, &Default::default()).unwrap();
+    let mesh = bevy_motion_graph::mannequin::mannequin(&m.skeleton);
+    let dir = tempfile::tempdir().unwrap();
+    let pack = dir.path().join("pack");
+    std::fs::create_dir(&pack).unwrap();
+    for (i, clip) in m.clips.iter().enumerate() {
+        let poses = clip.poses();
+        let glb = write_glb_clips(&m.skeleton, &mesh, &[(&clip.name, &poses)], m.fps);
+        if i == 1 {
+            // As `.gltf` JSON with its buffer in a file beside it.
+            let gltf = gltf::Gltf::from_slice(&glb).unwrap();
+            let mut json = gltf.document.into_json();
+            json.buffers[0].uri = Some(format!("{}.bin", clip.name));
+            std::fs::write(pack.join(format!("{}.bin", clip.name)), gltf.blob.unwrap()).unwrap();
+            let text = gltf::json::serialize::to_string(&json).unwrap();
+            std::fs::write(pack.join(format!("{i}_{}.gltf", clip.name)), text).unwrap();
+        } else {
+            std::fs::write(pack.join(format!("{i}_{}.glb", clip.name)), glb).unwrap();
+        }
+    }
+    // Another skin: the Blender rig without animations fails its own load, and is said.
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/blender_rig.glb"),
+        pack.join("9_rig.glb"),
+    )
+    .unwrap();
+    let mut app = common::app::headless_app(dir.path(), MotionGraphPlugin::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("pack", "pack"))
+        .id();
+    let status = wait_ready(&mut app, db);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let ready = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("pack")
+        .unwrap()
+        .clone();
+    let names: Vec<&str> = ready
+        .database
+        .clips
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(names, ["idle", "jog", "jump", "run", "turn_left", "walk"]);
+    assert!(
+        ready
+            .skipped
+            .iter()
+            .any(|s| s.contains("9_rig.glb") && s.contains("no animations")),
+        "{:?}",
+        ready.skipped
+    );
+}
