@@ -1044,3 +1044,85 @@ fn inspect_says_a_glb_clip_is_in_place() {
         "{out}"
     );
 }
+
+/// A Blender character's own file in the CLI, as a new user tries it: `inspect --json` names
+/// the joints kept and the control rig's helpers dropped, `build --json` keeps every clip by
+/// its animation's name, `synth --speed` writes a `.glb` on the same skeleton; a cut file and
+/// a file of two different skins are one-line errors, exit code 1, nothing written.
+#[test]
+fn a_blender_character_through_the_cli() {
+    let fixture =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb");
+    let f = fixture.to_str().unwrap();
+    let (code, out, err) = mograph(&["inspect", f, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["joints_dropped"].as_array().unwrap().len(), 10, "{out}");
+    let kept = v["joints_kept"].as_array().unwrap();
+    assert!(kept.iter().any(|j| j == "lfemur") && !kept.iter().any(|j| j == "Master"));
+    assert_eq!(v["fps"], 30.0);
+    let (code, out, err) = mograph(&["build", "--db", f, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let clips = v["clips_kept"].as_array().unwrap();
+    let names: Vec<&str> = clips.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["idle", "jog", "jump", "run", "turn_left", "walk"]);
+    assert!(
+        clips.iter().all(|c| c["kept"].as_u64().unwrap() > 0),
+        "{out}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let walk = dir.path().join("walk.glb");
+    let (code, _, err) = mograph(&[
+        "synth",
+        "--db",
+        f,
+        "--seconds",
+        "10",
+        "--speed",
+        "1.4",
+        "--seed",
+        "2",
+        "--out",
+        walk.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let back = bevy_motion_graph::formats::gltf::read_gltf(&walk, &Default::default()).unwrap();
+    assert_eq!(back.skeleton.joint_count(), 31);
+    assert_eq!(back.clips[0].frame_count(), 300);
+
+    let bytes = std::fs::read(&fixture).unwrap();
+    let cut = dir.path().join("cut.glb");
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    // Two skins of different joints, none named.
+    let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
+    let mut json = gltf.document.into_json();
+    json.buffers[0].uri = Some("two.bin".into());
+    let mut other = json.skins[0].clone();
+    other.joints.truncate(5);
+    other.inverse_bind_matrices = None;
+    json.skins.push(other);
+    std::fs::write(dir.path().join("two.bin"), gltf.blob.unwrap()).unwrap();
+    let two = dir.path().join("two.gltf");
+    std::fs::write(&two, gltf::json::serialize::to_string(&json).unwrap()).unwrap();
+    for (bad, says) in [
+        (&cut, "not a glTF file"),
+        (&two, "skins with different joints"),
+    ] {
+        let graph = dir.path().join("g.mgraph");
+        let (code, _, err) = mograph(&[
+            "build",
+            "--db",
+            bad.to_str().unwrap(),
+            "--out",
+            graph.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains(bad.to_str().unwrap()) && err.contains(says),
+            "{err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!graph.exists());
+    }
+}

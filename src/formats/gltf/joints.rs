@@ -6,8 +6,10 @@
 //!
 //! Where the mesh's vertex weights can be read they decide: a joint is kept when it, or a
 //! joint below it, weights a vertex, and a joint that weights none is kept only as a bone's
-//! end (the one child of a weighted joint, as `HeadTop_End` or a toe's tip, which place the
-//! end of the bone above them). Where they cannot (no mesh on the skin, or a compressed mesh
+//! end: a chain of weightless joints with no helper's name hanging from a weighted joint
+//! (`HeadTop_End`, a toe's tip, a thumb of zero length and its end), where it is that
+//! joint's only child or not its first (a weightless first child among others, a pivot,
+//! would decide where the weighted joint's bone ends). Where they cannot (no mesh on the skin, or a compressed mesh
 //! the reader does not decode) a bone's name decides: a joint whose name says it is a helper
 //! is dropped with every joint below it. A skin's `inverseBindMatrices` list helpers too, so
 //! they decide nothing. A dropped joint is passed through: the joints kept below it hang from
@@ -116,28 +118,53 @@ pub(super) fn kept_joints(
     let mut keep = vec![false; n];
     keep[hips] = true;
     // (node, its parent node, whether a helper is above it)
-    let mut stack: Vec<(usize, usize, bool)> =
-        children[hips].iter().map(|&c| (c, hips, false)).collect();
+    // Whether a node's subtree is one chain of joints that are no helpers (a finger's tip, a
+    // thumb of zero length and its end).
+    let chain = |mut k: usize| {
+        for _ in 0..n {
+            if !is_joint[k] || is_helper_name(&names[k]) {
+                return false;
+            }
+            match children[k][..] {
+                [] => return true,
+                [c] => k = c,
+                _ => return false,
+            }
+        }
+        false
+    };
+    // (node, its parent node, whether a helper is above it, whether it ends a kept bone)
+    let mut stack: Vec<(usize, usize, bool, bool)> = children[hips]
+        .iter()
+        .map(|&c| (c, hips, false, false))
+        .collect();
     let mut steps = 0;
-    while let Some((k, parent, under_helper)) = stack.pop() {
+    while let Some((k, parent, under_helper, in_end)) = stack.pop() {
         steps += 1;
         if steps > n {
             break;
         }
         let helper = is_joint[k] && is_helper_name(&names[k]);
-        keep[k] = is_joint[k]
-            && (keep_all
-                || match deforms {
-                    Some(d) => {
-                        d[k] || (!helper && below[k])
-                            || (!helper
-                                && children[k].is_empty()
-                                && d[parent]
-                                && children[parent].len() == 1)
-                    }
-                    None => !helper && !under_helper,
-                });
-        stack.extend(children[k].iter().map(|&c| (c, k, under_helper || helper)));
+        // A bone's end: a chain of weightless joints hanging from a weighted one, where it
+        // does not decide where that joint's bone ends (its only child, or not its first) —
+        // a weightless first child among others would move the bone's end onto a pivot.
+        let ends = |d: &[bool]| {
+            d[parent] && chain(k) && (children[parent].len() == 1 || children[parent][0] != k)
+        };
+        let (kept, end) = match deforms {
+            _ if keep_all => (true, false),
+            Some(d) => {
+                let end = in_end || ends(d);
+                (d[k] || (!helper && below[k]) || (!helper && end), end)
+            }
+            None => (!helper && !under_helper, false),
+        };
+        keep[k] = is_joint[k] && kept;
+        stack.extend(
+            children[k]
+                .iter()
+                .map(|&c| (c, k, under_helper || helper, end && keep[k])),
+        );
     }
     keep
 }
@@ -222,5 +249,23 @@ mod tests {
         let deforms = [true, true, true, false, true, false, false, true];
         let keep = kept_joints(&children, &names, &joints, 0, Some(&deforms), false);
         assert_eq!(keep, [true, true, true, true, true, false, false, true]);
+    }
+
+    /// wrist(1) → hand(2), wrist → thumb(3) → thumb_end(4); wrist's first child `pivot(5)`
+    /// in another rig. A weightless thumb after the hand ends a bone and is kept; a
+    /// weightless first child among others is not.
+    #[test]
+    fn a_weightless_thumb_is_kept_and_a_weightless_first_child_is_not() {
+        let names = ["hips", "wrist", "hand", "thumb", "thumb_end", "pivot"]
+            .map(String::from)
+            .to_vec();
+        let joints = vec![true; 6];
+        let deforms = [true, true, true, false, false, false];
+        let thumb = vec![vec![1], vec![2, 3], vec![], vec![4], vec![], vec![]];
+        let keep = kept_joints(&thumb, &names, &joints, 0, Some(&deforms), false);
+        assert_eq!(keep, [true, true, true, true, true, false]);
+        let pivot = vec![vec![1], vec![5, 2], vec![], vec![], vec![], vec![]];
+        let keep = kept_joints(&pivot, &names, &joints, 0, Some(&deforms), false);
+        assert_eq!(keep, [true, true, true, false, false, false]);
     }
 }
