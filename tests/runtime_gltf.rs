@@ -185,3 +185,37 @@ fn a_folder_of_gltf_files_is_one_database() {
         ready.skipped
     );
 }
+
+/// The reader's options reach the runtime's loader: `keep_all_joints` keeps the control rig's
+/// helpers below the hips in the database's skeleton.
+#[test]
+fn the_readers_options_reach_the_runtime() {
+    let mut app = app();
+    let db = app
+        .world_mut()
+        .spawn(
+            MotionDatabase::gltf("all", "fixtures://cmu16_character.glb").with_gltf_options(
+                bevy_motion_graph::formats::gltf::GltfOptions {
+                    keep_all_joints: true,
+                    ..Default::default()
+                },
+            ),
+        )
+        .id();
+    assert!(matches!(
+        wait_ready(&mut app, db),
+        GraphStatus::Ready { .. }
+    ));
+    let ready = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("all")
+        .unwrap()
+        .clone();
+    for helper in ["Foot_Roll_Cursor.L", "MCH-Spine_Twist"] {
+        assert!(
+            ready.database.skeleton.bone_index(helper).is_some(),
+            "{helper}"
+        );
+    }
+}

@@ -1,6 +1,7 @@
 //! The runtime's public components and messages: what a game spawns and reads.
 
 use super::error::BuildError;
+use crate::formats::gltf::GltfOptions;
 use crate::graph::GraphParams;
 use crate::synthesis::TakenEdge;
 use bevy::prelude::*;
@@ -33,6 +34,11 @@ pub struct MotionDatabase {
     /// A prebuilt graph (`.mgraph` asset path) to use instead of building, when it matches the
     /// clips and the parameters; otherwise the graph is built.
     pub prebuilt: Option<String>,
+    /// How its glTF files are read (helper joints kept or not, the root joint, clips left in
+    /// place; [`MotionDatabase::with_gltf_options`]). A file already loaded keeps the options
+    /// it was loaded with.
+    #[reflect(ignore)]
+    pub gltf: GltfOptions,
 }
 
 impl MotionDatabase {
@@ -44,7 +50,15 @@ impl MotionDatabase {
             more_folders: Vec::new(),
             params: GraphParams::default(),
             prebuilt: None,
+            gltf: GltfOptions::default(),
         }
+    }
+
+    /// The same database with its glTF files read with `options` (e.g. `keep_all_joints` for a
+    /// rig whose body bones have names a helper would have).
+    pub fn with_gltf_options(mut self, options: GltfOptions) -> Self {
+        self.gltf = options;
+        self
     }
 
     /// A database of a game character's own clips: the skin and animations of one `.glb` or

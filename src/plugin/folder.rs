@@ -8,6 +8,7 @@
 
 use super::error::BuildError;
 use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, SkeletonAsset};
+use crate::formats::gltf::GltfOptions;
 use bevy::asset::{AssetPath, UntypedHandle};
 use bevy::prelude::*;
 use bevy::tasks::{Task, block_on, poll_once};
@@ -37,10 +38,11 @@ impl FolderFiles {
         &mut self,
         server: &AssetServer,
         folder: &str,
+        gltf: &GltfOptions,
     ) -> Option<&Result<Vec<UntypedHandle>, BuildError>> {
         if let FolderFiles::Listing(task) = self {
             let listed = block_on(poll_once(task))?;
-            *self = listed_files(server, folder, listed);
+            *self = listed_files(server, folder, listed, gltf);
         }
         match self {
             FolderFiles::Listed { files, .. } => Some(files),
@@ -50,7 +52,12 @@ impl FolderFiles {
 
     /// With `file_watcher`: lists the folder again every [`RELIST_SECONDS`]; `true` when the
     /// listing found motion or skeleton files it had not (they are loading now).
-    pub(crate) fn added_files(&mut self, server: &AssetServer, folder: &str) -> bool {
+    pub(crate) fn added_files(
+        &mut self,
+        server: &AssetServer,
+        folder: &str,
+        gltf: &GltfOptions,
+    ) -> bool {
         if !cfg!(feature = "file_watcher") {
             return false;
         }
@@ -85,7 +92,7 @@ impl FolderFiles {
                 if wanted.iter().all(|p| known.contains(p)) {
                     return false;
                 }
-                *self = listed_files(server, folder, Ok(wanted));
+                *self = listed_files(server, folder, Ok(wanted), gltf);
                 true
             }
         }
@@ -149,6 +156,7 @@ fn listed_files(
     server: &AssetServer,
     folder: &str,
     listed: Result<Vec<PathBuf>, BuildError>,
+    gltf: &GltfOptions,
 ) -> FolderFiles {
     let source = AssetPath::parse(folder).source().clone_owned();
     let mut paths: Vec<PathBuf> = match &listed {
@@ -172,7 +180,14 @@ fn listed_files(
                     "amc" => server.load::<ClipAsset>(asset).untyped(),
                     "asf" => server.load::<SkeletonAsset>(asset).untyped(),
                     "bvh" => server.load::<BvhAsset>(asset).untyped(),
-                    _ => server.load::<GltfMotionAsset>(asset).untyped(),
+                    _ => {
+                        let options = gltf.clone();
+                        server
+                            .load_builder()
+                            .with_settings(move |s: &mut GltfOptions| *s = options.clone())
+                            .load::<GltfMotionAsset>(asset)
+                            .untyped()
+                    }
                 })
             })
             .collect()

@@ -9,6 +9,7 @@ use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, MotionGraphAsset, Ske
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
 use crate::database::{Database, carry_clip};
+use crate::formats::gltf::GltfOptions;
 use crate::formats::{Asf, SkeletonDifference};
 use crate::graph::{BuildOptions, GraphError, MotionGraph, build_graph_with};
 use crate::skeleton::Skeleton;
@@ -77,11 +78,12 @@ fn all_files(
     server: &AssetServer,
     listings: &mut [FolderFiles],
     folders: &[&str],
+    gltf: &GltfOptions,
 ) -> Option<Result<Vec<Vec<UntypedHandle>>, BuildError>> {
     let mut all = Vec::new();
     let mut pending = false;
     for (listing, folder) in listings.iter_mut().zip(folders) {
-        match listing.poll(server, folder) {
+        match listing.poll(server, folder, gltf) {
             None => pending = true,
             Some(Err(e)) => return Some(Err(e.clone())),
             Some(Ok(files)) => all.push(files.to_vec()),
@@ -200,7 +202,7 @@ pub(crate) fn drive_databases(
         let folders: Vec<&str> = db.folders().collect();
         let mut added = false;
         for (files, folder) in load.files.iter_mut().zip(&folders) {
-            added |= files.added_files(server, folder);
+            added |= files.added_files(server, folder, &db.gltf);
         }
         if added {
             // Hot reload: a file joined a folder.
@@ -211,7 +213,7 @@ pub(crate) fn drive_databases(
         }
         // Wait until every file of every folder has settled (loaded or failed).
         let load = &mut *load;
-        let files = match all_files(server, &mut load.files, &folders) {
+        let files = match all_files(server, &mut load.files, &folders, &db.gltf) {
             None => continue,
             Some(Ok(files)) => files,
             Some(Err(error)) => {

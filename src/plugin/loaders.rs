@@ -340,7 +340,7 @@ impl AssetLoader for BvhLoader {
 pub struct GltfMotionAsset(pub GltfMotion);
 
 /// Loads `.glb` and `.gltf` files as [`GltfMotionAsset`]s, external buffers through the
-/// asset source. It claims no extension, so Bevy's own glTF loader keeps loading scenes
+/// asset source; its settings are the reader's options ([`MotionDatabase::with_gltf_options`](super::MotionDatabase::with_gltf_options)). It claims no extension, so Bevy's own glTF loader keeps loading scenes
 /// (`hero.glb#Scene0`): a load asking for a [`GltfMotionAsset`] by type comes here.
 #[derive(Default, TypePath)]
 pub struct GltfMotionLoader;
@@ -363,13 +363,13 @@ pub enum GltfMotionLoaderError {
 
 impl AssetLoader for GltfMotionLoader {
     type Asset = GltfMotionAsset;
-    type Settings = ();
+    type Settings = GltfOptions;
     type Error = GltfMotionLoaderError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
-        _settings: &(),
+        settings: &GltfOptions,
         load_context: &mut LoadContext<'_>,
     ) -> Result<GltfMotionAsset, GltfMotionLoaderError> {
         let mut bytes = Vec::new();
@@ -396,7 +396,7 @@ impl AssetLoader for GltfMotionLoader {
                 .cloned()
                 .unwrap_or_else(|| Err(format!("buffer `{uri}` was not read")))
         };
-        parse_gltf_reading(&bytes, &mut read, &GltfOptions::default())
+        parse_gltf_reading(&bytes, &mut read, settings)
             .map(GltfMotionAsset)
             .map_err(|e| fail(e.to_string()))
     }

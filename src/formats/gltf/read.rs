@@ -44,7 +44,8 @@ pub struct GltfMotion {
 
 /// How a glTF file is read as motion. The default reads the first skin, roots the skeleton at
 /// the hips and keeps the joints that carry the body.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct GltfOptions {
     /// The skin to read, by name, where a file has several (default: the first, when every
     /// skin has the same joints).
