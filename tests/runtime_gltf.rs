@@ -219,3 +219,44 @@ fn the_readers_options_reach_the_runtime() {
         );
     }
 }
+
+/// A graph `mograph build --db hero.glb --out hero.mgraph` writes is the runtime's for
+/// `MotionDatabase::gltf` of the same file: used as it is, not rebuilt (the small clip set's
+/// fitted window is the same on both sides).
+#[test]
+fn a_graph_the_cli_built_for_a_glb_is_the_runtimes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb");
+    let hero = tmp.path().join("hero.glb");
+    std::fs::copy(&fixture, &hero).unwrap();
+    let graph = tmp.path().join("hero.mgraph");
+    let (code, _, err) = common::cli::mograph(&[
+        "build",
+        "--db",
+        hero.to_str().unwrap(),
+        "--out",
+        graph.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // Marked, to tell the file's graph from a rebuilt one.
+    let mut saved = bevy_motion_graph::graph::MotionGraph::load(&graph).unwrap();
+    saved.report.pairs_compared = 424242;
+    saved.save(&graph).unwrap();
+    let mut app = common::app::headless_app(tmp.path(), MotionGraphPlugin::default());
+    let mut db = MotionDatabase::gltf("hero", "hero.glb");
+    db.prebuilt = Some("hero.mgraph".into());
+    let e = app.world_mut().spawn(db).id();
+    let status = wait_ready(&mut app, e);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let ready = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("hero")
+        .unwrap()
+        .clone();
+    assert_eq!(
+        ready.graph.report.pairs_compared, 424242,
+        "the prebuilt graph was rebuilt"
+    );
+    assert_eq!(ready.graph.params, saved.params);
+}
