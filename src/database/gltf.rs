@@ -4,8 +4,10 @@
 //! parents, and is sampled at the first file's rate.
 
 use super::Database;
+use crate::clip::Clip;
 use crate::formats::ReadError;
 use crate::formats::gltf::{GltfError, GltfMotion, GltfOptions, read_gltf};
+use crate::skeleton::Skeleton;
 use std::path::{Path, PathBuf};
 
 /// Whether `path` names a glTF file (`.glb` or `.gltf`).
@@ -72,29 +74,50 @@ impl Database {
             fps: Some(fps),
             ..options.clone()
         };
+        let name = first.display().to_string();
         for file in &files[1..] {
             let more = read_gltf(file, &same_rate)?;
-            if let Some(why) = more.skeleton.hierarchy_difference(&skeleton) {
-                return Err(GltfError::new(format!(
-                    "{}: its skin is not {}'s ({why})",
-                    file.display(),
-                    first.display()
-                ))
-                .into());
-            }
-            let stem = file
-                .file_stem()
-                .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-            for mut clip in more.clips {
-                if clips.iter().any(|c| c.name == clip.name) {
-                    clip.name = format!("{} ({stem})", clip.name);
-                }
-                clips.push(clip);
-            }
+            let path = file.display().to_string();
+            join_clips(&mut clips, (&skeleton, fps), &name, &path, &more)
+                .map_err(GltfError::new)?;
         }
         Self::new(skeleton, clips).map_err(|e| ReadError::NoClips {
             path: first.clone(),
             cause: e.to_string(),
         })
     }
+}
+
+/// Appends the clips of `more` (the file `path`) to `clips`, which play on the first file's
+/// (`first`) skeleton at its rate (`played`): the rule `mograph` and the runtime share. A clip
+/// whose name an earlier file took is called `NAME (FILE STEM)`. Why not, when `more`'s skin
+/// has other joints or its clips another rate, in one line naming the file.
+pub(crate) fn join_clips(
+    clips: &mut Vec<Clip>,
+    played: (&Skeleton, f64),
+    first: &str,
+    path: &str,
+    more: &GltfMotion,
+) -> Result<(), String> {
+    let (skeleton, fps) = played;
+    if let Some(why) = more.skeleton.hierarchy_difference(skeleton) {
+        return Err(format!("{path}: its skin is not {first}'s ({why})"));
+    }
+    if more.fps != fps {
+        return Err(format!(
+            "{path}: sampled at {} fps, not {first}'s {fps}",
+            more.fps
+        ));
+    }
+    let stem = Path::new(path)
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    for clip in &more.clips {
+        let mut clip = clip.clone();
+        if clips.iter().any(|c| c.name == clip.name) {
+            clip.name = format!("{} ({stem})", clip.name);
+        }
+        clips.push(clip);
+    }
+    Ok(())
 }

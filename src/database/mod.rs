@@ -7,6 +7,7 @@ mod gltf;
 mod subjects;
 
 pub use bvh::BvhDatabaseError;
+pub(crate) use gltf::join_clips;
 pub use gltf::{gltf_sources, is_gltf_file};
 pub use subjects::{carry_clip, leg_length};
 

@@ -55,19 +55,16 @@ pub fn travel_from_feet(skeleton: &Skeleton, clip: &mut Clip) -> Option<f64> {
     let fps = clip.fps as f32;
     let mut fk = JointTransforms::with_joints(skeleton.joint_count());
     let mut toes = Vec::with_capacity(frames * feet.len());
+    // Toe steps are read in the body's own heading frame (its root's yaw taken out), so a
+    // clip that turns in place still has one "backwards".
+    let mut heading = Vec::with_capacity(frames);
     for f in 0..frames {
         forward_kinematics(skeleton, &clip.pose(f), &mut fk);
         toes.extend(feet.iter().map(|foot| fk.positions[foot.toes + 1]));
+        let forward = fk.rotations[0] * Vec3::Z;
+        heading.push(Quat::from_rotation_y(forward.x.atan2(forward.z)));
     }
     let n = feet.len();
-    // Toe steps in the body's own heading frame (its root's yaw taken out), so a clip that
-    // turns in place still has one "backwards".
-    let heading: Vec<Quat> = (0..frames)
-        .map(|f| {
-            let forward = clip.pose(f).rotations[0] * Vec3::Z;
-            Quat::from_rotation_y(forward.x.atan2(forward.z))
-        })
-        .collect();
     let ground: Vec<f32> = (0..n)
         .map(|k| {
             (0..frames)

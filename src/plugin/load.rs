@@ -8,7 +8,7 @@ use super::folder::{FolderFiles, list_folder};
 use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, MotionGraphAsset, SkeletonAsset};
 use super::resources::{MotionGraphs, PlaybackConfig, ReadyGraph};
 use crate::clip::Clip;
-use crate::database::{Database, carry_clip};
+use crate::database::{Database, carry_clip, join_clips};
 use crate::formats::gltf::GltfOptions;
 use crate::formats::{Asf, SkeletonDifference};
 use crate::graph::{BuildOptions, GraphError, MotionGraph, build_graph_with};
@@ -463,41 +463,22 @@ fn bvh_database(
     })
 }
 
-/// A database of glTF files, as `mograph` and [`Database::load_gltf`] assemble one: the first
-/// file's skin plays every clip, files in folder order and then by path; a file whose skin
-/// has other joints, or whose rate is another, is skipped with the reason; a clip whose name
-/// an earlier file took is `NAME (FILE STEM)`.
+/// A database of glTF files, as `mograph` and [`Database::load_gltf`] assemble one (files in
+/// folder order and then by path, joined by their shared rule); a file that does not join is
+/// skipped with the reason.
 fn gltf_database(
     folder: &str,
     files: Vec<(usize, String, &GltfMotionAsset)>,
     mut skipped: Vec<String>,
     ids: Vec<UntypedAssetId>,
 ) -> LoadedFolder {
-    let first = &files[0].2.0;
+    let (first_path, first) = (&files[0].1, &files[0].2.0);
     let skeleton = first.skeleton.clone();
     let mut clips: Vec<Clip> = Vec::new();
     for (_, path, g) in &files {
-        let m = &g.0;
-        if let Some(why) = m.skeleton.hierarchy_difference(&skeleton) {
-            skipped.push(format!("{path}: its skin is not {}'s ({why})", files[0].1));
-            continue;
-        }
-        if m.fps != first.fps {
-            skipped.push(format!(
-                "{path}: sampled at {} fps, not {}'s {}",
-                m.fps, files[0].1, first.fps
-            ));
-            continue;
-        }
-        let stem = std::path::Path::new(path)
-            .file_stem()
-            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-        for clip in &m.clips {
-            let mut clip = clip.clone();
-            if clips.iter().any(|c| c.name == clip.name) {
-                clip.name = format!("{} ({stem})", clip.name);
-            }
-            clips.push(clip);
+        let played = (&skeleton, first.fps);
+        if let Err(why) = join_clips(&mut clips, played, first_path, path, &g.0) {
+            skipped.push(why);
         }
     }
     let folder = folder.to_string();

@@ -41,10 +41,12 @@ impl Foot {
 }
 
 /// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,
-/// `upperleg` or `thigh` in it, ignoring case, and not a BVH link bone (`P>K`).
+/// `upperleg` or `thigh` in it, ignoring case, and neither a BVH link bone (`P>K`) nor a rig's
+/// helper (`Thigh_IK_L`, [`super::is_helper_name`]).
 pub(crate) fn is_thigh(name: &str) -> bool {
     let n = name.to_ascii_lowercase();
     !n.contains('>')
+        && !super::is_helper_name(name)
         && ["femur", "upleg", "upperleg", "thigh"]
             .iter()
             .any(|k| n.contains(k))

@@ -366,8 +366,8 @@ impl GraphArgs {
     }
 
     fn load(&self) -> Result<Database, Failure> {
-        if bevy_motion_graph::database::gltf_sources(&self.db).is_some() {
-            return self.load_gltf(&self.db);
+        if let Some(files) = bevy_motion_graph::database::gltf_sources(&self.db) {
+            return self.load_gltf(&files);
         }
         if self.db.len() < 2 {
             return self.load_from(self.db()?);
@@ -391,23 +391,21 @@ impl GraphArgs {
         )?)
     }
 
-    /// The database of glTF files (or folders of them) `sources`.
-    fn load_gltf(&self, sources: &[PathBuf]) -> Result<Database, Failure> {
-        let files = bevy_motion_graph::database::gltf_sources(sources)
-            .ok_or_else(|| Failure("--db: not glTF files".into()))?;
+    /// The database of glTF `files` (what `gltf_sources` found).
+    fn load_gltf(&self, files: &[PathBuf]) -> Result<Database, Failure> {
         if self.skeleton.is_some() || self.scale.is_some() {
             return Err(Failure(format!(
                 "{}: a glTF file states its own skeleton and units (no --skeleton, --scale)",
                 files[0].display()
             )));
         }
-        Ok(Database::load_gltf(&files, &self.gltf.options())?)
+        Ok(Database::load_gltf(files, &self.gltf.options())?)
     }
 
     fn load_from(&self, dir: &Path) -> Result<Database, Failure> {
         check_fps(self.fps)?;
-        if bevy_motion_graph::database::gltf_sources(&[dir.to_path_buf()]).is_some() {
-            return self.load_gltf(&[dir.to_path_buf()]);
+        if let Some(files) = bevy_motion_graph::database::gltf_sources(&[dir.to_path_buf()]) {
+            return self.load_gltf(&files);
         }
         if !dir.is_dir() {
             return Err(Failure(format!(

@@ -15,35 +15,8 @@
 //! they decide nothing. A dropped joint is passed through: the joints kept below it hang from
 //! the kept joint above, at their own places.
 
+use crate::skeleton::is_helper_name;
 use gltf::mesh::Semantic;
-
-/// Words that make a bone a rig's helper, as Blender control rigs, Rigify and Auto-Rig Pro
-/// name them (a name's words: split at `_ . - :`, spaces and lower-to-upper case changes).
-const HELPER_WORDS: [&str; 16] = [
-    "ctrl", "ctl", "control", "ik", "fk", "pole", "target", "tgt", "roll", "cursor", "mch", "org",
-    "wgt", "helper", "ikpole", "iktarget",
-];
-
-/// Whether a bone name says it is a rig's helper rather than a part of the body
-/// (`Ctrl_Foot_L`, `leg_IK.R`, `KneePole_L`, `MCH-spine`, `foot_roll_cursor.l`).
-pub(crate) fn is_helper_name(name: &str) -> bool {
-    let plain = name.rsplit(':').next().unwrap_or(name);
-    let mut words: Vec<String> = Vec::new();
-    let mut word = String::new();
-    let mut last_lower = false;
-    for c in plain.chars() {
-        let split = !c.is_alphanumeric() || (c.is_uppercase() && last_lower);
-        if split && !word.is_empty() {
-            words.push(std::mem::take(&mut word));
-        }
-        if c.is_alphanumeric() {
-            word.push(c.to_ascii_lowercase());
-        }
-        last_lower = c.is_lowercase() || c.is_ascii_digit();
-    }
-    words.push(word);
-    words.iter().any(|w| HELPER_WORDS.contains(&w.as_str()))
-}
 
 /// Which nodes (of `children`'s hierarchy) weight a vertex of a mesh skinned by `skin`, or
 /// `None` when no mesh uses the skin or some primitive's weights cannot be read (a
@@ -172,37 +145,6 @@ pub(super) fn kept_joints(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn helper_names_are_told_from_body_names() {
-        for helper in [
-            "Ctrl_Foot_L",
-            "leg_IK.R",
-            "KneePole_L",
-            "MCH-spine",
-            "foot_roll_cursor.l",
-            "rig:Hand_IK_Target_R",
-            "ORG-thigh.L",
-            "IKTarget",
-        ] {
-            assert!(is_helper_name(helper), "{helper}");
-        }
-        for body in [
-            "mixamorig:LeftUpLeg",
-            "Hips",
-            "LeftToe_End",
-            "spine_01",
-            "lfemur",
-            "thigh_l",
-            "HeadTop_End",
-            "Pinky1_L",
-            "DEF-upper_arm.L",
-            "Spike",
-            "Tikki",
-        ] {
-            assert!(!is_helper_name(body), "{body}");
-        }
-    }
 
     /// hips(0) → spine(1) → head(2) → head_end(3); hips → thigh(4) → ik_pole(5);
     /// hips → ctrl(6) → ctrl_child(7).

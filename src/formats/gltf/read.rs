@@ -14,7 +14,7 @@
 //! binary chunk, `data:` URIs or files beside the `.gltf`.
 
 use super::error::GltfError;
-use super::joints::{deforming_nodes, is_helper_name, kept_joints};
+use super::joints::{deforming_nodes, kept_joints};
 use super::sampler::{Animation, FPS_RANGE, Local, rate_of, read_animation};
 use crate::clip::Clip;
 use crate::formats::{IN_PLACE_SPEED, root_ground_speed, travel_from_feet};
@@ -422,7 +422,7 @@ fn hips_of(parent: &[Option<usize>], names: &[String], is_joint: &[bool]) -> Opt
         up
     };
     let thighs: Vec<usize> = (0..parent.len())
-        .filter(|&k| is_joint[k] && is_thigh(&names[k]) && !is_helper_name(&names[k]))
+        .filter(|&k| is_joint[k] && is_thigh(&names[k]))
         .collect();
     if let [a, b, ..] = thighs[..] {
         let (ca, cb) = (chain(a), chain(b));
