@@ -51,6 +51,7 @@ pub mod retarget;
 pub mod sample;
 pub mod skeleton;
 pub mod stats;
+pub mod surface;
 pub mod synthesis;
 
 pub use clip::Clip;
@@ -82,12 +83,15 @@ pub mod prelude {
     pub use crate::graph::{GraphMode, GraphParams, Metric, MotionGraph, Threshold};
     pub use crate::plugin::{
         ActionStarted, BuildError, CharacterArrived, CharacterMotion, CharacterPose, CharacterRig,
-        ClipAsset, DesiredSpeed, FollowPath, GraphFailed, GraphReady, GraphStatus, Joint,
+        ClipAsset, DesiredSpeed, FollowPath, GraphFailed, GraphReady, GraphStatus, Ground, Joint,
         MocapAssetPlugin, MotionCharacter, MotionDatabase, MotionGraphAsset, MotionGraphPlugin,
-        MotionGraphSystems, MotionGraphs, MovementInput, Paused, PlaybackConfig, RequestAction,
-        RigUnbound, SkeletonAsset, SteerHeading, SteerTarget, TransformWrites, TransitionTaken,
+        MotionGraphSystems, MotionGraphs, MovementInput, NoFootLock, Paused, PlaybackConfig,
+        RequestAction, RigUnbound, SkeletonAsset, SteerHeading, SteerTarget, TransformWrites,
+        TransitionTaken,
     };
     #[cfg(feature = "debug-gizmos")]
     pub use crate::plugin::{MotionGraphDebugPlugin, MotionGraphGizmos};
     pub use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
+    pub use crate::surface::{GroundPoint, GroundSurface};
+    pub use crate::synthesis::FootLock;
 }

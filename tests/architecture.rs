@@ -249,11 +249,12 @@ fn module_uses() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
 
 /// The stages of docs/architecture.md, lowest first: a module may use its own stage and
 /// those before it, never one after.
-const STAGES: [&str; 13] = [
+const STAGES: [&str; 14] = [
     "skeleton",
     "clip",
     "stats",
     "ground",
+    "surface",
     "formats",
     "sample",
     "database",

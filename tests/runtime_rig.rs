@@ -96,10 +96,17 @@ fn named(app: &mut App, under: Entity, name: &str) -> Entity {
 /// (what a rig character with the same seed is compared to): app, database, character.
 fn sample_with_plain_character(seed: u64) -> (App, Entity, Entity) {
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    with_plain_character(
-        common::app::headless_app(&assets, MotionGraphPlugin::default()),
-        seed,
-    )
+    // Bone by bone against the plain character's pose: foot locking off, since it places
+    // each character's legs in its own world (a rig's scaled to its size), by design not
+    // alike (tests/runtime_feet.rs measures it).
+    let plugin = MotionGraphPlugin {
+        feet: FootLock {
+            enabled: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    with_plain_character(common::app::headless_app(&assets, plugin), seed)
 }
 
 /// `app` with the bundled sample's database and a plain character seeded `seed`.

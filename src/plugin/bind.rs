@@ -368,9 +368,17 @@ fn start_playing(commands: &mut Commands, start: Start, bound: Bound) {
         plain: true,
         attachments: None,
         propagate_attachments: false,
+        feet: Default::default(),
     };
     let ground = transform.translation.y;
-    sample_into(&m, &mut pose, ground, true, &mut SampleBuffers::default());
+    sample_into(
+        &m,
+        &mut pose,
+        ground,
+        true,
+        &mut SampleBuffers::default(),
+        None,
+    );
     commands.entity(entity).insert((m, pose));
 }
 

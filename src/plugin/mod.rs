@@ -9,6 +9,7 @@ mod components;
 #[cfg(feature = "debug-gizmos")]
 mod debug;
 mod error;
+mod feet;
 mod folder;
 mod joint_out;
 mod load;
@@ -29,6 +30,7 @@ pub use components::{
 #[cfg(feature = "debug-gizmos")]
 pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos, RootTrail};
 pub use error::BuildError;
+pub use feet::{Ground, NoFootLock};
 pub use motion::{CharacterMotion, CharacterPose};
 pub use resources::{MotionGraphs, PlaybackConfig, ReadyGraph, TransformWrites};
 pub use rig::{CharacterRig, RigUnbound};
@@ -41,7 +43,7 @@ pub use loaders::{
 };
 
 use crate::synthesis::matching::MatchConfig;
-use crate::synthesis::{BlendCurve, TransitionStyle};
+use crate::synthesis::{BlendCurve, FootLock, TransitionStyle};
 use bevy::app::{App, Plugin, PostUpdate, Update};
 use bevy::asset::AssetApp;
 use bevy::ecs::hierarchy::ChildOf;
@@ -150,6 +152,9 @@ pub struct MotionGraphPlugin {
     pub transitions: TransitionStyle,
     /// Motion matching for [`MovementInput`] characters.
     pub matching: MatchConfig,
+    /// Foot locking and ground following ([`Ground`]) for every character (on by default;
+    /// [`NoFootLock`] turns locking off for one).
+    pub feet: FootLock,
 }
 
 impl Plugin for MotionGraphPlugin {
@@ -169,6 +174,7 @@ impl Plugin for MotionGraphPlugin {
             .register_type::<MovementInput>()
             .register_type::<RequestAction>()
             .register_type::<Paused>()
+            .register_type::<NoFootLock>()
             .register_type::<Joint>()
             .register_type::<MotionGraphs>()
             .register_type::<PlaybackConfig>()
@@ -179,6 +185,7 @@ impl Plugin for MotionGraphPlugin {
                 transform_writes: self.transform_writes,
                 transitions: self.transitions,
                 matching: self.matching,
+                feet: self.feet,
             })
             .add_message::<GraphReady>()
             .add_message::<GraphFailed>()

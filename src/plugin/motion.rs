@@ -120,6 +120,8 @@ pub struct CharacterPose {
     /// Whether this frame's writes must also propagate to what hangs under the joints or
     /// beside them.
     pub(crate) propagate_attachments: bool,
+    /// Its feet's locks and the ground under it, from frame to frame.
+    pub(crate) feet: crate::synthesis::FeetState,
 }
 
 impl CharacterPose {

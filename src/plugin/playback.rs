@@ -5,12 +5,15 @@ use super::components::{
     ActionStarted, CharacterArrived, DesiredSpeed, FollowPath, MotionCharacter, MovementInput,
     Paused, RequestAction, SteerHeading, SteerTarget, TransitionTaken,
 };
+use super::feet::{Ground, NoFootLock};
 use super::motion::{CharacterMotion, CharacterPose, JointOut, RECENT_TRANSITIONS};
 use super::resources::{PlaybackConfig, TransformWrites};
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
+use crate::surface::{FlatGround, GroundSurface};
 use crate::synthesis::matching::steer;
 use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
+use crate::synthesis::{FootLock, GroundInput, PoseFrame, place_feet};
 use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use glam::{Quat, Vec3};
@@ -200,17 +203,54 @@ pub(crate) fn play(
 /// it into joint-local transforms and root motion.
 pub(crate) fn sample(
     config: Res<PlaybackConfig>,
-    mut chars: Query<(&Transform, &CharacterMotion, &mut CharacterPose), Without<Paused>>,
+    time: Res<Time>,
+    surface: Option<Res<Ground>>,
+    mut chars: Query<SampledCharacter, Without<Paused>>,
 ) {
     // When Bevy propagates, the body-relative transforms are not needed.
     let relative = config.transform_writes == TransformWrites::Direct;
+    let surface = surface.as_ref().map(|g| &*g.0);
+    let dt = time.delta_secs();
     // The sampled poses go through one pair of buffers per task, which stays in cache.
-    chars
-        .par_iter_mut()
-        .for_each_init(SampleBuffers::default, |buffers, (t, m, mut pose)| {
+    chars.par_iter_mut().for_each_init(
+        SampleBuffers::default,
+        |buffers, (entity, t, m, mut pose, unlocked)| {
+            let feet = FeetFrame {
+                config: &config.feet,
+                surface,
+                lock: config.feet.enabled && !unlocked,
+                dt,
+            };
             let ground = t.translation.y;
-            sample_into(m, &mut pose, ground, relative, buffers);
-        });
+            if sample_into(m, &mut pose, ground, relative, buffers, Some(feet)) {
+                warn!(
+                    "{entity}: the Ground gave a height or normal that is not finite or not \
+                     upward; ignored (the last good answer, or the character's own height, is \
+                     used), and said once"
+                );
+            }
+        },
+    );
+}
+
+/// What [`sample`] reads and writes of a character.
+type SampledCharacter = (
+    Entity,
+    &'static Transform,
+    &'static CharacterMotion,
+    &'static mut CharacterPose,
+    Has<NoFootLock>,
+);
+
+/// What placing the feet needs this frame ([`crate::synthesis::FootLock`]).
+pub(crate) struct FeetFrame<'a> {
+    pub(crate) config: &'a FootLock,
+    /// The game's ground; `None` is flat at the character's height.
+    pub(crate) surface: Option<&'a dyn GroundSurface>,
+    /// Whether this character's planted feet are held.
+    pub(crate) lock: bool,
+    /// Seconds since the last frame.
+    pub(crate) dt: f32,
 }
 
 /// What [`sample_into`] reuses from character to character: the pose, a blend's second pose,
@@ -219,6 +259,7 @@ pub(crate) struct SampleBuffers {
     pub(crate) pose: Pose,
     pub(crate) scratch: Pose,
     pub(crate) rig: super::rig::RigScratch,
+    pub(crate) contacts: Vec<bool>,
 }
 
 impl Default for SampleBuffers {
@@ -232,19 +273,23 @@ impl Default for SampleBuffers {
             pose: empty(),
             scratch: empty(),
             rig: Default::default(),
+            contacts: Vec::new(),
         }
     }
 }
 
-/// Samples the pose (into `buffers`, the pose and a blend's second pose) and writes the
-/// character's root motion and [`super::motion::JointOut`]s (their body-relative part only when `relative`).
+/// Samples the pose (into `buffers`, the pose and a blend's second pose), places its feet
+/// (`feet`), and writes the character's root motion and [`super::motion::JointOut`]s (their
+/// body-relative part only when `relative`). Returns whether the ground answered badly for the
+/// first time for this character.
 pub(crate) fn sample_into(
     m: &CharacterMotion,
     p: &mut CharacterPose,
     ground: f32,
     relative: bool,
     buffers: &mut SampleBuffers,
-) {
+    feet: Option<FeetFrame>,
+) -> bool {
     let CharacterMotion { graph, player, .. } = m;
     let CharacterPose {
         out,
@@ -253,6 +298,7 @@ pub(crate) fn sample_into(
         root_translation,
         root_rotation,
         rig_source,
+        feet: feet_state,
         ..
     } = p;
     *posed = true;
@@ -260,10 +306,43 @@ pub(crate) fn sample_into(
         pose,
         scratch,
         rig: rig_scratch,
+        contacts,
     } = buffers;
     player.sample(&graph.table, pose, scratch);
     if let Some(fade) = &m.fade {
         fade.apply(player.config.curve, pose);
+    }
+    let mut ground = ground;
+    let mut bad_ground = false;
+    let table = &graph.table;
+    if let Some(f) = feet.filter(|f| (f.lock || f.surface.is_some()) && !table.feet.is_empty()) {
+        player.contacts(table, contacts);
+        let flat = FlatGround(ground);
+        let frame = m.rig.as_ref().map_or(PoseFrame::WORLD, |(r, o)| PoseFrame {
+            origin: *o,
+            scale: r.retarget.scale,
+        });
+        let input = GroundInput {
+            surface: f.surface.unwrap_or(&flat),
+            fallback: ground,
+            smooth_body: f.surface.is_some(),
+        };
+        let config = FootLock {
+            enabled: f.lock,
+            ..*f.config
+        };
+        (ground, bad_ground) = place_feet(
+            &graph.database.skeleton,
+            &table.feet,
+            &table.knee_sides,
+            pose,
+            contacts,
+            feet_state,
+            &config,
+            &input,
+            frame,
+            f.dt,
+        );
     }
     *root_translation = pose.root_translation;
     *root_rotation = pose.rotations[0];
@@ -271,7 +350,7 @@ pub(crate) fn sample_into(
         rig.pose_into(pose, *origin, ground, rig_scratch, body, out);
         // The joints are the rig's: keep the database skeleton's pose for CharacterPose::pose.
         rig_source.clone_from(pose);
-        return;
+        return bad_ground;
     }
     let sk = &graph.database.skeleton;
     // Root motion: the character entity follows the root on the ground, turned to its facing.
@@ -309,4 +388,5 @@ pub(crate) fn sample_into(
             out[i + 1].rel_translation = parent.rel_translation + parent.rel_rotation * translation;
         }
     }
+    bad_ground
 }

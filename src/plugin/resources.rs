@@ -3,7 +3,7 @@
 use crate::database::Database;
 use crate::graph::MotionGraph;
 use crate::synthesis::matching::{MatchConfig, MatchFeatures, MatchIndex, MatchWeights};
-use crate::synthesis::{BlendCurve, PaceCache, PoseTable, TransitionStyle};
+use crate::synthesis::{BlendCurve, FootLock, PaceCache, PoseTable, TransitionStyle};
 use bevy::prelude::*;
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
@@ -68,6 +68,10 @@ pub struct PlaybackConfig {
     /// Motion matching for characters with a [`super::MovementInput`].
     #[reflect(ignore)]
     pub matching: MatchConfig,
+    /// How planted feet are held and put on the ground (on by default; off for one character
+    /// with [`super::NoFootLock`]).
+    #[reflect(ignore)]
+    pub feet: FootLock,
 }
 
 /// How the runtime's pose writes reach the joints' and characters' `GlobalTransform`s.

@@ -72,7 +72,14 @@ pub(crate) fn clean_foot_skate_raised(
             }
             corrected += 1;
             let target = toes[t * nf + k] + d;
-            solve_leg(skeleton, foot, &mut poses[t], hips[t * nf + k], target);
+            solve_leg(
+                skeleton,
+                foot,
+                &mut poses[t],
+                hips[t * nf + k],
+                target,
+                None,
+            );
         }
     }
     corrected
@@ -120,16 +127,20 @@ fn lock_offsets(
     delta
 }
 
-struct Chain {
-    knee: Vec3,
-    ankle: Vec3,
-    toe: Vec3,
-    m_femur: Quat,
-    m_tibia: Quat,
-    m_foot: Quat,
+#[derive(Clone, Copy)]
+pub(crate) struct Chain {
+    pub(crate) knee: Vec3,
+    pub(crate) ankle: Vec3,
+    /// The foot bone's end (the ball of the foot).
+    pub(crate) ball: Vec3,
+    pub(crate) toe: Vec3,
+    pub(crate) m_femur: Quat,
+    pub(crate) m_tibia: Quat,
+    pub(crate) m_foot: Quat,
 }
 
-fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain {
+/// A leg's joints (world) and bones' world rotations, from the hip's world transform.
+pub(crate) fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain {
     let off = |i: usize| {
         if pose.offsets.is_empty() {
             sk.bone_offset(i)
@@ -143,12 +154,13 @@ fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain 
     let m_tibia = m_femur * local(f.tibia);
     let ankle = knee + m_tibia * off(f.tibia);
     let m_foot = m_tibia * local(f.foot);
-    let heel = ankle + m_foot * off(f.foot);
+    let ball = ankle + m_foot * off(f.foot);
     let m_toes = m_foot * local(f.toes);
-    let toe = heel + m_toes * off(f.toes);
+    let toe = ball + m_toes * off(f.toes);
     Chain {
         knee,
         ankle,
+        ball,
         toe,
         m_femur,
         m_tibia,
@@ -156,23 +168,63 @@ fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat) -> Chain 
     }
 }
 
-/// Turns the knee about its hinge ([`crate::skeleton::Bone::hinge`]), then the whole leg about the hip, so the toe
-/// reaches `target`.
-fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat), target: Vec3) {
+/// How far from the hip (m) the leg's ankle can be: with the knee turned about its hinge to
+/// where hip and ankle are farthest apart (straight, for a knee whose hinge is square to the
+/// leg), less [`REACH_MARGIN`].
+pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> f32 {
+    // The knee's hinge, in the world.
+    let w = (ch.m_femur * sk.bones()[f.tibia].hinge).normalize();
+    let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
+    let v_par = w * v.dot(w);
+    let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
+    (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
+        .max(0.0)
+        .sqrt()
+        - REACH_MARGIN
+}
+
+/// Turns the knee about its hinge ([`crate::skeleton::Bone::hinge`]), then the whole leg
+/// about the hip, so the toe reaches `target`. With `bend` (the sign of the way this knee bends
+/// about its hinge, [`super::foot_lock::knee_sides`]) the knee bends that way from straight,
+/// whatever side of straight the pose had it (a straight or slightly overstretched source knee
+/// asked to bend); without, it stays on the side it is on.
+pub(crate) fn solve_leg(
+    sk: &Skeleton,
+    f: &Foot,
+    pose: &mut Pose,
+    (hip, m_hip): (Vec3, Quat),
+    target: Vec3,
+    bend: Option<f32>,
+) {
+    let ch = chain(sk, f, pose, hip, m_hip);
+    let reach = leg_reach(sk, f, &ch, hip);
+    solve_chain(sk, f, pose, (hip, m_hip), &ch, reach, target, bend);
+}
+
+/// [`solve_leg`] from the leg's joints `ch` as they are ([`chain`]) and its reach
+/// ([`leg_reach`]), already known.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the leg, its pose and hip, its joints and reach already known, target, bend"
+)]
+pub(crate) fn solve_chain(
+    sk: &Skeleton,
+    f: &Foot,
+    pose: &mut Pose,
+    (hip, m_hip): (Vec3, Quat),
+    ch: &Chain,
+    reach: f32,
+    target: Vec3,
+    bend: Option<f32>,
+) {
     // Out of reach (a nearly straight stance leg asked to reach further), the correction is
     // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
     // a little instead of the knee snapping straight.
-    let ch = chain(sk, f, pose, hip, m_hip);
-    // The knee's hinge, in the thigh's frame and in the world.
     let knee_axis = sk.bones()[f.tibia].hinge;
     let w = (ch.m_femur * knee_axis).normalize();
     let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
     let v_par = w * v.dot(w);
     let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
-    let reach = (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
-        .max(0.0)
-        .sqrt()
-        - REACH_MARGIN;
     let delta = target - ch.toe;
     let from_hip = ch.ankle - hip;
     let target = if (from_hip + delta).length() > reach {
@@ -208,7 +260,12 @@ fn solve_leg(sk: &Skeleton, f: &Foot, pose: &mut Pose, (hip, m_hip): (Vec3, Quat
         let phi = q.atan2(p);
         let a = (d / r).clamp(-1.0, 1.0).acos();
         let (b1, b2) = (wrap_angle_f32(phi + a), wrap_angle_f32(phi - a));
-        let beta = if b1.abs() <= b2.abs() { b1 } else { b2 };
+        let beta = match bend {
+            // From straight (β = φ) the way the knee bends: its hinge angle grows with `side`.
+            Some(side) => wrap_angle_f32(phi + side.signum() * a),
+            None if b1.abs() <= b2.abs() => b1,
+            None => b2,
+        };
         pose.rotations[f.tibia + 1] = (Quat::from_axis_angle(knee_axis.normalize(), beta)
             * pose.rotations[f.tibia + 1])
             .normalize();

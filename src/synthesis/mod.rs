@@ -10,6 +10,7 @@ mod blend;
 mod cleanup;
 mod controller;
 mod evaluate;
+mod foot_lock;
 mod inertia;
 pub mod matching;
 mod motion;
@@ -28,6 +29,8 @@ pub use cleanup::clean_foot_skate;
 pub(crate) use cleanup::clean_foot_skate_raised;
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
+pub use foot_lock::FootLock;
+pub(crate) use foot_lock::{FeetState, GroundInput, PoseFrame, place_feet};
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };

@@ -30,6 +30,8 @@ pub struct PoseTable {
     pub feet: Vec<Foot>,
     /// Whether each foot is planted at each row (`row * feet.len() + foot`).
     pub contacts: Vec<bool>,
+    /// The way each foot's knee bends ([`super::foot_lock::knee_sides`]).
+    pub(crate) knee_sides: Vec<f32>,
 }
 
 impl PoseTable {
@@ -57,6 +59,7 @@ impl PoseTable {
             offsets: Vec::new(),
             feet,
             contacts: Vec::new(),
+            knee_sides: Vec::new(),
         };
         let mut pose = Pose::rest(sk);
         let mut fk = JointTransforms::default();
@@ -84,6 +87,7 @@ impl PoseTable {
             }
             t.contacts.extend(detect_contacts(&toes, nf, t.fps as f32));
         }
+        t.knee_sides = super::foot_lock::knee_sides(sk, &t.feet, &t.rotations, joints);
         t
     }
 

@@ -4,6 +4,7 @@
 pub mod app;
 #[cfg(feature = "cli")]
 pub mod cli;
+pub mod feet;
 pub mod malformed;
 pub mod mixamo;
 pub mod mutate;

@@ -1,0 +1,570 @@
+//! Feet on the ground at runtime, one character and one frame at a time: a foot the source
+//! says is planted ([`super::Player::contacts`], the contact rule of [`crate::motion`]) is held
+//! where it landed while the contact lasts, released smoothly, and put on the game's ground
+//! ([`GroundSurface`]), tilted to its slope; the root's height follows the ground under it and
+//! the pelvis is lowered where a leg cannot reach. The legs are solved by the two-bone IK of
+//! the offline foot-skate cleanup ([`super::clean_foot_skate`]): the knee turns about its hinge,
+//! never past straight, the thigh swings about the hip, the foot keeps its world rotation.
+//!
+//! Where the lock's target jumps (a foot planted or released, a step's edge under a swinging
+//! foot), the jump is not shown: the target keeps the position it had and the difference
+//! decays with a half-life, as inertialization does for a whole pose (Bollo 2018; Holden's
+//! controller locks its contacts the same way, "Learned Motion Matching", Holden et al. 2020,
+//! §7).
+
+use super::cleanup::{Chain, chain, leg_reach, solve_chain};
+use crate::skeleton::{Foot, Pose, Skeleton};
+use crate::surface::{GroundPoint, GroundSurface};
+use glam::{Quat, Vec3};
+
+/// How the runtime places characters' feet ([`crate::plugin::PlaybackConfig::feet`]; turn it
+/// off for one character with [`crate::plugin::NoFootLock`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootLock {
+    /// Hold planted feet where they landed (on by default). Off, a game's ground
+    /// ([`crate::plugin::Ground`]) still carries the feet onto its surface.
+    pub enabled: bool,
+    /// Half-life (s) in which a foot's lock eases in when it plants and out when it lifts
+    /// (and a jump in the ground under a swinging foot fades).
+    pub blend_half_life: f32,
+    /// Half-life (s) in which the character's height follows the ground under its root.
+    pub body_half_life: f32,
+    /// The steepest slope (radians) a planted foot is tilted to.
+    pub max_tilt: f32,
+    /// The most (m) the pelvis is lowered so a leg reaches the ground.
+    pub max_pelvis_drop: f32,
+}
+
+impl Default for FootLock {
+    fn default() -> Self {
+        FootLock {
+            enabled: true,
+            blend_half_life: 0.06,
+            body_half_life: 0.12,
+            max_tilt: 30f32.to_radians(),
+            max_pelvis_drop: 0.3,
+        }
+    }
+}
+
+/// Half-life (s) in which a swinging foot's ground follows the ground under it.
+const SWING_HALF_LIFE: f32 = 0.05;
+/// Half-life (s) in which a lowered pelvis rises again once the legs reach.
+const DROP_RISE_HALF_LIFE: f32 = 0.12;
+/// How far ahead (s) a swinging foot looks for the ground it will reach …
+const LOOK_AHEAD: f32 = 0.12;
+/// … unless that is farther than this (m; a jump in the pose, not a step).
+const MAX_LOOK_AHEAD: f32 = 1.0;
+/// The steepest lean (radians from the vertical) of a leg the pelvis is lowered for.
+const MAX_DROP_LEAN: f32 = 0.7;
+/// How fast (m/s) the pelvis is lowered at most.
+const MAX_DROP_SPEED: f32 = 1.0;
+/// How far (m, the pose's units) a held toe may be from where the motion has it.
+const MAX_LOCK_DISTANCE: f32 = 0.2;
+/// How far (m) a released toe rises before it leaves where it was held …
+const RELEASE_RISE: f32 = 0.02;
+/// … or how long (s) it waits for that at most.
+const RELEASE_WAIT: f32 = 0.2;
+/// A correction (m) smaller than this is not solved for.
+const MIN_CORRECTION: f32 = 1e-5;
+/// How far (m) a foot's eased target may stay below its ground.
+const MAX_SINK: f32 = 0.01;
+/// The most feet a character's are placed (the others are left as the motion has them).
+const MAX_FEET: usize = 4;
+/// Joints between the root and a hip, at most (CMU has two: `lhipjoint`'s parent is the root).
+const MAX_HIP_DEPTH: usize = 32;
+
+/// Where the pose's coordinates are in the world: ground points map as
+/// `origin + (p − origin) · scale` (a character on its own, differently sized rig travels
+/// `scale` times the database's metres), heights as `body + y · scale`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PoseFrame {
+    pub(crate) origin: Vec3,
+    pub(crate) scale: f32,
+}
+
+impl PoseFrame {
+    pub(crate) const WORLD: PoseFrame = PoseFrame {
+        origin: Vec3::ZERO,
+        scale: 1.0,
+    };
+
+    fn ground_point(&self, p: Vec3) -> (f32, f32) {
+        (
+            self.origin.x + (p.x - self.origin.x) * self.scale,
+            self.origin.z + (p.z - self.origin.z) * self.scale,
+        )
+    }
+}
+
+/// One character's feet from frame to frame.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FeetState {
+    /// Held inline, not on the heap: it is read for every character every frame, and a
+    /// pointer away it cost a cache miss each.
+    feet: [FootState; MAX_FEET],
+    /// The character's height (world y), following the ground under its root.
+    body: Option<f32>,
+    /// How far the pelvis is lowered now (pose units).
+    drop: f32,
+    /// The last good ground under the root.
+    root_ground: Option<GroundPoint>,
+    /// Whether the ground gave a bad answer (and it was said).
+    pub(crate) warned: bool,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct FootState {
+    planted: bool,
+    /// Where the toe was held (pose coordinates; y unused) and the ground's normal there.
+    lock: Vec3,
+    lock_normal: Vec3,
+    /// The ground height (world) the foot is carried to (its support).
+    swing: Option<f32>,
+    /// The target's displacement still fading after a jump (x, z in pose units, y in world m).
+    offset: Vec3,
+    /// Seconds since the foot was planted or released, and the motion's toe height then.
+    released: f32,
+    lift_from: f32,
+    /// Last frame's toe end as the motion has it (pose coordinates).
+    previous_toe: Option<Vec3>,
+    /// Last frame's target (as `offset`).
+    last: Option<Vec3>,
+    /// How much of the slope a foot is tilted to (1 planted, 0 swinging, eased).
+    weight: f32,
+    /// The last good ground under the toe.
+    good: Option<GroundPoint>,
+}
+
+/// What [`place_feet`] was told about the ground and the frame.
+pub(crate) struct GroundInput<'a> {
+    pub(crate) surface: &'a dyn GroundSurface,
+    /// The height used where the surface answers badly before it ever answered well (the
+    /// character's own height).
+    pub(crate) fallback: f32,
+    /// Whether the character's height eases toward the ground under it (a game's ground), or
+    /// takes it at once (the flat plane at the character's own height).
+    pub(crate) smooth_body: bool,
+}
+
+/// Locks `feet` of `pose` (world coordinates of the database's skeleton, feet planted by
+/// `contacts[foot]`, knees bending as `knee_sides` says: [`knee_sides`]) and puts them on the
+/// ground, `dt` seconds after the last call for this character. Returns the character's height (world y: the pose's floor sits there) and
+/// whether the ground answered badly for the first time for this character (the caller says
+/// so, once).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the legs, the pose and its contacts, the state, settings, ground, frame and step"
+)]
+pub(crate) fn place_feet(
+    sk: &Skeleton,
+    feet: &[Foot],
+    knee_sides: &[f32],
+    pose: &mut Pose,
+    contacts: &[bool],
+    state: &mut FeetState,
+    config: &FootLock,
+    ground: &GroundInput,
+    frame: PoseFrame,
+    dt: f32,
+) -> (f32, bool) {
+    let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+    let decay = |half_life: f32| {
+        if half_life > 0.0 {
+            (-std::f32::consts::LN_2 * dt / half_life).exp()
+        } else {
+            0.0
+        }
+    };
+    // Each half-life's decay over this frame, once.
+    let (blend, swing, rise) = (
+        decay(config.blend_half_life),
+        decay(SWING_HALF_LIFE),
+        decay(DROP_RISE_HALF_LIFE),
+    );
+    let mut bad = false;
+    let mut query = |p: Vec3, good: &mut Option<GroundPoint>| {
+        let (x, z) = frame.ground_point(p);
+        match ground
+            .surface
+            .ground_at(x, z)
+            .and_then(GroundPoint::checked)
+        {
+            Some(g) => {
+                *good = Some(g);
+                g
+            }
+            None => {
+                bad = true;
+                good.unwrap_or(GroundPoint::flat(ground.fallback))
+            }
+        }
+    };
+    let k = frame.scale;
+    let under_root = query(pose.root_translation, &mut state.root_ground).height;
+    let body = match state.body {
+        Some(b) if ground.smooth_body => {
+            under_root + (b - under_root) * decay(config.body_half_life)
+        }
+        _ => under_root,
+    };
+    state.body = Some(body);
+    let n = feet.len().min(contacts.len());
+
+    // Each foot's sole tilted to the ground, and its target for its toe end (pose coordinates).
+    let mut targets = [Vec3::ZERO; MAX_FEET];
+    // Each leg's hip (world position and rotation) and its joints with the sole tilted.
+    let mut legs = [(Vec3::ZERO, Quat::IDENTITY, None); MAX_FEET];
+    let n = n.min(targets.len());
+    for k_foot in 0..n {
+        let f = &feet[k_foot];
+        let st = &mut state.feet[k_foot];
+        let (hip, m_hip) = hip_frame(sk, pose, f.femur);
+        let anim = chain(sk, f, pose, hip, m_hip);
+        let planted = config.enabled && contacts[k_foot];
+        if planted && !st.planted {
+            st.lock = anim.toe;
+        }
+        if planted {
+            // A lock is a leash: where the motion's toe strays farther (a long contact under a
+            // body the blends carry on), the held point is dragged after it.
+            let away = (st.lock - anim.toe).with_y(0.0);
+            let d = away.length();
+            if d > MAX_LOCK_DISTANCE {
+                st.lock = anim.toe + away * (MAX_LOCK_DISTANCE / d);
+            }
+        }
+        // Where the toe stands: held where it landed, or where the motion has it.
+        let at = if planted { st.lock } else { anim.toe };
+        let here = query(at, &mut st.good);
+        if planted && !st.planted {
+            st.lock_normal = here.normal;
+        }
+        let w = if planted { 1.0 } else { 0.0 };
+        st.weight = w + (st.weight - w) * blend;
+        let normal = if planted { st.lock_normal } else { here.normal };
+        // Level ground (the usual case) tilts nothing and costs nothing.
+        let level = normal.y > 1.0 - 1e-6 || st.weight < 1e-4;
+        let tilt = if level {
+            Quat::IDENTITY
+        } else {
+            // Tilts are small: a normalised lerp is a slerp here, without its trigonometry.
+            Quat::IDENTITY
+                .lerp(limited_tilt(normal, config.max_tilt), st.weight)
+                .normalize()
+        };
+        let tilted = if !level {
+            pose.rotations[f.foot + 1] =
+                (anim.m_tibia.conjugate() * tilt * anim.m_foot).normalize();
+            chain(sk, f, pose, hip, m_hip)
+        } else {
+            anim
+        };
+        // The foot's support: the ground height at which no point of the (tilted) foot is
+        // nearer the ground under it than the motion has it above its floor; on a step's edge,
+        // the higher step.
+        let mut support = here.height;
+        for (a, t) in [(anim.ankle, tilted.ankle), (anim.ball, tilted.ball)] {
+            let rel = t - tilted.toe;
+            let g = query(Vec3::new(at.x + rel.x, 0.0, at.z + rel.z), &mut st.good).height;
+            support = support.max(g + (a.y - rel.y - anim.toe.y) * k);
+        }
+        // A swinging foot looks ahead along its path, so it rises before a step's edge
+        // rather than after it.
+        if let (false, Some(prev), true) = (planted, st.previous_toe, dt > 0.0) {
+            let v = (anim.toe - prev).with_y(0.0) * (LOOK_AHEAD / dt);
+            if v.length() < MAX_LOOK_AHEAD {
+                let g = query(anim.toe + v, &mut st.good).height;
+                support = support.max(g);
+            }
+        }
+        st.previous_toe = Some(anim.toe);
+        let support = if planted {
+            // Through a stance the support only rises: a foot rolling over a step's edge
+            // keeps standing on the higher step, not flickering between the two.
+            match (st.planted, st.swing) {
+                (true, Some(s)) => support.max(s),
+                _ => support,
+            }
+        } else {
+            st.swing
+                .map_or(support, |s| support + (s - support) * swing)
+        };
+        st.swing = Some(support);
+        let raw = Vec3::new(at.x, support + anim.toe.y * k, at.z);
+        if planted != st.planted {
+            if let Some(last) = st.last {
+                st.offset += last - raw;
+            }
+            st.planted = planted;
+            st.released = 0.0;
+            st.lift_from = anim.toe.y;
+        }
+        // A released foot stays where it was held until the motion lifts it (a toe dragged
+        // off the ground would otherwise slide back to the motion's toe along the ground), or
+        // for RELEASE_WAIT at most; then its offset fades.
+        let lift = if planted {
+            1.0
+        } else {
+            st.released += dt;
+            let rise = ((anim.toe.y - st.lift_from) * k / RELEASE_RISE).clamp(0.0, 1.0);
+            if st.released >= RELEASE_WAIT {
+                1.0
+            } else {
+                rise
+            }
+        };
+        let fade = 1.0 - lift * (1.0 - blend);
+        st.offset.x *= fade;
+        st.offset.z *= fade;
+        st.offset.y *= blend;
+        if st.offset.length_squared() < 1e-12 {
+            st.offset = Vec3::ZERO;
+        }
+        // A foot is never eased in below the ground: what would sink is shown at once.
+        st.offset.y = st.offset.y.max(-MAX_SINK);
+        let out = raw + st.offset;
+        st.last = Some(out);
+        targets[k_foot] = Vec3::new(out.x, (out.y - body) / k, out.z);
+        legs[k_foot] = (hip, m_hip, Some(tilted));
+    }
+    let state_bad = bad;
+
+    // Lower the pelvis as far as the leg that falls shortest needs.
+    let mut needed: f32 = 0.0;
+    let mut reaches = [0.0; MAX_FEET];
+    for (k_foot, (f, &target)) in feet.iter().zip(&targets[..n]).enumerate() {
+        let (hip, _, Some(ch)) = legs[k_foot] else {
+            continue;
+        };
+        let goal = ch.ankle + (target - ch.toe) - hip;
+        let reach = leg_reach(sk, f, &ch, hip);
+        reaches[k_foot] = reach;
+        // Only a leg short of the ground below it is helped by a lower pelvis: one reaching
+        // far out to the side or behind would have the body sink to its hip's height.
+        let across = goal.x * goal.x + goal.z * goal.z;
+        let steep = reach * MAX_DROP_LEAN.sin();
+        if across < steep * steep {
+            needed = needed.max(-(reach * reach - across).sqrt() - goal.y);
+        }
+    }
+    let needed = needed.clamp(0.0, config.max_pelvis_drop.max(0.0) / k);
+    // Lowered as fast as it may (the targets it follows move smoothly; a leg that asks for a
+    // sudden drop is left short a few frames rather than the body jumping), raised slowly.
+    state.drop = if needed >= state.drop {
+        needed.min(state.drop + MAX_DROP_SPEED / k * dt)
+    } else {
+        needed + (state.drop - needed) * rise
+    };
+    pose.root_translation.y -= state.drop;
+
+    for (k_foot, (f, &target)) in feet.iter().zip(&targets[..n]).enumerate() {
+        // A foot already where it should be (swinging on level ground) needs no solve.
+        let (hip, m_hip, Some(ch)) = legs[k_foot] else {
+            continue;
+        };
+        let on_target = (ch.toe - target).length_squared() < MIN_CORRECTION * MIN_CORRECTION;
+        if !target.is_finite() || (on_target && state.drop == 0.0) {
+            continue;
+        }
+        let before = [f.femur, f.tibia, f.foot].map(|b| pose.rotations[b + 1]);
+        // Lowering the root lowered the hips, and the legs with them.
+        let down = Vec3::Y * state.drop;
+        let ch = Chain {
+            knee: ch.knee - down,
+            ankle: ch.ankle - down,
+            ball: ch.ball - down,
+            toe: ch.toe - down,
+            ..ch
+        };
+        let side = knee_sides.get(k_foot).copied();
+        let hip = hip - down;
+        // A source leg a hair straighter than the reach allows may stay so.
+        let reach = reaches[k_foot].max((ch.ankle - hip).length());
+        let target = within_reach(target, &ch, hip, reach);
+        solve_chain(sk, f, pose, (hip, m_hip), &ch, reach, target, side);
+        if [f.femur, f.tibia, f.foot]
+            .iter()
+            .any(|&b| !pose.rotations[b + 1].is_finite())
+        {
+            for (b, r) in [f.femur, f.tibia, f.foot].into_iter().zip(before) {
+                pose.rotations[b + 1] = r;
+            }
+        }
+    }
+    let newly_bad = state_bad && !state.warned;
+    state.warned |= state_bad;
+    (body, newly_bad)
+}
+
+/// `target` for the toe of leg `ch` (hip at `hip`, ankle at most `reach` from it), brought
+/// back horizontally toward where the toe is until the ankle can get there: out of reach, a
+/// foot keeps its height (on the ground) and falls short along it, rather than short of the
+/// ground. A target whose height alone is out of reach is left for the solve to shorten.
+fn within_reach(target: Vec3, ch: &Chain, hip: Vec3, reach: f32) -> Vec3 {
+    let delta = target - ch.toe;
+    let from_hip = ch.ankle - hip;
+    if (from_hip + delta).length_squared() <= reach * reach {
+        return target;
+    }
+    let up = Vec3::new(from_hip.x, from_hip.y + delta.y, from_hip.z);
+    if up.length_squared() >= reach * reach {
+        return target;
+    }
+    // |up + s·(δx, 0, δz)| = reach for s in [0, 1].
+    let across = delta.with_y(0.0);
+    let (a, b, c) = (
+        across.length_squared(),
+        2.0 * up.dot(across),
+        up.length_squared() - reach * reach,
+    );
+    let disc = b * b - 4.0 * a * c;
+    if a <= 0.0 || disc < 0.0 {
+        return target;
+    }
+    let s = ((-b + disc.sqrt()) / (2.0 * a)).clamp(0.0, 1.0);
+    ch.toe + Vec3::new(delta.x * s, delta.y, delta.z * s)
+}
+
+/// The way each knee of `feet` bends (+1 or −1: the sign of its angle about its hinge,
+/// [`crate::skeleton::Bone::hinge`]), as the capture bends it most: the sign of the knee's
+/// mean hinge angle over every row of `rotations` (`joints` rotations a row, as
+/// [`super::PoseTable::rotations`]). +1 where the capture never bends it.
+pub(crate) fn knee_sides(
+    sk: &Skeleton,
+    feet: &[Foot],
+    rotations: &[Quat],
+    joints: usize,
+) -> Vec<f32> {
+    feet.iter()
+        .map(|f| {
+            let axis = sk.bones()[f.tibia].hinge.normalize_or_zero();
+            let sum: f64 = rotations
+                .chunks_exact(joints.max(1))
+                .map(|row| hinge_angle(row[f.tibia + 1], axis) as f64)
+                .sum();
+            if sum < 0.0 { -1.0 } else { 1.0 }
+        })
+        .collect()
+}
+
+/// The signed angle (radians, in `[-π, π]`) of `q`'s turn about unit `axis` (its twist).
+pub(crate) fn hinge_angle(q: Quat, axis: Vec3) -> f32 {
+    crate::ground::wrap_angle_f32(2.0 * Vec3::new(q.x, q.y, q.z).dot(axis).atan2(q.w))
+}
+
+/// The rotation taking +Y to `normal`, at most `max` radians.
+fn limited_tilt(normal: Vec3, max: f32) -> Quat {
+    let max = max.clamp(0.0, std::f32::consts::FRAC_PI_2);
+    // `normal` is a unit vector: its y is the cosine of its tilt.
+    if normal.y >= max.cos() {
+        return Quat::from_rotation_arc(Vec3::Y, normal);
+    }
+    let axis = Vec3::Y.cross(normal).normalize_or_zero();
+    if axis == Vec3::ZERO {
+        return Quat::IDENTITY;
+    }
+    Quat::from_axis_angle(axis, max)
+}
+
+/// The world position and rotation of the joint a thigh hangs from (its hip).
+fn hip_frame(sk: &Skeleton, pose: &Pose, femur: usize) -> (Vec3, Quat) {
+    let bones = sk.bones();
+    let mut up = [0usize; MAX_HIP_DEPTH];
+    let mut depth = 0;
+    let mut b = bones[femur].parent;
+    while let Some(i) = b {
+        if depth == MAX_HIP_DEPTH {
+            break;
+        }
+        up[depth] = i;
+        depth += 1;
+        b = bones[i].parent;
+    }
+    let (mut position, mut rotation) = (pose.root_translation, pose.rotations[0]);
+    for &i in up[..depth].iter().rev() {
+        rotation *= pose.rotations[i + 1];
+        let offset = if pose.offsets.is_empty() {
+            sk.bone_offset(i)
+        } else {
+            pose.offsets[i]
+        };
+        position += rotation * offset;
+    }
+    (position, rotation)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hinge_angle_is_signed_about_its_axis() {
+        let q = Quat::from_axis_angle(Vec3::X, 0.7);
+        assert!((hinge_angle(q, Vec3::X) - 0.7).abs() < 1e-5);
+        assert!((hinge_angle(q, Vec3::NEG_X) + 0.7).abs() < 1e-5);
+        // The other quaternion of the same turn.
+        assert!((hinge_angle(-q, Vec3::X) - 0.7).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_tilt_stops_at_its_limit() {
+        let steep = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let t = limited_tilt(steep, 30f32.to_radians());
+        assert!((t.angle_between(Quat::IDENTITY) - 30f32.to_radians()).abs() < 1e-5);
+        // Tilted toward the slope's normal: +Y leans toward +X.
+        assert!((t * Vec3::Y).x > 0.4);
+        let gentle = Vec3::new(0.1, 1.0, 0.0).normalize();
+        assert!(((limited_tilt(gentle, 0.5) * Vec3::Y) - gentle).length() < 1e-5);
+        assert_eq!(limited_tilt(Vec3::Y, 0.5), Quat::IDENTITY);
+    }
+
+    #[test]
+    fn the_sample_knees_bend_one_way() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let table = super::super::PoseTable::new(&db);
+        assert_eq!(table.knee_sides.len(), 2);
+        // Both knees the same way, the way their hinge angles mostly go.
+        assert_eq!(table.knee_sides[0], table.knee_sides[1]);
+        let f = table.feet[0];
+        let axis = db.skeleton.bones()[f.tibia].hinge.normalize();
+        let bent = (0..table.roots.len())
+            .filter(|&r| {
+                hinge_angle(table.rotations(r)[f.tibia + 1], axis) * table.knee_sides[0] > 0.1
+            })
+            .count();
+        assert!(
+            bent * 2 > table.roots.len(),
+            "{bent} of {}",
+            table.roots.len()
+        );
+    }
+
+    #[test]
+    fn out_of_reach_a_foot_keeps_its_height() {
+        let ch = Chain {
+            knee: Vec3::new(0.0, 0.5, 0.0),
+            ankle: Vec3::new(0.0, 0.1, 0.0),
+            ball: Vec3::new(0.0, 0.02, 0.1),
+            toe: Vec3::new(0.0, 0.0, 0.15),
+            m_femur: Quat::IDENTITY,
+            m_tibia: Quat::IDENTITY,
+            m_foot: Quat::IDENTITY,
+        };
+        let hip = Vec3::new(0.0, 0.9, 0.0);
+        // Reach 0.85: a target 0.5 m ahead and 5 cm down is out of it.
+        let target = ch.toe + Vec3::new(0.0, -0.05, 0.5);
+        let got = within_reach(target, &ch, hip, 0.85);
+        assert!((got.y - target.y).abs() < 1e-6, "height kept: {got}");
+        assert!(
+            got.z < target.z && got.z > ch.toe.z,
+            "short along the ground: {got}"
+        );
+        let ankle = ch.ankle + (got - ch.toe);
+        assert!(((ankle - hip).length() - 0.85).abs() < 1e-4);
+        // Within reach nothing changes.
+        let near = ch.toe + Vec3::new(0.0, 0.0, 0.05);
+        assert_eq!(within_reach(near, &ch, hip, 0.85), near);
+    }
+}

@@ -1,0 +1,240 @@
+//! The runtime's feet, measured as issue 28 measures them: the joint entities' `GlobalTransform`s
+//! of an app of eight characters (one sent to a point with `SteerTarget`, one at
+//! `DesiredSpeed(3.0)`, the rest walking at random), and the same toe measure on the source
+//! clips.
+
+use super::app::wait_ready;
+use bevy::prelude::*;
+use bevy_motion_graph::prelude::*;
+use bevy_motion_graph::skeleton::Foot;
+use bevy_motion_graph::surface::GroundPoint;
+use std::path::Path;
+
+/// A toe counts as planted within this height (m) of the lowest it gets …
+pub const PLANT_BAND: f32 = 0.015;
+/// … for at least this long (s).
+pub const PLANT_SECONDS: f32 = 0.15;
+
+/// Horizontal toe travel (m) and time (s) while planted by the measure: the frames a toe is
+/// within [`PLANT_BAND`] of its lowest height in `track` for [`PLANT_SECONDS`] or longer; the
+/// travel between consecutive frames of such a run. `track` is one toe's positions at `fps`.
+pub fn planted_travel(track: &[Vec3], fps: f32) -> (f64, f64) {
+    let low = track.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let min_frames = (PLANT_SECONDS * fps).ceil() as usize;
+    let (mut dist, mut time) = (0.0, 0.0);
+    let mut i = 0;
+    while i < track.len() {
+        if track[i].y > low + PLANT_BAND {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < track.len() && track[i].y <= low + PLANT_BAND {
+            i += 1;
+        }
+        if i - s >= min_frames {
+            for w in track[s..i].windows(2) {
+                dist += (w[1] - w[0]).with_y(0.0).length() as f64;
+                time += 1.0 / fps as f64;
+            }
+        }
+    }
+    (dist, time)
+}
+
+/// The source's planted toe speed (m/s) by the same measure: every clip's toe ends, per clip.
+pub fn source_planted_speed(db: &Database) -> f64 {
+    let feet = Foot::find(&db.skeleton);
+    let (mut dist, mut time) = (0.0, 0.0);
+    let mut fk = JointTransforms::default();
+    for clip in &db.clips {
+        let mut tracks = vec![Vec::new(); feet.len()];
+        for i in 0..clip.frame_count() {
+            forward_kinematics(&db.skeleton, &clip.pose(i), &mut fk);
+            for (t, f) in tracks.iter_mut().zip(&feet) {
+                t.push(fk.positions[f.toes + 1]);
+            }
+        }
+        for t in &tracks {
+            let (d, s) = planted_travel(t, clip.fps as f32);
+            dist += d;
+            time += s;
+        }
+    }
+    dist / time
+}
+
+/// The largest frame-to-frame step (m) of any joint over the source clips at the 99.9th
+/// percentile, and the frame rate it was measured at.
+pub fn source_step_p999(db: &Database) -> (f32, f64) {
+    let mut steps = Vec::new();
+    let (mut fk, mut last) = (JointTransforms::default(), JointTransforms::default());
+    for clip in &db.clips {
+        for i in 0..clip.frame_count() {
+            forward_kinematics(&db.skeleton, &clip.pose(i), &mut fk);
+            if i > 0 {
+                let worst = fk
+                    .positions
+                    .iter()
+                    .zip(&last.positions)
+                    .map(|(a, b)| (*a - *b).length())
+                    .fold(0.0, f32::max);
+                steps.push(worst);
+            }
+            std::mem::swap(&mut fk, &mut last);
+        }
+    }
+    steps.sort_by(f32::total_cmp);
+    (steps[steps.len() * 999 / 1000], db.clips[0].fps)
+}
+
+/// What one run of the measuring app saw.
+pub struct FeetRun {
+    /// Each character's joints' world positions, per update (`[character][update][joint]`).
+    pub joints: Vec<Vec<Vec<Vec3>>>,
+    /// Each character's pose per update (the database skeleton's, world).
+    pub poses: Vec<Vec<Pose>>,
+    /// Each character's feet planted by the source at each update (`[character][update][foot]`).
+    pub planted: Vec<Vec<Vec<bool>>>,
+    /// The joint indices of the toes' entities named `ltoes`/`rtoes`, of the feet's bones.
+    pub feet: Vec<Foot>,
+    /// The database skeleton.
+    pub skeleton: Option<Skeleton>,
+}
+
+impl FeetRun {
+    /// Planted toe speed (m/s) by the measure, over every character's `ltoes` and `rtoes`.
+    pub fn planted_speed(&self) -> f64 {
+        let (mut dist, mut time) = (0.0, 0.0);
+        for c in &self.joints {
+            for f in &self.feet {
+                let track: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
+                let (d, t) = planted_travel(&track, 60.0);
+                dist += d;
+                time += t;
+            }
+        }
+        dist / time
+    }
+
+    /// The largest step (m) any joint made from one update to the next, skipping the first
+    /// `from` updates.
+    pub fn largest_step(&self, from: usize) -> f32 {
+        self.largest_step_at(from).0
+    }
+
+    /// [`FeetRun::largest_step`], with where it was: character, update, joint.
+    pub fn largest_step_at(&self, from: usize) -> (f32, usize, usize, usize) {
+        let mut worst = (0.0f32, 0, 0, 0);
+        for (c, track) in self.joints.iter().enumerate() {
+            for (u, w) in track[from..].windows(2).enumerate() {
+                for (j, (a, b)) in w[0].iter().zip(&w[1]).enumerate() {
+                    let d = (*a - *b).length();
+                    if d > worst.0 {
+                        worst = (d, c, u + from + 1, j);
+                    }
+                }
+            }
+        }
+        worst
+    }
+}
+
+/// Runs the measuring app: `characters` characters (the first sent to a point 12 m away, the
+/// second at `DesiredSpeed(3.0)`, the rest at random) on the graph of `folder` (an asset path
+/// under `assets`), `updates` updates at 60 Hz, on `ground` if given, with the `feet` setting.
+pub fn run(
+    assets: &Path,
+    folder: &str,
+    characters: usize,
+    updates: usize,
+    ground: Option<Ground>,
+    feet: bevy_motion_graph::synthesis::FootLock,
+) -> FeetRun {
+    let plugin = MotionGraphPlugin {
+        feet,
+        ..Default::default()
+    };
+    let mut app = super::app::headless_app(assets, plugin);
+    if let Some(g) = ground {
+        app.insert_resource(g);
+    }
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("db", folder))
+        .id();
+    wait_ready(&mut app, db);
+    let chars: Vec<Entity> = (0..characters)
+        .map(|i| {
+            let mut e = app.world_mut().spawn((
+                MotionCharacter::new("db").with_seed(i as u64 + 1),
+                Transform::from_xyz(i as f32 * 2.5, 0.0, 0.0),
+            ));
+            match i {
+                0 => {
+                    e.insert(SteerTarget(Vec3::new(0.0, 0.0, 12.0)));
+                }
+                1 => {
+                    e.insert(DesiredSpeed(3.0));
+                }
+                _ => {}
+            }
+            e.id()
+        })
+        .collect();
+    let mut out = FeetRun {
+        joints: vec![Vec::new(); characters],
+        poses: vec![Vec::new(); characters],
+        planted: vec![Vec::new(); characters],
+        feet: Vec::new(),
+        skeleton: None,
+    };
+    for _ in 0..updates {
+        app.update();
+        for (k, &c) in chars.iter().enumerate() {
+            let w = app.world();
+            let m = w.get::<CharacterMotion>(c).expect("bound");
+            let table = &m.graph().table;
+            if out.feet.is_empty() {
+                out.feet = table.feet.clone();
+                out.skeleton = Some(m.graph().database.skeleton.clone());
+            }
+            let f = m.frame();
+            let row = table.row(f.clip, f.frame as i64);
+            out.planted[k].push(
+                (0..table.feet.len())
+                    .map(|i| table.contact(row, i))
+                    .collect(),
+            );
+            out.joints[k].push(
+                m.joints()
+                    .iter()
+                    .map(|&j| w.get::<GlobalTransform>(j).unwrap().translation())
+                    .collect(),
+            );
+            out.poses[k].push(w.get::<CharacterPose>(c).unwrap().pose());
+        }
+    }
+    out
+}
+
+/// A plane rising `degrees` along +x through the origin.
+pub fn slope(degrees: f32) -> Ground {
+    let t = degrees.to_radians().tan();
+    Ground::new(move |x: f32, _z: f32| {
+        Some(GroundPoint {
+            height: x * t,
+            normal: Vec3::new(-t, 1.0, 0.0),
+        })
+    })
+}
+
+/// A flight of steps `rise` m high and `run` m deep, rising along +x from x = 0 (flat below).
+pub fn steps(rise: f32, run: f32) -> Ground {
+    Ground::new(move |x: f32, _z: f32| Some(GroundPoint::flat(step_height(x, rise, run))))
+}
+
+/// The height of [`steps`] at `x`.
+pub fn step_height(x: f32, rise: f32, run: f32) -> f32 {
+    (x / run).floor().max(0.0) * rise
+}

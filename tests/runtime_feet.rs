@@ -1,0 +1,483 @@
+//! Feet on the ground in the runtime (issue 28): planted toes held, legs solved by two-bone IK,
+//! feet on a game's uneven ground, measured on the joint entities' `GlobalTransform`s.
+
+mod common;
+
+use std::path::Path;
+
+use bevy::prelude::*;
+use bevy_motion_graph::prelude::*;
+use common::feet::{
+    FeetRun, run, slope, source_planted_speed, source_step_p999, step_height, steps,
+};
+
+fn cmu_assets(test: &str) -> std::path::PathBuf {
+    common::cmu_16(test).parent().unwrap().to_path_buf()
+}
+
+fn unlocked() -> FootLock {
+    FootLock {
+        enabled: false,
+        ..Default::default()
+    }
+}
+
+/// Stance on `ground`: for every planted foot, the lowest of its ankle, ball and toe end above
+/// the surface under it (m).
+fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
+    let mut out = Vec::new();
+    for (c, updates) in r.joints.iter().enumerate() {
+        for (u, j) in updates.iter().enumerate().skip(30) {
+            for (k, f) in r.feet.iter().enumerate() {
+                if !r.planted[c][u][k] {
+                    continue;
+                }
+                let low = [f.tibia, f.foot, f.toes]
+                    .iter()
+                    .map(|&b| j[b + 1].y - ground(j[b + 1].x, j[b + 1].z))
+                    .fold(f32::INFINITY, f32::min);
+                out.push(low);
+            }
+        }
+    }
+    out.sort_by(f32::total_cmp);
+    out
+}
+
+fn pct(v: &[f32], p: f64) -> f32 {
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+fn min_of(v: &[f32]) -> f32 {
+    v.iter().copied().fold(f32::INFINITY, f32::min)
+}
+
+fn max_of(v: &[f32]) -> f32 {
+    v.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+}
+
+fn sample_assets() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+/// The height of the 15° slope of [`slope`] under `x`.
+fn slope_height(x: f32) -> f32 {
+    x * 15f32.to_radians().tan()
+}
+
+/// The largest change (m) of a leg bone's length, joint entity to joint entity.
+fn leg_length_error(r: &FeetRun) -> f32 {
+    let sk = r.skeleton.as_ref().unwrap();
+    let mut worst = 0.0f32;
+    for updates in &r.joints {
+        for j in updates {
+            for f in &r.feet {
+                for b in [f.femur, f.tibia, f.foot, f.toes] {
+                    let parent = sk.bones()[b].parent.map_or(0, |p| p + 1);
+                    let len = (j[b + 1] - j[parent]).length();
+                    worst = worst.max((len - sk.bone_offset(b).length()).abs());
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// The knee's signed bend about its hinge, per character, update and foot (radians; the
+/// source bends one way only).
+fn knee_bends(r: &FeetRun) -> Vec<f32> {
+    let sk = r.skeleton.as_ref().unwrap();
+    let mut out = Vec::new();
+    for poses in &r.poses {
+        for p in poses {
+            for f in &r.feet {
+                let q = p.rotations[f.tibia + 1];
+                // One of the two quaternions of the rotation: the one turning less than π.
+                let q = if q.w < 0.0 { -q } else { q };
+                let axis = sk.bones()[f.tibia].hinge.normalize();
+                // The twist about the hinge: the knee's one dof.
+                let v = Vec3::new(q.x, q.y, q.z);
+                let twist = Quat::from_xyzw(0.0, 0.0, 0.0, q.w)
+                    + Quat::from_vec4((axis * v.dot(axis)).extend(0.0));
+                let t = twist.normalize();
+                let angle = 2.0 * t.w.clamp(-1.0, 1.0).acos();
+                let sign = Vec3::new(t.x, t.y, t.z).dot(axis).signum();
+                out.push(angle * sign);
+            }
+        }
+    }
+    out
+}
+
+/// Issue 28's measure on CMU 16 with the plugin's defaults: planted toes slide at most 0.3× the
+/// source's own (measured 2026-12-24: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked
+/// 13.4 mm/s = 0.15×); legs keep their length, knees never pass straight, no joint jumps
+/// beyond the source's largest steps.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn planted_toes_hold_on_cmu_16() {
+    let assets = cmu_assets("feet");
+    let db = Database::load_dir(&assets.join("16"), None, 120.0).unwrap();
+    let source = source_planted_speed(&db);
+    let off = run(&assets, "16", 8, 600, None, unlocked());
+    let on = run(&assets, "16", 8, 600, None, FootLock::default());
+    let (s_off, s_on) = (off.planted_speed(), on.planted_speed());
+    let (p999, fps) = source_step_p999(&db);
+    // The source's p99.9 step, over a 60 Hz update.
+    let step_bound = p999 * (fps / 60.0) as f32;
+    let bends = knee_bends(&on);
+    eprintln!(
+        "planted toe speed: source {:.1} mm/s, unlocked {:.1} ({:.2}×), locked {:.1} ({:.2}×); \
+         largest step locked {:.4} m, unlocked {:.4} m, source p99.9 per 1/60 s {step_bound:.4} m; \
+         leg bones {:.1e} m; knee bend {:.3}..{:.3} rad",
+        source * 1e3,
+        s_off * 1e3,
+        s_off / source,
+        s_on * 1e3,
+        s_on / source,
+        on.largest_step(1),
+        off.largest_step(1),
+        leg_length_error(&on),
+        min_of(&bends),
+        max_of(&bends),
+    );
+    assert!(
+        s_off >= 1.4 * source,
+        "the measure sees the blends' sliding"
+    );
+    assert!(s_on <= 0.25 * source, "locked {s_on} vs source {source}");
+    assert!(leg_length_error(&on) <= 1e-5);
+    assert!(min_of(&bends) >= -1e-3, "a knee bent past straight");
+    assert!(on.largest_step(1) <= 1.02 * step_bound);
+}
+
+/// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
+/// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
+/// stands over the floor on flat ground (measured 2026-12-24: flat p5/p50/p95 1.4/3.3/5.4 cm;
+/// slope 1.6/3.8/7.4 cm, steps 1.5/3.6/10.4 cm: over a step's edge a foot stands on the higher
+/// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.05 cm);
+/// knees never past straight, legs their length, joint steps no larger than the larger
+/// of the source's p99.9 step and the motion's own on the same ground without locks (slope
+/// 0.178 m against 0.179 and 0.172; steps 0.192 against 0.179 and 0.189: the run up the stairs
+/// at 3 m/s).
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
+    let assets = cmu_assets("feet");
+    let db = Database::load_dir(&assets.join("16"), None, 120.0).unwrap();
+    let (p999, fps) = source_step_p999(&db);
+    let step_bound = p999 * (fps / 60.0) as f32;
+    let flat = stance_heights(
+        &run(&assets, "16", 8, 600, None, FootLock::default()),
+        &|_, _| 0.0,
+    );
+    // How much higher the stance's p95 may be: a foot over a step's edge stands on the higher
+    // step, its toes or heel in the air over the lower one.
+    for (name, ground, height, p95_above) in [
+        (
+            "slope 15°",
+            slope(15.0),
+            &slope_height as &dyn Fn(f32) -> f32,
+            0.03,
+        ),
+        (
+            "steps 15 cm",
+            steps(0.15, 0.35),
+            &|x| step_height(x, 0.15, 0.35),
+            0.06,
+        ),
+    ] {
+        let r = run(
+            &assets,
+            "16",
+            8,
+            600,
+            Some(ground.clone()),
+            FootLock::default(),
+        );
+        let bare = run(&assets, "16", 8, 600, Some(ground), unlocked());
+        let st = stance_heights(&r, &|x, _| height(x));
+        eprintln!(
+            "{name}: stance lowest point p0.1 {:.4} p5 {:.4} p50 {:.4} p95 {:.4} min {:.4} (flat \
+             p5 {:.4} p50 {:.4} p95 {:.4}); largest step {:.4} m (without locks {:.4}); bones \
+             {:.1e}; knee min {:.3}",
+            pct(&st, 0.001),
+            pct(&st, 0.05),
+            pct(&st, 0.5),
+            pct(&st, 0.95),
+            st[0],
+            pct(&flat, 0.05),
+            pct(&flat, 0.5),
+            pct(&flat, 0.95),
+            r.largest_step(1),
+            bare.largest_step(1),
+            leg_length_error(&r),
+            min_of(&knee_bends(&r)),
+        );
+        assert!(
+            (pct(&st, 0.05) - pct(&flat, 0.05)).abs() < 0.005,
+            "{name}: p5"
+        );
+        assert!(
+            (pct(&st, 0.5) - pct(&flat, 0.5)).abs() < 0.008,
+            "{name}: p50"
+        );
+        assert!(pct(&st, 0.95) - pct(&flat, 0.95) < p95_above, "{name}: p95");
+        assert!(
+            st[0] > -0.03,
+            "{name}: a planted foot {} m below the ground",
+            -st[0]
+        );
+        assert!(leg_length_error(&r) <= 1e-5);
+        assert!(
+            min_of(&knee_bends(&r)) >= -1e-3,
+            "{name}: a knee bent past straight"
+        );
+        let bound = bare.largest_step(1).max(step_bound);
+        assert!(r.largest_step(1) <= 1.02 * bound, "{name}: a joint jumped");
+    }
+}
+
+/// The bundled sample, every run: the lock holds planted toes (measured: source 64.3 mm/s,
+/// unlocked 99.0, locked 18.9), legs keep their length, knees never pass straight.
+#[test]
+fn planted_toes_hold_on_the_sample() {
+    let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
+    let source = source_planted_speed(&db);
+    let off = run(&sample_assets(), "mocap/sample", 4, 300, None, unlocked());
+    let on = run(
+        &sample_assets(),
+        "mocap/sample",
+        4,
+        300,
+        None,
+        FootLock::default(),
+    );
+    let (s_off, s_on) = (off.planted_speed(), on.planted_speed());
+    eprintln!(
+        "sample: source {:.1} mm/s, unlocked {:.1}, locked {:.1}; bones {:.1e}",
+        source * 1e3,
+        s_off * 1e3,
+        s_on * 1e3,
+        leg_length_error(&on),
+    );
+    assert!(s_off > 1.3 * source);
+    assert!(s_on < 0.35 * source, "locked {s_on} vs source {source}");
+    assert!(leg_length_error(&on) <= 1e-5);
+    assert!(min_of(&knee_bends(&on)) >= -1e-3);
+    // The same walk: the lock changes the legs, not where the characters go.
+    for (a, b) in on.joints.iter().zip(&off.joints) {
+        let (ra, rb) = (a.last().unwrap()[0], b.last().unwrap()[0]);
+        assert!((ra - rb).with_y(0.0).length() < 1e-4, "{ra} vs {rb}");
+    }
+}
+
+/// The sample on the 15° slope: each character's height follows the ground under its root
+/// and its planted feet stand on the slope as on flat ground.
+#[test]
+fn the_sample_walks_on_a_slope() {
+    let flat = stance_heights(
+        &run(
+            &sample_assets(),
+            "mocap/sample",
+            4,
+            300,
+            None,
+            FootLock::default(),
+        ),
+        &|_, _| 0.0,
+    );
+    let r = run(
+        &sample_assets(),
+        "mocap/sample",
+        4,
+        300,
+        Some(slope(15.0)),
+        FootLock::default(),
+    );
+    let st = stance_heights(&r, &|x, _| slope_height(x));
+    eprintln!(
+        "sample on the slope: stance p5 {:.4} p50 {:.4} p95 {:.4} min {:.4}; flat p5 {:.4} p50 \
+         {:.4} p95 {:.4}",
+        pct(&st, 0.05),
+        pct(&st, 0.5),
+        pct(&st, 0.95),
+        st[0],
+        pct(&flat, 0.05),
+        pct(&flat, 0.5),
+        pct(&flat, 0.95)
+    );
+    assert!(st[0] > -0.03);
+    assert!((pct(&st, 0.5) - pct(&flat, 0.5)).abs() < 0.005);
+    assert!(pct(&st, 0.95) - pct(&flat, 0.95) < 0.02);
+    assert!(leg_length_error(&r) <= 1e-5);
+    // The root's height above the slope stays what it is above the flat floor, give or take
+    // the pelvis let down for the downhill leg.
+    for c in &r.joints {
+        for j in &c[30..] {
+            let above = j[0].y - slope_height(j[0].x);
+            assert!(
+                (0.6..1.2).contains(&above),
+                "root {above} m above the ground"
+            );
+        }
+    }
+}
+
+/// `NoFootLock` on one character is the lock turned off for it: its joints are those of the
+/// same character with locking off for all.
+#[test]
+fn no_foot_lock_leaves_one_character_as_the_motion_has_it() {
+    let off = run(&sample_assets(), "mocap/sample", 1, 120, None, unlocked());
+    let mut app = common::app::headless_app(&sample_assets(), MotionGraphPlugin::default());
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("db", "mocap/sample"))
+        .id();
+    common::app::wait_ready(&mut app, db);
+    let c = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("db").with_seed(1),
+            Transform::default(),
+            SteerTarget(Vec3::new(0.0, 0.0, 12.0)),
+            NoFootLock,
+        ))
+        .id();
+    for u in 0..120 {
+        app.update();
+        let m = app.world().get::<CharacterMotion>(c).unwrap();
+        for (k, &j) in m.joints().iter().enumerate() {
+            let p = app.world().get::<GlobalTransform>(j).unwrap().translation();
+            assert_eq!(p, off.joints[0][u][k], "update {u}, joint {k}");
+        }
+    }
+}
+
+/// A game's ground that answers badly (NaN and infinite heights, zero, sideways, downward and
+/// NaN normals, no answer) a third of the time: the bad answers are ignored, nothing
+/// non-finite reaches a transform, and the characters stay on the good ground.
+#[test]
+fn a_bad_ground_is_ignored() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let calls = std::sync::Arc::new(AtomicU64::new(0x9e37_79b9));
+    let n = calls.clone();
+    let ground = Ground::new(move |_x: f32, _z: f32| {
+        // A small LCG: each query draws the next answer.
+        let r = n
+            .fetch_add(0x6a09_e667, Ordering::Relaxed)
+            .wrapping_mul(6364136223846793005)
+            >> 33;
+        let good = GroundPoint::flat(0.5);
+        match r % 12 {
+            0 => Some(GroundPoint {
+                height: f32::NAN,
+                ..good
+            }),
+            1 => Some(GroundPoint {
+                height: f32::INFINITY,
+                ..good
+            }),
+            2 => Some(GroundPoint {
+                normal: Vec3::NEG_Y,
+                ..good
+            }),
+            3 => Some(GroundPoint {
+                normal: Vec3::ZERO,
+                ..good
+            }),
+            4 => Some(GroundPoint {
+                normal: Vec3::new(f32::NAN, 1.0, 0.0),
+                ..good
+            }),
+            5 => None,
+            6 => Some(GroundPoint {
+                normal: Vec3::X,
+                ..good
+            }),
+            _ => Some(good),
+        }
+    });
+    let r = run(
+        &sample_assets(),
+        "mocap/sample",
+        4,
+        300,
+        Some(ground),
+        FootLock::default(),
+    );
+    assert!(calls.load(Ordering::Relaxed) > 1000, "the ground was asked");
+    for c in &r.joints {
+        for j in c {
+            assert!(j.iter().all(|p| p.is_finite()));
+        }
+        for j in &c[30..] {
+            // The root stands on the good ground's 0.5 m as on the floor.
+            assert!((1.2..1.9).contains(&j[0].y), "root at {}", j[0].y);
+        }
+    }
+    for p in r.poses.iter().flatten() {
+        assert!(p.rotations.iter().all(|q| q.is_finite()) && p.root_translation.is_finite());
+    }
+}
+
+/// A character on its own rig (`CharacterRig::skeleton`: the sample's skeleton spawned as its
+/// rig) on the slope: its legs are placed before the pose is carried onto the rig, so the rig's
+/// toes stand on the slope as the plain character's do and its body follows the ground.
+#[test]
+fn a_character_on_its_own_rig_stands_on_a_slope() {
+    let plugin = MotionGraphPlugin::default();
+    let mut app = common::app::headless_app(&sample_assets(), plugin);
+    app.insert_resource(slope(15.0));
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("db", "mocap/sample"))
+        .id();
+    let handle = app
+        .world()
+        .resource::<AssetServer>()
+        .load("mocap/sample/sample.asf");
+    let c = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("db").with_seed(3),
+            CharacterRig::skeleton(handle),
+            Transform::default(),
+        ))
+        .id();
+    common::app::wait_ready(&mut app, db);
+    let mut lowest = f32::INFINITY;
+    let mut root_above = Vec::new();
+    for u in 0..300 {
+        app.update();
+        let m = app.world().get::<CharacterMotion>(c);
+        let Some(m) = m else { continue };
+        let joints = m.joints().to_vec();
+        let at = |e: Entity| app.world().get::<GlobalTransform>(e).unwrap().translation();
+        for &j in &joints {
+            assert!(at(j).is_finite(), "update {u}: a rig joint is not finite");
+        }
+        if u < 30 {
+            continue;
+        }
+        root_above.push(at(joints[0]).y - slope_height(at(joints[0]).x));
+        // The toes' ends: the rig nodes named `ltoes_End` and `rtoes_End`.
+        let mut q = app.world_mut().query::<(&Name, &GlobalTransform)>();
+        for (name, g) in q.iter(app.world()) {
+            if name.as_str().ends_with("toes_End") {
+                let p = g.translation();
+                lowest = lowest.min(p.y - slope_height(p.x));
+            }
+        }
+    }
+    root_above.sort_by(f32::total_cmp);
+    eprintln!(
+        "rig on the slope: hips {:.3}..{:.3} m above the ground, toe ends at least {lowest:.4} m",
+        root_above[0],
+        root_above[root_above.len() - 1]
+    );
+    assert!(root_above.len() > 200, "the rig was bound");
+    assert!((0.6..1.2).contains(&root_above[0]));
+    assert!(root_above[root_above.len() - 1] < 1.2);
+    assert!(lowest > -0.03, "a toe {lowest} m into the slope");
+}
