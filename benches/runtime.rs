@@ -1,6 +1,7 @@
 //! One frame (`App::update`) of 2,000 characters, headless on one thread, on CMU subject 16 (or
-//! the sample): `MotionGraphPlugin` against bevy_animation's `AnimationPlayer` on the same
-//! 31-joint hierarchies. Throughput is in character-frames.
+//! the sample): `MotionGraphPlugin` (feet locked, as by default; with locking off; locked on a
+//! hilly `Ground`) against bevy_animation's `AnimationPlayer` on the same 31-joint hierarchies.
+//! Throughput is in character-frames.
 //!
 //! `cargo bench --bench runtime --features animation-compare`
 
@@ -18,6 +19,26 @@ fn benches(c: &mut Criterion) {
     let mut app = stress::motion_graph_app(&folder, n);
     g.bench_function(
         format!("{label}: {n} motion-graph characters, one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    drop(app);
+    let mut app = stress::motion_graph_app_with(
+        &folder,
+        n,
+        bevy_motion_graph::plugin::MotionGraphPlugin {
+            feet: stress::feet_off(),
+            ..Default::default()
+        },
+    );
+    g.bench_function(
+        format!("{label}: {n} motion-graph characters, foot locking off, one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    drop(app);
+    let mut app = stress::motion_graph_app(&folder, n);
+    app.insert_resource(stress::hills());
+    g.bench_function(
+        format!("{label}: {n} motion-graph characters, feet locked on hills, one frame"),
         |b| b.iter(|| app.update()),
     );
     drop(app);

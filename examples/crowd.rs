@@ -9,7 +9,9 @@
 //! starts every character at that ground speed (`DesiredSpeed`); `--character FILE.glb` dresses
 //! every character in that glTF scene, driven through a joint map (`crowd_character/`);
 //! `--db FILE.glb` takes a game character's own file as both: its clips the database, its
-//! scene the body (e.g. `tests/fixtures/cmu16_character.glb`).
+//! scene the body (e.g. `tests/fixtures/cmu16_character.glb`); `--terrain` puts the crowd on a
+//! hill and a flight of 15 cm steps (a `Ground`: feet locked on it, bodies following it;
+//! `crowd_terrain/`).
 //!
 //! Controls: left-drag orbits, right- or middle-drag pans (`F` follows the crowd again), the
 //! wheel zooms; click the ground to
@@ -38,6 +40,8 @@ mod body;
 mod character;
 #[path = "crowd_pace/mod.rs"]
 mod pace;
+#[path = "crowd_terrain/mod.rs"]
+mod terrain;
 
 struct Args {
     mocap: PathBuf,
@@ -48,6 +52,8 @@ struct Args {
     speed: Option<f32>,
     /// A glTF scene every character wears instead of the mannequin.
     character: Option<PathBuf>,
+    /// A hill and steps instead of the flat floor.
+    terrain: bool,
 }
 
 fn parse_args() -> Args {
@@ -63,6 +69,7 @@ fn parse_args() -> Args {
         frames: 300,
         speed: None,
         character: None,
+        terrain: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -79,6 +86,7 @@ fn parse_args() -> Args {
             "--frames" => a.frames = value().parse().unwrap_or(300),
             "--speed" => a.speed = value().parse().ok(),
             "--character" => a.character = Some(PathBuf::from(value())),
+            "--terrain" => a.terrain = true,
             "--db" => {
                 // A game character's own file: its clips are the database, its scene the body.
                 let file = PathBuf::from(value());
@@ -174,14 +182,18 @@ fn main() {
         MotionGraphPlugin::default(),
         MotionGraphDebugPlugin::default(),
     ))
-    .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
-    .insert_resource(Initial {
+    .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)));
+    if args.terrain {
+        app.insert_resource(terrain::ground());
+    }
+    app.insert_resource(Initial {
         data: args.mocap.display().to_string(),
         folder,
         characters: args.characters,
         screenshot: args.screenshot,
         frames: args.frames,
         speed: args.speed,
+        terrain: args.terrain,
     })
     .insert_resource(if shot {
         // Screenshots: a fixed 60 Hz clock, so N frames are N/60 s of motion however slow
@@ -224,6 +236,7 @@ struct Initial {
     screenshot: Option<PathBuf>,
     frames: u32,
     speed: Option<f32>,
+    terrain: bool,
 }
 
 fn setup(
@@ -273,6 +286,9 @@ fn setup(
         })),
         Ground,
     ));
+    if init.terrain {
+        terrain::spawn(&mut commands, &mut meshes, &mut materials);
+    }
     commands.spawn((
         DirectionalLight {
             illuminance: 9_000.0,
@@ -285,12 +301,23 @@ fn setup(
         brightness: 400.0,
         ..Default::default()
     });
-    let cam = OrbitCamera {
-        follow: true,
-        focus: Vec3::new(3.0, 0.8, 3.0),
-        yaw: 0.8,
-        pitch: 0.42,
-        distance: 11.0,
+    let cam = if init.terrain {
+        // Low and near the steps, to see the feet on them.
+        OrbitCamera {
+            follow: false,
+            focus: Vec3::new(4.5, 0.6, 2.5),
+            yaw: 1.9,
+            pitch: 0.22,
+            distance: 7.5,
+        }
+    } else {
+        OrbitCamera {
+            follow: true,
+            focus: Vec3::new(3.0, 0.8, 3.0),
+            yaw: 0.8,
+            pitch: 0.42,
+            distance: 11.0,
+        }
     };
     commands.spawn((Camera3d::default(), orbit_transform(&cam), cam));
     commands.spawn((

@@ -5,7 +5,9 @@
 //! `cargo run --release --example stress --features animation-compare -- --characters 2000 --frames 300`
 //! (`--no-compare` skips the AnimationPlayer run, for profiling; `--stick` also times the same
 //! characters each steered by a random stick through `MovementInput`; `--retargeted` also times the
-//! same characters each driving its own rig through `CharacterRig`; `--breakdown` prints the time
+//! same characters each driving its own rig through `CharacterRig`; `--feet` also times the same
+//! characters with foot locking off (`feet_off`) and on over a hilly `Ground` height field
+//! (`feet_on_hills`); `--no-feet` turns locking off in the main run; `--breakdown` prints the time
 //! of each phase to stderr; `--change-ticks` turns on
 //! `TransformWrites::Propagate`; `--single-threaded` runs both apps' schedules with Bevy's
 //! `SingleThreadedExecutor`; `--mocap DIR` names the capture folder, else CMU 16 from
@@ -63,6 +65,7 @@ fn main() {
             }
         };
     let change_ticks = std::env::args().any(|a| a == "--change-ticks");
+    let no_feet = std::env::args().any(|a| a == "--no-feet");
     let mut app = stress::motion_graph_app_with(
         &folder,
         characters,
@@ -71,6 +74,11 @@ fn main() {
                 bevy_motion_graph::plugin::TransformWrites::Propagate
             } else {
                 bevy_motion_graph::plugin::TransformWrites::Direct
+            },
+            feet: if no_feet {
+                stress::feet_off()
+            } else {
+                Default::default()
             },
             ..Default::default()
         },
@@ -120,6 +128,7 @@ fn main() {
         "us_per_character_frame": (ours * 1000.0).round() / 1000.0,
         "ms_per_frame": (ours * characters as f64 / 1000.0 * 1000.0).round() / 1000.0,
         "change_ticks": change_ticks,
+        "foot_lock": !no_feet,
         "executor": if inline { "single-threaded" } else { "multi-threaded" },
         "threads": 1,
     });
@@ -145,6 +154,47 @@ fn main() {
         }
         out["retargeted_us_per_character_frame"] = ((theirs * 1000.0).round() / 1000.0).into();
         out["retargeted_ratio"] = ((theirs / ours * 1000.0).round() / 1000.0).into();
+    }
+    if std::env::args().any(|a| a == "--feet") {
+        // The same characters with their feet left as the motion has them (no lock, flat
+        // ground: a plain character), locked on flat ground, and locked on a hilly height field.
+        let mut plain = stress::motion_graph_app_with(
+            &folder,
+            characters,
+            bevy_motion_graph::plugin::MotionGraphPlugin {
+                feet: stress::feet_off(),
+                ..Default::default()
+            },
+        );
+        let mut hills = stress::motion_graph_app(&folder, characters);
+        hills.insert_resource(stress::hills());
+        let mut app2 = stress::motion_graph_app(&folder, characters);
+        for app in [&mut plain, &mut hills, &mut app2] {
+            if inline {
+                stress::single_threaded(app);
+            }
+        }
+        // This machine's speed drifts from second to second: the three apps take turns, ten
+        // rounds of a tenth of the frames each, and each ratio is the median of its rounds'.
+        let rounds = 10;
+        let slice = (frames / rounds).max(1);
+        let (mut plain_us, mut hills_us, mut flat_us) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            plain_us.push(stress::time_frames(&mut plain, characters, slice));
+            flat_us.push(stress::time_frames(&mut app2, characters, slice));
+            hills_us.push(stress::time_frames(&mut hills, characters, slice));
+        }
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let ratio = |a: &[f64], b: &[f64]| median(a.iter().zip(b).map(|(x, y)| x / y).collect());
+        let r = |v: f64| (v * 1000.0).round() / 1000.0;
+        out["feet_off_us_per_character_frame"] = r(median(plain_us.clone())).into();
+        out["feet_on_flat_us_per_character_frame"] = r(median(flat_us.clone())).into();
+        out["feet_on_hills_us_per_character_frame"] = r(median(hills_us.clone())).into();
+        out["feet_on_flat_ratio_to_feet_off"] = r(ratio(&flat_us, &plain_us)).into();
+        out["feet_on_hills_ratio_to_feet_off"] = r(ratio(&hills_us, &plain_us)).into();
     }
     if std::env::args().any(|a| a == "--stick") {
         // The same characters, each steered by its own random stick (`MovementInput`: motion

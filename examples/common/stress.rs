@@ -346,3 +346,25 @@ fn drive_sticks(mut chars: Query<(&mut RandomStick, &mut MovementInput)>) {
         ));
     }
 }
+
+/// Foot locking off: a plain character, its feet as the motion has them.
+pub fn feet_off() -> bevy_motion_graph::synthesis::FootLock {
+    bevy_motion_graph::synthesis::FootLock {
+        enabled: false,
+        ..Default::default()
+    }
+}
+
+/// Gentle hills (±0.3 m, a few metres across) as a height field 1 m apart over 400 m × 400 m
+/// about the origin: the ground of `--feet`'s timing.
+pub fn hills() -> bevy_motion_graph::plugin::Ground {
+    let field = bevy_motion_graph::surface::HeightField::from_fn(
+        [-200.0, -200.0],
+        1.0,
+        401,
+        401,
+        |x, z| 0.3 * (x / 4.0).sin() * (z / 5.0).cos(),
+    )
+    .expect("a valid grid");
+    bevy_motion_graph::plugin::Ground::new(field)
+}
