@@ -28,7 +28,7 @@ pub(crate) enum FolderFiles {
         paths: Vec<PathBuf>,
         /// A listing again, to notice files added (`file_watcher` only).
         again: Option<Listing>,
-        listed_at: std::time::Instant,
+        listed_at: bevy::platform::time::Instant,
     },
 }
 
@@ -83,7 +83,7 @@ impl FolderFiles {
                 };
                 let known = paths.clone();
                 *again = None;
-                *listed_at = std::time::Instant::now();
+                *listed_at = bevy::platform::time::Instant::now();
                 let Ok(listed) = listed else {
                     return false;
                 };
@@ -196,6 +196,6 @@ fn listed_files(
         files,
         paths,
         again: None,
-        listed_at: std::time::Instant::now(),
+        listed_at: bevy::platform::time::Instant::now(),
     }
 }

@@ -263,7 +263,7 @@ pub(crate) fn drive_databases(
         let cancel = load.cancel.clone();
         *status = GraphStatus::Building { progress: 0.0 };
         load.task = Some(AsyncComputeTaskPool::get().spawn(async move {
-            let t = std::time::Instant::now();
+            let t = bevy::platform::time::Instant::now();
             let database = assemble()?;
             let pre = pre.filter(|g| {
                 g.database_hash == database.content_hash()

@@ -25,7 +25,8 @@ use crate::database::Database;
 use crate::motion::NodeMotion;
 use control::Control;
 use std::sync::atomic::AtomicBool;
-use std::time::Instant;
+// Bevy's `Instant`: `std::time::Instant::now` panics on the web (wasm32-unknown-unknown).
+use bevy::platform::time::Instant;
 
 /// Builds the graph of `db` (see the module docs for how edges are drawn and weighted), on
 /// every core, reporting nothing: [`build_graph_with`] and the default [`BuildOptions`].
