@@ -8,7 +8,8 @@ use std::path::Path;
 use bevy::prelude::*;
 use bevy_motion_graph::prelude::*;
 use common::feet::{
-    FeetRun, run, slope, source_planted_speed, source_step_p999, step_height, steps,
+    FeetRun, run, slope, source_ankle_speed, source_planted_speed, source_step_p999, step_height,
+    steps,
 };
 
 fn cmu_assets(test: &str) -> std::path::PathBuf {
@@ -111,7 +112,8 @@ fn knee_bends(r: &FeetRun) -> Vec<f32> {
 
 /// Issue 28's measure on CMU 16 with the plugin's defaults: planted toes slide at most 0.3× the
 /// source's own (measured 2026-12-24: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked
-/// 13.4 mm/s = 0.15×); legs keep their length, knees never pass straight, no joint jumps
+/// 13.4 mm/s = 0.15×), and the ankle over the same frames moves less than the source's (91.1
+/// mm/s; unlocked 150.0, locked 55.5: the heel held too); legs keep their length, knees never pass straight, no joint jumps
 /// beyond the source's largest steps.
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
@@ -141,6 +143,22 @@ fn planted_toes_hold_on_cmu_16() {
         min_of(&bends),
         max_of(&bends),
     );
+    // The heel is held with the toe: the ankle's ground speed over the same frames.
+    let ankle = (
+        source_ankle_speed(&db),
+        off.ankle_speed_while_planted(),
+        on.ankle_speed_while_planted(),
+    );
+    eprintln!(
+        "ankle while the toe is planted: source {:.1} mm/s, unlocked {:.1}, locked {:.1}",
+        ankle.0 * 1e3,
+        ankle.1 * 1e3,
+        ankle.2 * 1e3
+    );
+    assert!(
+        ankle.2 <= 0.75 * ankle.0,
+        "the heel swings about the held toe"
+    );
     assert!(
         s_off >= 1.4 * source,
         "the measure sees the blends' sliding"
@@ -154,7 +172,7 @@ fn planted_toes_hold_on_cmu_16() {
 /// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
 /// stands over the floor on flat ground (measured 2026-12-24: flat p5/p50/p95 1.4/3.3/5.4 cm;
-/// slope 1.6/3.8/7.4 cm, steps 1.5/3.6/10.4 cm: over a step's edge a foot stands on the higher
+/// slope 1.6/3.7/7.4 cm, steps 1.5/3.7/10.9 cm: over a step's edge a foot stands on the higher
 /// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.05 cm);
 /// knees never past straight, legs their length, joint steps no larger than the larger
 /// of the source's p99.9 step and the motion's own on the same ground without locks (slope

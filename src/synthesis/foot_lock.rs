@@ -61,6 +61,10 @@ const MAX_DROP_LEAN: f32 = 0.7;
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
 const MAX_LOCK_DISTANCE: f32 = 0.2;
+/// The most (radians) a held foot is turned back from the motion's heading …
+const MAX_FOOT_TURN: f32 = 0.5;
+/// … and how long (m, ankle from toe across the ground) a foot must lie to have a heading.
+const MIN_HEEL: f32 = 0.02;
 /// How far (m) a released toe rises before it leaves where it was held …
 const RELEASE_RISE: f32 = 0.02;
 /// … or how long (s) it waits for that at most.
@@ -123,6 +127,10 @@ struct FootState {
     swing: Option<f32>,
     /// The target's displacement still fading after a jump (x, z in pose units, y in world m).
     offset: Vec3,
+    /// The heading (radians about +Y) a planted foot is held at, and the turn (radians) it is
+    /// held by: what the motion's foot would turn away from it.
+    lock_heading: f32,
+    turn: f32,
     /// Seconds since the foot was planted or released, and the motion's toe height then.
     released: f32,
     lift_from: f32,
@@ -253,7 +261,29 @@ pub(crate) fn place_feet(
                 .lerp(limited_tilt(normal, config.max_tilt), st.weight)
                 .normalize()
         };
-        let tilted = if !level {
+        // The heel is held with the toe: a planted foot keeps the heading it landed with (its
+        // toe-to-ankle line about the vertical), so the blends do not swing the ankle about the
+        // held toe; dragged after the motion's beyond MAX_FOOT_TURN; eased out on release.
+        let back = (anim.ankle - anim.toe).with_y(0.0);
+        if back.length_squared() > MIN_HEEL * MIN_HEEL {
+            let heading = back.x.atan2(back.z);
+            if planted && !st.planted {
+                st.lock_heading = heading;
+            }
+            if planted {
+                let d = crate::ground::wrap_angle_f32(st.lock_heading - heading);
+                let d = d.clamp(-MAX_FOOT_TURN, MAX_FOOT_TURN);
+                st.lock_heading = heading + d;
+                st.turn = d;
+            }
+        }
+        let turn = st.turn * st.weight;
+        let tilt = if turn.abs() > 1e-5 {
+            tilt * Quat::from_rotation_y(turn)
+        } else {
+            tilt
+        };
+        let tilted = if !level || turn.abs() > 1e-5 {
             pose.rotations[f.foot + 1] =
                 (anim.m_tibia.conjugate() * tilt * anim.m_foot).normalize();
             chain(sk, f, pose, hip, m_hip)

@@ -15,13 +15,12 @@ pub const PLANT_BAND: f32 = 0.015;
 /// … for at least this long (s).
 pub const PLANT_SECONDS: f32 = 0.15;
 
-/// Horizontal toe travel (m) and time (s) while planted by the measure: the frames a toe is
-/// within [`PLANT_BAND`] of its lowest height in `track` for [`PLANT_SECONDS`] or longer; the
-/// travel between consecutive frames of such a run. `track` is one toe's positions at `fps`.
-pub fn planted_travel(track: &[Vec3], fps: f32) -> (f64, f64) {
+/// The runs `[start, end)` of frames `track` (one toe at `fps`) is planted by the measure:
+/// within [`PLANT_BAND`] of its lowest height for [`PLANT_SECONDS`] or longer.
+pub fn planted_runs(track: &[Vec3], fps: f32) -> Vec<(usize, usize)> {
     let low = track.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
     let min_frames = (PLANT_SECONDS * fps).ceil() as usize;
-    let (mut dist, mut time) = (0.0, 0.0);
+    let mut runs = Vec::new();
     let mut i = 0;
     while i < track.len() {
         if track[i].y > low + PLANT_BAND {
@@ -33,13 +32,51 @@ pub fn planted_travel(track: &[Vec3], fps: f32) -> (f64, f64) {
             i += 1;
         }
         if i - s >= min_frames {
-            for w in track[s..i].windows(2) {
-                dist += (w[1] - w[0]).with_y(0.0).length() as f64;
-                time += 1.0 / fps as f64;
-            }
+            runs.push((s, i));
+        }
+    }
+    runs
+}
+
+/// Horizontal travel (m) and time (s) of `points` (at `fps`) over `runs`.
+fn travel_over(points: &[Vec3], runs: &[(usize, usize)], fps: f32) -> (f64, f64) {
+    let (mut dist, mut time) = (0.0, 0.0);
+    for &(s, e) in runs {
+        for w in points[s..e].windows(2) {
+            dist += (w[1] - w[0]).with_y(0.0).length() as f64;
+            time += 1.0 / fps as f64;
         }
     }
     (dist, time)
+}
+
+/// The source's ankle speed (m/s) while its toe is planted by the measure, every clip.
+pub fn source_ankle_speed(db: &Database) -> f64 {
+    let feet = Foot::find(&db.skeleton);
+    let (mut dist, mut time) = (0.0, 0.0);
+    let mut fk = JointTransforms::default();
+    for clip in &db.clips {
+        for f in &feet {
+            let (mut toe, mut ankle) = (Vec::new(), Vec::new());
+            for i in 0..clip.frame_count() {
+                forward_kinematics(&db.skeleton, &clip.pose(i), &mut fk);
+                toe.push(fk.positions[f.toes + 1]);
+                ankle.push(fk.positions[f.tibia + 1]);
+            }
+            let fps = clip.fps as f32;
+            let (d, t) = travel_over(&ankle, &planted_runs(&toe, fps), fps);
+            dist += d;
+            time += t;
+        }
+    }
+    dist / time
+}
+
+/// Horizontal toe travel (m) and time (s) while planted by the measure: the frames a toe is
+/// within [`PLANT_BAND`] of its lowest height in `track` for [`PLANT_SECONDS`] or longer; the
+/// travel between consecutive frames of such a run. `track` is one toe's positions at `fps`.
+pub fn planted_travel(track: &[Vec3], fps: f32) -> (f64, f64) {
+    travel_over(track, &planted_runs(track, fps), fps)
 }
 
 /// The source's planted toe speed (m/s) by the same measure: every clip's toe ends, per clip.
@@ -110,6 +147,22 @@ impl FeetRun {
             for f in &self.feet {
                 let track: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
                 let (d, t) = planted_travel(&track, 60.0);
+                dist += d;
+                time += t;
+            }
+        }
+        dist / time
+    }
+
+    /// The ankles' ground speed (m/s, the `ltibia`/`rtibia` entities) while their toes are
+    /// planted by the measure.
+    pub fn ankle_speed_while_planted(&self) -> f64 {
+        let (mut dist, mut time) = (0.0, 0.0);
+        for c in &self.joints {
+            for f in &self.feet {
+                let toe: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
+                let ankle: Vec<Vec3> = c.iter().map(|j| j[f.tibia + 1]).collect();
+                let (d, t) = travel_over(&ankle, &planted_runs(&toe, 60.0), 60.0);
                 dist += d;
                 time += t;
             }
