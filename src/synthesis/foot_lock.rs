@@ -9,8 +9,8 @@
 //! Where the lock's target jumps (a foot planted or released, a step's edge under a swinging
 //! foot), the jump is not shown: the target keeps the position it had and the difference
 //! decays with a half-life, as inertialization does for a whole pose (Bollo 2018; Holden's
-//! controller locks its contacts the same way, "Learned Motion Matching", Holden et al. 2020,
-//! §7).
+//! controller locks its contacts the same way, "Learned Motion Matching", Holden et al.
+//! 2020).
 
 use super::cleanup::{Chain, chain, leg_reach, solve_chain};
 use crate::skeleton::{Foot, Pose, Skeleton};
@@ -114,7 +114,7 @@ pub(crate) struct FeetState {
     /// The last good ground under the root.
     root_ground: Option<GroundPoint>,
     /// Whether the ground gave a bad answer (and it was said).
-    pub(crate) warned: bool,
+    warned: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -127,9 +127,10 @@ struct FootState {
     swing: Option<f32>,
     /// The target's displacement still fading after a jump (x, z in pose units, y in world m).
     offset: Vec3,
-    /// The heading (radians about +Y) a planted foot is held at, and the turn (radians) it is
-    /// held by: what the motion's foot would turn away from it.
-    lock_heading: f32,
+    /// The heading (radians about +Y) a planted foot is held at (none until its foot lies
+    /// flat enough to have one), and the turn (radians) it is held by: what the motion's foot
+    /// would turn away from it.
+    lock_heading: Option<f32>,
     turn: f32,
     /// Seconds since the foot was planted or released, and the motion's toe height then.
     released: f32,
@@ -230,8 +231,12 @@ pub(crate) fn place_feet(
         let (hip, m_hip) = hip_frame(sk, pose, f.femur);
         let anim = chain(sk, f, pose, hip, m_hip);
         let planted = config.enabled && contacts[k_foot];
-        if planted && !st.planted {
+        // The frame the foot lands: held where the motion has it, facing as it faces.
+        let lands = planted && !st.planted;
+        if lands {
             st.lock = anim.toe;
+            st.lock_heading = None;
+            st.turn = 0.0;
         }
         if planted {
             // A lock is a leash: where the motion's toe strays farther (a long contact under a
@@ -245,7 +250,7 @@ pub(crate) fn place_feet(
         // Where the toe stands: held where it landed, or where the motion has it.
         let at = if planted { st.lock } else { anim.toe };
         let here = query(at, &mut st.good);
-        if planted && !st.planted {
+        if lands {
             st.lock_normal = here.normal;
         }
         let w = if planted { 1.0 } else { 0.0 };
@@ -265,17 +270,13 @@ pub(crate) fn place_feet(
         // toe-to-ankle line about the vertical), so the blends do not swing the ankle about the
         // held toe; dragged after the motion's beyond MAX_FOOT_TURN; eased out on release.
         let back = (anim.ankle - anim.toe).with_y(0.0);
-        if back.length_squared() > MIN_HEEL * MIN_HEEL {
+        if planted && back.length_squared() > MIN_HEEL * MIN_HEEL {
             let heading = back.x.atan2(back.z);
-            if planted && !st.planted {
-                st.lock_heading = heading;
-            }
-            if planted {
-                let d = crate::ground::wrap_angle_f32(st.lock_heading - heading);
-                let d = d.clamp(-MAX_FOOT_TURN, MAX_FOOT_TURN);
-                st.lock_heading = heading + d;
-                st.turn = d;
-            }
+            let held = st.lock_heading.unwrap_or(heading);
+            let d = crate::ground::wrap_angle_f32(held - heading);
+            let d = d.clamp(-MAX_FOOT_TURN, MAX_FOOT_TURN);
+            st.lock_heading = Some(heading + d);
+            st.turn = d;
         }
         let turn = st.turn * st.weight;
         let tilt = if turn.abs() > 1e-5 {
@@ -386,6 +387,11 @@ pub(crate) fn place_feet(
     } else {
         needed + (state.drop - needed) * rise
     };
+    // Risen back within a hundredth of a millimetre is risen back: the swinging feet on level
+    // ground then skip their solve again.
+    if state.drop < 1e-5 {
+        state.drop = 0.0;
+    }
     pose.root_translation.y -= state.drop;
 
     for (k_foot, (f, &target)) in feet.iter().zip(&targets[..n]).enumerate() {
@@ -479,7 +485,7 @@ pub(crate) fn knee_sides(
 }
 
 /// The signed angle (radians, in `[-π, π]`) of `q`'s turn about unit `axis` (its twist).
-pub(crate) fn hinge_angle(q: Quat, axis: Vec3) -> f32 {
+fn hinge_angle(q: Quat, axis: Vec3) -> f32 {
     crate::ground::wrap_angle_f32(2.0 * Vec3::new(q.x, q.y, q.z).dot(axis).atan2(q.w))
 }
 
