@@ -185,7 +185,7 @@ pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> f32 {
 
 /// Turns the knee about its hinge ([`crate::skeleton::Bone::hinge`]), then the whole leg
 /// about the hip, so the toe reaches `target`. With `bend` (the sign of the way this knee bends
-/// about its hinge, [`super::foot_lock::knee_sides`]) the knee bends that way from straight,
+/// about its hinge, [`super::knee_side::knee_sides`]) the knee bends that way from straight,
 /// whatever side of straight the pose had it (a straight or slightly overstretched source knee
 /// asked to bend); without, it stays on the side it is on.
 pub(crate) fn solve_leg(

@@ -12,6 +12,7 @@ mod controller;
 mod evaluate;
 mod foot_lock;
 mod inertia;
+mod knee_side;
 pub mod matching;
 mod motion;
 mod pace;

@@ -30,7 +30,7 @@ pub struct PoseTable {
     pub feet: Vec<Foot>,
     /// Whether each foot is planted at each row (`row * feet.len() + foot`).
     pub contacts: Vec<bool>,
-    /// The way each foot's knee bends ([`super::foot_lock::knee_sides`]).
+    /// The way each foot's knee bends ([`super::knee_side::knee_sides`]).
     pub(crate) knee_sides: Vec<f32>,
 }
 
@@ -87,7 +87,7 @@ impl PoseTable {
             }
             t.contacts.extend(detect_contacts(&toes, nf, t.fps as f32));
         }
-        t.knee_sides = super::foot_lock::knee_sides(sk, &t.feet, &t.rotations, joints);
+        t.knee_sides = super::knee_side::knee_sides(sk, &t.feet, &t.rotations, joints);
         t
     }
 
