@@ -28,6 +28,10 @@ pub struct MotionDatabase {
     pub folder: String,
     /// Further asset folders whose clips join the same database (other subjects).
     pub more_folders: Vec<String>,
+    /// The files of `folder` (names within it) to load instead of listing it; empty: list it.
+    /// The web's asset reader cannot list a folder: name its files there
+    /// ([`MotionDatabase::with_files`]).
+    pub files: Vec<String>,
     /// Graph parameters.
     #[reflect(ignore)]
     pub params: GraphParams,
@@ -48,6 +52,7 @@ impl MotionDatabase {
             name: name.into(),
             folder: folder.into(),
             more_folders: Vec::new(),
+            files: Vec::new(),
             params: GraphParams::default(),
             prebuilt: None,
             gltf: GltfOptions::default(),
@@ -67,6 +72,14 @@ impl MotionDatabase {
     /// scene through [`super::CharacterRig`].
     pub fn gltf(name: impl Into<String>, file: impl Into<String>) -> Self {
         Self::new(name, file)
+    }
+
+    /// The same database with `folder`'s files named rather than listed: `files` are names
+    /// within it (`["sample.asf", "sample_walk_01.amc"]`). Needed on the web, where Bevy's asset
+    /// reader fetches files over HTTP and cannot list a folder; elsewhere it loads just these.
+    pub fn with_files<S: Into<String>>(mut self, files: impl IntoIterator<Item = S>) -> Self {
+        self.files = files.into_iter().map(Into::into).collect();
+        self
     }
 
     /// The same database with the clips of `folder` too.

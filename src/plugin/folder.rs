@@ -4,7 +4,8 @@
 //! one by one;
 //! with the `file_watcher` feature, listed again every few seconds so a file added to the
 //! folder joins the database (Bevy's watcher reports changes to files already loaded, not new
-//! ones).
+//! ones). A folder whose files the database names ([`super::MotionDatabase::with_files`]) is
+//! not listed: the web's asset reader (`HttpWasmAssetReader`) cannot list one.
 
 use super::error::BuildError;
 use super::loaders::{BvhAsset, ClipAsset, GltfMotionAsset, SkeletonAsset};
@@ -19,7 +20,11 @@ type Listing = Task<Result<Vec<PathBuf>, BuildError>>;
 
 /// A database folder's files: being listed, or listed and loading.
 pub(crate) enum FolderFiles {
-    Listing(Listing),
+    Listing {
+        task: Listing,
+        /// Whether the files were named, not listed (never listed again).
+        named: bool,
+    },
     Listed {
         /// Each file loading on its own (one bad clip fails only itself), or why the folder
         /// could not be listed.
@@ -29,6 +34,7 @@ pub(crate) enum FolderFiles {
         /// A listing again, to notice files added (`file_watcher` only).
         again: Option<Listing>,
         listed_at: bevy::platform::time::Instant,
+        named: bool,
     },
 }
 
@@ -40,13 +46,14 @@ impl FolderFiles {
         folder: &str,
         gltf: &GltfOptions,
     ) -> Option<&Result<Vec<UntypedHandle>, BuildError>> {
-        if let FolderFiles::Listing(task) = self {
+        if let FolderFiles::Listing { task, named } = self {
+            let named = *named;
             let listed = block_on(poll_once(task))?;
-            *self = listed_files(server, folder, listed, gltf);
+            *self = listed_files(server, folder, listed, gltf, named);
         }
         match self {
             FolderFiles::Listed { files, .. } => Some(files),
-            FolderFiles::Listing(_) => None,
+            FolderFiles::Listing { .. } => None,
         }
     }
 
@@ -65,6 +72,7 @@ impl FolderFiles {
             paths,
             again,
             listed_at,
+            named: false,
             ..
         } = self
         else {
@@ -92,7 +100,7 @@ impl FolderFiles {
                 if wanted.iter().all(|p| known.contains(p)) {
                     return false;
                 }
-                *self = listed_files(server, folder, Ok(wanted), gltf);
+                *self = listed_files(server, folder, Ok(wanted), gltf, false);
                 true
             }
         }
@@ -102,9 +110,21 @@ impl FolderFiles {
 /// How often a watched folder is listed again (s).
 const RELIST_SECONDS: f64 = 2.0;
 
-/// Starts listing `folder` on the IO task pool.
-pub(crate) fn list_folder(server: &AssetServer, folder: &str) -> FolderFiles {
-    FolderFiles::Listing(start_listing(server, folder))
+/// Starts listing `folder` on the IO task pool; where `named` names its files (paths within
+/// it), those are the listing.
+pub(crate) fn list_folder(server: &AssetServer, folder: &str, named: &[String]) -> FolderFiles {
+    if named.is_empty() {
+        return FolderFiles::Listing {
+            task: start_listing(server, folder),
+            named: false,
+        };
+    }
+    let dir = AssetPath::parse(folder).path().to_path_buf();
+    let paths: Vec<PathBuf> = named.iter().map(|n| dir.join(n)).collect();
+    FolderFiles::Listing {
+        task: bevy::tasks::IoTaskPool::get().spawn(async move { Ok(paths) }),
+        named: true,
+    }
 }
 
 fn start_listing(server: &AssetServer, folder: &str) -> Listing {
@@ -157,6 +177,7 @@ fn listed_files(
     folder: &str,
     listed: Result<Vec<PathBuf>, BuildError>,
     gltf: &GltfOptions,
+    named: bool,
 ) -> FolderFiles {
     let source = AssetPath::parse(folder).source().clone_owned();
     let mut paths: Vec<PathBuf> = match &listed {
@@ -197,5 +218,6 @@ fn listed_files(
         paths,
         again: None,
         listed_at: bevy::platform::time::Instant::now(),
+        named,
     }
 }

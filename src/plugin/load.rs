@@ -69,7 +69,10 @@ pub(crate) struct DatabaseLoad {
 
 /// Starts listing every folder of `db`.
 fn list_folders(server: &AssetServer, db: &MotionDatabase) -> Vec<FolderFiles> {
-    db.folders().map(|f| list_folder(server, f)).collect()
+    db.folders()
+        .enumerate()
+        .map(|(i, f)| list_folder(server, f, if i == 0 { &db.files } else { &[] }))
+        .collect()
 }
 
 /// The files of every folder, folder by folder, once all are listed (`None` before), or the

@@ -26,7 +26,7 @@ impl<'a> Control<'a> {
         cancel: &'a AtomicBool,
     ) -> Self {
         Self {
-            threads: threads.max(1),
+            threads: usable_threads(threads),
             stream_memory: super::STREAM_MEMORY,
             progress,
             cancel,
@@ -63,6 +63,16 @@ impl<'a> Control<'a> {
         } else {
             Ok(())
         }
+    }
+}
+
+/// The threads a build can use of the `asked`: at least one, and one on the web
+/// (wasm32-unknown-unknown), where `std::thread::scope` panics at run time.
+fn usable_threads(asked: usize) -> usize {
+    if cfg!(target_arch = "wasm32") {
+        1
+    } else {
+        asked.max(1)
     }
 }
 

@@ -63,7 +63,7 @@ pub(crate) fn available_threads() -> usize {
 /// ```
 pub struct BuildOptions<'a> {
     /// Threads for the distance stream and the descents (default: every core; 1 is the
-    /// single-threaded reference).
+    /// single-threaded reference; always 1 on the web, which has no threads).
     pub threads: usize,
     /// The most bytes the distance stream's buffers take over all threads together: each
     /// thread streams the matrix in tiles of diagonals as wide as fit, and fewer threads run
