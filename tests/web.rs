@@ -8,7 +8,8 @@
 //! `std::thread::scope` and `std::time::Instant::now` panic on this target.
 //!
 //! The files come from an in-memory asset source (Node has no asset server to fetch from), so
-//! the plugin lists a folder and loads each file as it does anywhere. Bevy's tasks run on the
+//! the plugin lists a folder and loads each file as it does anywhere (a prebuilt `.mgraph`
+//! too). Bevy's tasks run on the
 //! JavaScript event loop here (`spawn_local`), so the test yields to it between updates, as a
 //! browser frame does.
 #![cfg(all(target_arch = "wasm32", target_os = "unknown"))]
@@ -105,7 +106,7 @@ async fn the_sample_graph_builds_and_characters_move_on_the_web() {
     for (name, bytes) in SAMPLE {
         dir.insert_asset(&Path::new("mocap/sample").join(name), bytes);
     }
-    let mut app = app(dir);
+    let mut app = app(dir.clone());
     let db = app
         .world_mut()
         .spawn(MotionDatabase::new("sample", "mocap/sample"))
@@ -176,6 +177,34 @@ async fn the_sample_graph_builds_and_characters_move_on_the_web() {
     assert!(
         stick.x < -2.0 && stick.x.abs() > stick.z.abs(),
         "stick character moved {stick}"
+    );
+
+    // A prebuilt graph (`.mgraph`) loads as an asset: this graph, marked, saved beside the
+    // clips, is the one a second database over the same files uses.
+    let mut graph = app
+        .world()
+        .resource::<MotionGraphs>()
+        .get("sample")
+        .unwrap()
+        .graph
+        .clone();
+    graph.report.pairs_compared = 424_242;
+    dir.insert_asset(Path::new("sample.mgraph"), graph.to_bytes().unwrap());
+    let mut prebuilt = MotionDatabase::new("prebuilt", "mocap/sample");
+    prebuilt.prebuilt = Some("sample.mgraph".into());
+    let db = app.world_mut().spawn(prebuilt).id();
+    for _ in 0..10_000 {
+        update(&mut app).await;
+        status = app.world().get::<GraphStatus>(db).unwrap().clone();
+        if matches!(status, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
+            break;
+        }
+    }
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let graphs = app.world().resource::<MotionGraphs>();
+    assert_eq!(
+        graphs.get("prebuilt").unwrap().graph.report.pairs_compared,
+        424_242
     );
 }
 
