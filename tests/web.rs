@@ -100,6 +100,18 @@ async fn update(app: &mut App) {
     yield_to_event_loop().await;
 }
 
+/// Updates until the database's graph is ready or failed (10,000 updates at most).
+async fn wait_ready(app: &mut App, db: Entity) -> GraphStatus {
+    for _ in 0..10_000 {
+        update(app).await;
+        let status = app.world().get::<GraphStatus>(db).unwrap();
+        if matches!(status, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
+            return status.clone();
+        }
+    }
+    panic!("the graph was never built");
+}
+
 #[wasm_bindgen_test]
 async fn the_sample_graph_builds_and_characters_move_on_the_web() {
     let dir = Dir::default();
@@ -111,14 +123,7 @@ async fn the_sample_graph_builds_and_characters_move_on_the_web() {
         .world_mut()
         .spawn(MotionDatabase::new("sample", "mocap/sample"))
         .id();
-    let mut status = GraphStatus::default();
-    for _ in 0..10_000 {
-        update(&mut app).await;
-        status = app.world().get::<GraphStatus>(db).unwrap().clone();
-        if matches!(status, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
-            break;
-        }
-    }
+    let status = wait_ready(&mut app, db).await;
     let GraphStatus::Ready {
         nodes, transitions, ..
     } = status
@@ -193,13 +198,7 @@ async fn the_sample_graph_builds_and_characters_move_on_the_web() {
     let mut prebuilt = MotionDatabase::new("prebuilt", "mocap/sample");
     prebuilt.prebuilt = Some("sample.mgraph".into());
     let db = app.world_mut().spawn(prebuilt).id();
-    for _ in 0..10_000 {
-        update(&mut app).await;
-        status = app.world().get::<GraphStatus>(db).unwrap().clone();
-        if matches!(status, GraphStatus::Ready { .. } | GraphStatus::Failed(_)) {
-            break;
-        }
-    }
+    let status = wait_ready(&mut app, db).await;
     assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
     let graphs = app.world().resource::<MotionGraphs>();
     assert_eq!(

@@ -20,11 +20,7 @@ type Listing = Task<Result<Vec<PathBuf>, BuildError>>;
 
 /// A database folder's files: being listed, or listed and loading.
 pub(crate) enum FolderFiles {
-    Listing {
-        task: Listing,
-        /// Whether the files were named, not listed (never listed again).
-        named: bool,
-    },
+    Listing(Listing),
     Listed {
         /// Each file loading on its own (one bad clip fails only itself), or why the folder
         /// could not be listed.
@@ -34,7 +30,6 @@ pub(crate) enum FolderFiles {
         /// A listing again, to notice files added (`file_watcher` only).
         again: Option<Listing>,
         listed_at: bevy::platform::time::Instant,
-        named: bool,
     },
 }
 
@@ -46,14 +41,13 @@ impl FolderFiles {
         folder: &str,
         gltf: &GltfOptions,
     ) -> Option<&Result<Vec<UntypedHandle>, BuildError>> {
-        if let FolderFiles::Listing { task, named } = self {
-            let named = *named;
+        if let FolderFiles::Listing(task) = self {
             let listed = block_on(poll_once(task))?;
-            *self = listed_files(server, folder, listed, gltf, named);
+            *self = listed_files(server, folder, listed, gltf);
         }
         match self {
             FolderFiles::Listed { files, .. } => Some(files),
-            FolderFiles::Listing { .. } => None,
+            FolderFiles::Listing(_) => None,
         }
     }
 
@@ -72,7 +66,6 @@ impl FolderFiles {
             paths,
             again,
             listed_at,
-            named: false,
             ..
         } = self
         else {
@@ -100,7 +93,7 @@ impl FolderFiles {
                 if wanted.iter().all(|p| known.contains(p)) {
                     return false;
                 }
-                *self = listed_files(server, folder, Ok(wanted), gltf, false);
+                *self = listed_files(server, folder, Ok(wanted), gltf);
                 true
             }
         }
@@ -114,17 +107,11 @@ const RELIST_SECONDS: f64 = 2.0;
 /// it), those are the listing.
 pub(crate) fn list_folder(server: &AssetServer, folder: &str, named: &[String]) -> FolderFiles {
     if named.is_empty() {
-        return FolderFiles::Listing {
-            task: start_listing(server, folder),
-            named: false,
-        };
+        return FolderFiles::Listing(start_listing(server, folder));
     }
     let dir = AssetPath::parse(folder).path().to_path_buf();
     let paths: Vec<PathBuf> = named.iter().map(|n| dir.join(n)).collect();
-    FolderFiles::Listing {
-        task: bevy::tasks::IoTaskPool::get().spawn(async move { Ok(paths) }),
-        named: true,
-    }
+    FolderFiles::Listing(bevy::tasks::IoTaskPool::get().spawn(async move { Ok(paths) }))
 }
 
 fn start_listing(server: &AssetServer, folder: &str) -> Listing {
@@ -177,7 +164,6 @@ fn listed_files(
     folder: &str,
     listed: Result<Vec<PathBuf>, BuildError>,
     gltf: &GltfOptions,
-    named: bool,
 ) -> FolderFiles {
     let source = AssetPath::parse(folder).source().clone_owned();
     let mut paths: Vec<PathBuf> = match &listed {
@@ -218,6 +204,5 @@ fn listed_files(
         paths,
         again: None,
         listed_at: bevy::platform::time::Instant::now(),
-        named,
     }
 }

@@ -204,8 +204,11 @@ pub(crate) fn drive_databases(
         }
         let folders: Vec<&str> = db.folders().collect();
         let mut added = false;
-        for (files, folder) in load.files.iter_mut().zip(&folders) {
-            added |= files.added_files(server, folder, &db.gltf);
+        for (i, (files, folder)) in load.files.iter_mut().zip(&folders).enumerate() {
+            // A folder whose files are named is not listed again.
+            if i > 0 || db.files.is_empty() {
+                added |= files.added_files(server, folder, &db.gltf);
+            }
         }
         if added {
             // Hot reload: a file joined a folder.
