@@ -1,6 +1,6 @@
 //! One frame (`App::update`) of 2,000 characters, headless on one thread, on CMU subject 16 (or
 //! the sample): `MotionGraphPlugin` (feet locked, as by default; with locking off; locked on a
-//! hilly `Ground`) against bevy_animation's `AnimationPlayer` on the same 31-joint hierarchies.
+//! hilly `Ground`; each character on its own rig) against bevy_animation's `AnimationPlayer` on the same 31-joint hierarchies.
 //! Throughput is in character-frames.
 //!
 //! `cargo bench --bench runtime --features animation-compare`
@@ -52,6 +52,14 @@ fn benches(c: &mut Criterion) {
     );
     g.bench_function(
         format!("{label}: {n} motion-graph characters, change_ticks (Bevy propagates), one frame"),
+        |b| b.iter(|| app.update()),
+    );
+    drop(app);
+    // Each character on its own rig (the database's skeleton spawned as a hierarchy), its
+    // rig's legs solved onto the placed feet (issue 28).
+    let mut app = stress::retargeted_app(&folder, n, Default::default());
+    g.bench_function(
+        format!("{label}: {n} characters on their own rigs, feet locked, one frame"),
         |b| b.iter(|| app.update()),
     );
     drop(app);

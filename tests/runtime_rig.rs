@@ -6,91 +6,8 @@ mod common;
 
 use bevy::prelude::*;
 use bevy_motion_graph::prelude::*;
-use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
-use common::app::wait_ready;
+use common::app::{named, wait_ready};
 use std::path::Path;
-
-/// The armature's scale: node translations are in centimetres, as many exported rigs have it.
-const ARMATURE_SCALE: f32 = 0.01;
-
-/// Spawns the test rig under `parent` as named entities: a node at each bone's start (the
-/// hips at the root), an `_End` node at the end of each bone without children, every node's
-/// rest frame turned some other way. Returns the hips entity.
-fn spawn_rig(app: &mut App, parent: Entity) -> Entity {
-    let sk = common::mixamo::mixamo_rig();
-    let mut fk = JointTransforms::default();
-    forward_kinematics(&sk, &Pose::rest(&sk), &mut fk);
-    let armature = app
-        .world_mut()
-        .spawn((
-            Name::new("Armature"),
-            Transform::from_scale(Vec3::splat(ARMATURE_SCALE)),
-            ChildOf(parent),
-        ))
-        .id();
-    // (node name, world position in metres, parent node index).
-    let mut nodes: Vec<(String, Vec3, Option<usize>)> =
-        vec![("mixamorig:Hips".into(), fk.positions[0], None)];
-    let mut node_of = vec![0usize; sk.bone_count()];
-    for &b in sk.topological_order() {
-        let bone = &sk.bones()[b];
-        let up = bone.parent.map_or(0, |p| node_of[p]);
-        if !bone.rotates {
-            node_of[b] = up;
-            continue;
-        }
-        let start = fk.positions[sk.joint_parent(b + 1).unwrap()];
-        nodes.push((bone.name.clone(), start, Some(up)));
-        node_of[b] = nodes.len() - 1;
-        if !sk.bones().iter().any(|c| c.parent == Some(b)) {
-            nodes.push((
-                format!("{}_End", bone.name),
-                fk.positions[b + 1],
-                Some(nodes.len() - 1),
-            ));
-        }
-    }
-    let turn = |i: usize| Quat::from_euler(EulerRot::XYZ, 0.4 * i as f32, -0.7 * i as f32, 1.1);
-    let mut entities: Vec<Entity> = Vec::new();
-    for (i, (name, at, up)) in nodes.iter().enumerate() {
-        let (parent_at, parent_turn, parent_e) = match up {
-            Some(p) => (nodes[*p].1, turn(*p), entities[*p]),
-            None => (Vec3::ZERO, Quat::IDENTITY, armature),
-        };
-        let local = Transform {
-            translation: parent_turn.inverse() * (*at - parent_at) / ARMATURE_SCALE,
-            rotation: parent_turn.inverse() * turn(i),
-            scale: Vec3::ONE,
-        };
-        let e = app
-            .world_mut()
-            .spawn((Name::new(name.clone()), local, ChildOf(parent_e)))
-            .id();
-        entities.push(e);
-    }
-    entities[0]
-}
-
-fn named(app: &mut App, under: Entity, name: &str) -> Entity {
-    let mut q = app.world_mut().query::<(Entity, &Name, &ChildOf)>();
-    let all: Vec<(Entity, String, Entity)> = q
-        .iter(app.world())
-        .map(|(e, n, c)| (e, n.as_str().to_string(), c.parent()))
-        .collect();
-    let inside = |mut e: Entity| {
-        while let Some(p) = all.iter().find(|a| a.0 == e).map(|a| a.2) {
-            if p == under {
-                return true;
-            }
-            e = p;
-        }
-        false
-    };
-    all.iter()
-        .find(|a| a.1 == name && inside(a.0))
-        .unwrap_or_else(|| panic!("no {name}"))
-        .0
-}
 
 /// A headless app with the bundled sample's database and a plain character seeded `seed`
 /// (what a rig character with the same seed is compared to): app, database, character.
@@ -182,7 +99,7 @@ fn a_mixamo_style_rig_in_a_hierarchy_keeps_the_bone_directions() {
             CharacterRig::default(),
         ))
         .id();
-    let hips = spawn_rig(&mut app, rigged);
+    let hips = common::mixamo::spawn_rig(&mut app, rigged);
     assert!(matches!(
         wait_ready(&mut app, db),
         GraphStatus::Ready { .. }
@@ -339,7 +256,7 @@ fn a_rig_without_legs_says_why_until_its_legs_arrive() {
         "{why}"
     );
     assert!(app.world().get::<CharacterMotion>(rigged).is_none());
-    spawn_rig(&mut app, rigged);
+    common::mixamo::spawn_rig(&mut app, rigged);
     app.update();
     app.update();
     assert!(

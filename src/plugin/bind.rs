@@ -439,7 +439,13 @@ fn bind_rig(
     }
     let db = &graph.database;
     let first: Vec<Pose> = db.clips.first().map_or(Vec::new(), |c| c.poses());
-    let binding = Arc::new(RigBinding::new(&db.skeleton, &first, &nodes, &own.pairs)?);
+    let binding = Arc::new(RigBinding::new(
+        &db.skeleton,
+        &graph.table.feet,
+        &first,
+        &nodes,
+        &own.pairs,
+    )?);
     shapes.push((key, binding.clone()));
     Ok((binding, nodes.entities))
 }

@@ -19,6 +19,7 @@ mod playback;
 mod resources;
 mod resume;
 mod rig;
+mod rig_legs;
 mod rig_spawn;
 mod write;
 

@@ -8,12 +8,13 @@ use super::components::{
 use super::feet::{Ground, NoFootLock};
 use super::motion::{CharacterMotion, CharacterPose, JointOut, RECENT_TRANSITIONS};
 use super::resources::{PlaybackConfig, TransformWrites};
+use super::rig::RigFeet;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
 use crate::surface::{FlatGround, GroundSurface};
 use crate::synthesis::matching::steer;
 use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
-use crate::synthesis::{FootLock, GroundInput, PoseFrame, place_feet};
+use crate::synthesis::{FootLock, GroundInput, PoseFrame, place_feet, toe_ends};
 use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use glam::{Quat, Vec3};
@@ -260,6 +261,9 @@ pub(crate) struct SampleBuffers {
     pub(crate) scratch: Pose,
     pub(crate) rig: super::rig::RigScratch,
     pub(crate) contacts: Vec<bool>,
+    /// The database's balls and toe ends after its feet were placed (a rig's legs stand on
+    /// them).
+    pub(crate) toes: Vec<[Vec3; 2]>,
 }
 
 impl Default for SampleBuffers {
@@ -274,6 +278,7 @@ impl Default for SampleBuffers {
             scratch: empty(),
             rig: Default::default(),
             contacts: Vec::new(),
+            toes: Vec::new(),
         }
     }
 }
@@ -307,6 +312,7 @@ pub(crate) fn sample_into(
         scratch,
         rig: rig_scratch,
         contacts,
+        toes,
     } = buffers;
     player.sample(&graph.table, pose, scratch);
     if let Some(fade) = &m.fade {
@@ -314,6 +320,8 @@ pub(crate) fn sample_into(
     }
     let mut ground = ground;
     let mut bad_ground = false;
+    // Whether the feet were placed, and how far the pelvis may drop then.
+    let mut placed_drop = None;
     let table = &graph.table;
     if let Some(f) = feet.filter(|f| (f.lock || f.surface.is_some()) && !table.feet.is_empty()) {
         player.contacts(table, contacts);
@@ -343,11 +351,20 @@ pub(crate) fn sample_into(
             frame,
             f.dt,
         );
+        placed_drop = Some(config.max_pelvis_drop);
     }
     *root_translation = pose.root_translation;
     *root_rotation = pose.rotations[0];
     if let Some((rig, origin)) = &m.rig {
-        rig.pose_into(pose, *origin, ground, rig_scratch, body, out);
+        // The rig's legs stand where the database's placed toes are.
+        let feet = placed_drop.map(|max_drop| {
+            toe_ends(&graph.database.skeleton, &table.feet, pose, toes);
+            RigFeet {
+                toes: toes.as_slice(),
+                max_drop,
+            }
+        });
+        rig.pose_into(pose, feet, *origin, ground, rig_scratch, body, out);
         // The joints are the rig's: keep the database skeleton's pose for CharacterPose::pose.
         rig_source.clone_from(pose);
         return bad_ground;

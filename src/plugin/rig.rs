@@ -11,8 +11,10 @@
 //! root's travel is scaled by the leg-length ratio about where the character was bound, and
 //! the goals a game gives (speeds, targets, paths) are in the character's own metres.
 
+use super::rig_legs::{RigLeg, ankle_goal, rig_legs, solve_rig_leg};
 use crate::retarget::{JointMap, Retarget, reference_pose};
-use crate::skeleton::{Pose, Skeleton, is_thigh, skeleton_of_nodes};
+use crate::skeleton::{Foot, Pose, Skeleton, is_thigh, skeleton_of_nodes};
+use crate::synthesis::PoseFrame;
 use bevy::prelude::*;
 use glam::{Affine3A, Quat, Vec3};
 
@@ -79,6 +81,10 @@ pub(crate) struct RigBinding {
     /// How many rig joints hang under each entity, then under the character entity (the
     /// runtime's attachment bookkeeping: other children are propagated).
     pub(crate) children: Vec<u16>,
+    /// The rig's legs, solved onto the database's placed feet ([`super::rig_legs`]), and the
+    /// entities whose world positions their solve reads.
+    pub(crate) legs: Vec<RigLeg>,
+    pub(crate) leg_path: Vec<usize>,
 }
 
 /// A rig read off the hierarchy: each entity with its name, parent (index) and rest local
@@ -198,9 +204,11 @@ fn rig_skeleton(nodes: &RigNodes) -> Result<(Skeleton, Vec<usize>), String> {
 
 impl RigBinding {
     /// Binds `nodes` to a database skeleton `source` whose first clip is `first` (for its
-    /// reference pose), with the user's name `pairs`.
+    /// reference pose) and whose feet (the pose table's) are `source_feet`, with the user's
+    /// name `pairs`.
     pub(crate) fn new(
         source: &Skeleton,
+        source_feet: &[Foot],
         first: &[Pose],
         nodes: &RigNodes,
         pairs: &[(String, String)],
@@ -231,6 +239,13 @@ impl RigBinding {
             .map(|k| nodes.parent.iter().filter(|p| **p == Some(k)).count() as u16)
             .collect();
         children.push(u16::from(nodes.hips_under_character));
+        let (legs, leg_path) = rig_legs(
+            &retarget.target,
+            &joint,
+            &nodes.parent,
+            &retarget.map.source_of,
+            source_feet,
+        );
         Ok(RigBinding {
             retarget,
             parent: nodes.parent.clone(),
@@ -244,6 +259,8 @@ impl RigBinding {
                 (rotation, translation, scale.x)
             },
             children,
+            legs,
+            leg_path,
         })
     }
 }
@@ -254,16 +271,25 @@ pub(crate) struct RigScratch {
     source: Vec<Quat>,
     target: Vec<Quat>,
     world: Vec<Quat>,
+    /// The world position and scale of each entity a leg's solve reads.
+    at: Vec<Vec3>,
+    scale: Vec<f32>,
 }
 
 impl RigBinding {
     /// The rig's local transforms for a sampled `pose` of the database skeleton (its rotations
     /// local, as the player samples them; the root in the world), written into `out` (one per
     /// entity); `body` receives the character entity's transform (on the ground at `ground`,
-    /// turned to the pose's facing). The root's travel is scaled about `origin`.
+    /// turned to the pose's facing). The root's travel is scaled about `origin`. With `feet`
+    /// (the database's feet as placed), the rig's legs are solved to put its toes there.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the pose and its placed toes, where it travels from and stands, the outputs"
+    )]
     pub(crate) fn pose_into(
         &self,
         pose: &Pose,
+        feet: Option<RigFeet>,
         origin: Vec3,
         ground: f32,
         scratch: &mut RigScratch,
@@ -279,22 +305,26 @@ impl RigBinding {
             sw[i + 1] = sw[parent] * pose.rotations[i + 1];
         }
         self.retarget.world_rotations(sw, &mut scratch.target);
-        let k = self.retarget.scale;
-        let r = pose.root_translation;
-        let travel = Vec3::new(
-            origin.x + (r.x - origin.x) * k,
-            r.y * k,
-            origin.z + (r.z - origin.z) * k,
-        );
+        let frame = PoseFrame {
+            origin,
+            scale: self.retarget.scale,
+        };
+        let travel = frame.place(pose.root_translation, 0.0);
         let yaw = Quat::from_rotation_y(crate::ground::facing_angle(pose.rotations[0]) as f32);
         body.translation = Vec3::new(travel.x, ground, travel.z);
         body.rotation = yaw;
         let inv = yaw.conjugate();
+        let n = self.parent.len();
         let world = &mut scratch.world;
-        world.resize(self.parent.len(), Quat::IDENTITY);
-        for e in 0..self.parent.len() {
-            let w = scratch.target[self.joint[e]] * self.rest_world[e];
-            world[e] = w;
+        world.clear();
+        world.extend((0..n).map(|e| scratch.target[self.joint[e]] * self.rest_world[e]));
+        let mut travel = travel;
+        if let Some(feet) = feet.filter(|_| !self.legs.is_empty()) {
+            travel.y -= self.solve_legs(feet, frame, ground, travel, yaw * Vec3::Z, scratch);
+        }
+        let world = &scratch.world;
+        for e in 0..n {
+            let w = world[e];
             let o = match self.parent[e] {
                 None => {
                     let (rel_rotation, rel_translation) = (inv * w, Vec3::new(0.0, travel.y, 0.0));
@@ -327,6 +357,92 @@ impl RigBinding {
             out[e] = o;
         }
     }
+
+    /// Turns `scratch.world` (the entities' world rotations) so each leg's toe end stands on
+    /// the database's (`feet.toes[leg.source]`, placed by `frame`, the pose's floor at
+    /// `ground`), the hips (at `travel` above `ground`) lowered as far as the leg that falls
+    /// shortest needs, at most `feet.max_drop`: a rig whose hip joints sit higher on its hips
+    /// than the database's, scaled, would otherwise stand on straight legs short of its toes.
+    /// Returns how far the hips were lowered. The body faces `forward`.
+    fn solve_legs(
+        &self,
+        feet: RigFeet,
+        frame: PoseFrame,
+        ground: f32,
+        travel: Vec3,
+        forward: Vec3,
+        scratch: &mut RigScratch,
+    ) -> f32 {
+        let n = self.parent.len();
+        let RigScratch {
+            target,
+            world,
+            at,
+            scale,
+            ..
+        } = scratch;
+        // World positions of the legs' joints and what is above them, parents first (each
+        // entity's scale carried down as `apply_pose` writes it).
+        at.resize(n, Vec3::ZERO);
+        scale.resize(n, 0.0);
+        for &e in &self.leg_path {
+            (at[e], scale[e]) = match self.parent[e] {
+                None => (
+                    Vec3::new(travel.x, ground + travel.y, travel.z),
+                    self.scale[0],
+                ),
+                Some(p) => (
+                    at[p] + world[p] * (self.rest_translation[e] * scale[p]),
+                    scale[p] * self.scale[e],
+                ),
+            };
+        }
+        let mut goals = [None; 4];
+        let mut drop: f32 = 0.0;
+        for (leg, g) in self.legs.iter().zip(&mut goals) {
+            let Some(&[ball, toe]) = feet.toes.get(leg.source) else {
+                continue;
+            };
+            // Toe end on toe end; a rig whose toes end at their joint (no end node) has its
+            // ball on the database's ball.
+            let point = if leg.toe_end.length_squared() > 1e-12 {
+                toe
+            } else {
+                ball
+            };
+            let (t, d) = ankle_goal(leg, at, target[leg.toes_joint], frame.place(point, ground));
+            *g = Some(t);
+            drop = drop.max(d);
+        }
+        let drop = drop.min(feet.max_drop.max(0.0));
+        if drop > 0.0 {
+            for &e in &self.leg_path {
+                at[e].y -= drop;
+            }
+        }
+        for (leg, g) in self.legs.iter().zip(goals) {
+            let Some((hip, knee)) = g.and_then(|t| solve_rig_leg(leg, at, forward, t)) else {
+                continue;
+            };
+            // What hangs from the thigh turns with it, from the shin with the shin; the foot
+            // and below keep their world rotations.
+            for (part, t) in [(&leg.thigh_part, hip), (&leg.shin_part, knee)] {
+                for &e in part {
+                    world[e] = (t * world[e]).normalize();
+                }
+            }
+        }
+        drop
+    }
+}
+
+/// The database's feet as placed, for a rig's legs ([`RigBinding::pose_into`]).
+#[derive(Clone, Copy)]
+pub(crate) struct RigFeet<'a> {
+    /// Each foot's ball and toe end (pose coordinates, one pair per foot of the pose table).
+    pub(crate) toes: &'a [[Vec3; 2]],
+    /// How far (m, the rig's) the hips may be lowered for the legs to reach.
+    pub(crate) max_drop: f32,
 }
 
 impl RigNodes {

@@ -56,7 +56,7 @@ const LOOK_AHEAD: f32 = 0.12;
 /// … unless that is farther than this (m; a jump in the pose, not a step).
 const MAX_LOOK_AHEAD: f32 = 1.0;
 /// The steepest lean (radians from the vertical) of a leg the pelvis is lowered for.
-const MAX_DROP_LEAN: f32 = 0.7;
+pub(crate) const MAX_DROP_LEAN: f32 = 0.7;
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
@@ -93,11 +93,18 @@ impl PoseFrame {
         scale: 1.0,
     };
 
-    fn ground_point(&self, p: Vec3) -> (f32, f32) {
-        (
+    /// Where point `p` of the pose is in the world, the pose's floor at height `floor`.
+    pub(crate) fn place(&self, p: Vec3, floor: f32) -> Vec3 {
+        Vec3::new(
             self.origin.x + (p.x - self.origin.x) * self.scale,
+            floor + p.y * self.scale,
             self.origin.z + (p.z - self.origin.z) * self.scale,
         )
+    }
+
+    fn ground_point(&self, p: Vec3) -> (f32, f32) {
+        let w = self.place(p, 0.0);
+        (w.x, w.z)
     }
 }
 
@@ -431,6 +438,18 @@ pub(crate) fn place_feet(
     let newly_bad = state_bad && !state.warned;
     state.warned |= state_bad;
     (body, newly_bad)
+}
+
+/// The balls (the foot bones' ends) and toe ends of `feet` in `pose` (pose coordinates), into
+/// `out` (cleared first): where a character on its own rig puts its rig's toes
+/// ([`crate::plugin`]'s rig legs).
+pub(crate) fn toe_ends(sk: &Skeleton, feet: &[Foot], pose: &Pose, out: &mut Vec<[Vec3; 2]>) {
+    out.clear();
+    out.extend(feet.iter().map(|f| {
+        let (hip, m_hip) = hip_frame(sk, pose, f.femur);
+        let ch = chain(sk, f, pose, hip, m_hip);
+        [ch.ball, ch.toe]
+    }));
 }
 
 /// `target` for the toe of leg `ch` (hip at `hip`, ankle at most `reach` from it), brought

@@ -31,7 +31,9 @@ pub(crate) use cleanup::clean_foot_skate_raised;
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use foot_lock::FootLock;
-pub(crate) use foot_lock::{FeetState, GroundInput, PoseFrame, place_feet};
+pub(crate) use foot_lock::{
+    FeetState, GroundInput, MAX_DROP_LEAN, PoseFrame, place_feet, toe_ends,
+};
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };

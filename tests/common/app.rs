@@ -74,3 +74,25 @@ pub fn headless_gltf_app(assets: &Path, plugin: MotionGraphPlugin) -> App {
     );
     headless_app_with(app, assets, plugin, true)
 }
+
+/// The entity named `name` below `under` (panics if there is none).
+pub fn named(app: &mut App, under: Entity, name: &str) -> Entity {
+    let mut q = app.world_mut().query::<(Entity, &Name, &ChildOf)>();
+    let all: Vec<(Entity, String, Entity)> = q
+        .iter(app.world())
+        .map(|(e, n, c)| (e, n.as_str().to_string(), c.parent()))
+        .collect();
+    let inside = |mut e: Entity| {
+        while let Some(p) = all.iter().find(|a| a.0 == e).map(|a| a.2) {
+            if p == under {
+                return true;
+            }
+            e = p;
+        }
+        false
+    };
+    all.iter()
+        .find(|a| a.1 == name && inside(a.0))
+        .unwrap_or_else(|| panic!("no {name}"))
+        .0
+}

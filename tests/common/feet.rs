@@ -204,37 +204,9 @@ pub fn run(
     ground: Option<Ground>,
     feet: bevy_motion_graph::synthesis::FootLock,
 ) -> FeetRun {
-    let plugin = MotionGraphPlugin {
-        feet,
-        ..Default::default()
-    };
-    let mut app = super::app::headless_app(assets, plugin);
-    if let Some(g) = ground {
-        app.insert_resource(g);
-    }
-    let db = app
-        .world_mut()
-        .spawn(MotionDatabase::new("db", folder))
-        .id();
+    let (mut app, db) = measuring_app(assets, folder, ground, feet);
     wait_ready(&mut app, db);
-    let chars: Vec<Entity> = (0..characters)
-        .map(|i| {
-            let mut e = app.world_mut().spawn((
-                MotionCharacter::new("db").with_seed(i as u64 + 1),
-                Transform::from_xyz(i as f32 * 2.5, 0.0, 0.0),
-            ));
-            match i {
-                0 => {
-                    e.insert(SteerTarget(Vec3::new(0.0, 0.0, 12.0)));
-                }
-                1 => {
-                    e.insert(DesiredSpeed(3.0));
-                }
-                _ => {}
-            }
-            e.id()
-        })
-        .collect();
+    let chars = spawn_characters(&mut app, characters);
     let mut out = FeetRun {
         joints: vec![Vec::new(); characters],
         poses: vec![Vec::new(); characters],
@@ -269,6 +241,54 @@ pub fn run(
         }
     }
     out
+}
+
+/// The measuring app: headless, the plugin's defaults but `feet`, on `ground` if given, the
+/// database "db" of `folder` (an asset path under `assets`) spawned. Returns it and the
+/// database's entity.
+pub fn measuring_app(
+    assets: &Path,
+    folder: &str,
+    ground: Option<Ground>,
+    feet: bevy_motion_graph::synthesis::FootLock,
+) -> (App, Entity) {
+    let plugin = MotionGraphPlugin {
+        feet,
+        ..Default::default()
+    };
+    let mut app = super::app::headless_app(assets, plugin);
+    if let Some(g) = ground {
+        app.insert_resource(g);
+    }
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::new("db", folder))
+        .id();
+    (app, db)
+}
+
+/// Spawns the measuring app's `characters` characters on the database "db": the first sent to
+/// a point 12 m away with `SteerTarget`, the second at `DesiredSpeed(3.0)`, the rest walking at
+/// random, 2.5 m apart along +x.
+pub fn spawn_characters(app: &mut App, characters: usize) -> Vec<Entity> {
+    (0..characters)
+        .map(|i| {
+            let mut e = app.world_mut().spawn((
+                MotionCharacter::new("db").with_seed(i as u64 + 1),
+                Transform::from_xyz(i as f32 * 2.5, 0.0, 0.0),
+            ));
+            match i {
+                0 => {
+                    e.insert(SteerTarget(Vec3::new(0.0, 0.0, 12.0)));
+                }
+                1 => {
+                    e.insert(DesiredSpeed(3.0));
+                }
+                _ => {}
+            }
+            e.id()
+        })
+        .collect()
 }
 
 /// A plane rising `degrees` along +x through the origin.

@@ -2,7 +2,9 @@
 //! bone's local frame turned (its `axis`), proportions unlike CMU's (longer spine, shorter
 //! legs). It stands for a game character a user brings.
 
+use bevy::prelude::*;
 use bevy_motion_graph::formats::{Asf, AsfBone, AsfRoot, Dof, RotationOrder, Units};
+use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
 
 /// `(name, parent, direction, length in m)`; a parent of `""` is the root (the hips).
 const BONES: [(&str, &str, [f64; 3], f64); 23] = {
@@ -175,4 +177,65 @@ pub fn mixamo_rig() -> Asf {
     .expect("the test rig is a skeleton");
     s.set_scale(1.0);
     s
+}
+
+/// The armature's scale: node translations are in centimetres, as many exported rigs have it.
+const ARMATURE_SCALE: f32 = 0.01;
+
+/// Spawns the test rig under `parent` as named entities: a node at each bone's start (the
+/// hips at the root), an `_End` node at the end of each bone without children, every node's
+/// rest frame turned some other way. Returns the hips entity.
+pub fn spawn_rig(app: &mut App, parent: Entity) -> Entity {
+    let sk = mixamo_rig();
+    let mut fk = JointTransforms::default();
+    forward_kinematics(&sk, &Pose::rest(&sk), &mut fk);
+    let armature = app
+        .world_mut()
+        .spawn((
+            Name::new("Armature"),
+            Transform::from_scale(Vec3::splat(ARMATURE_SCALE)),
+            ChildOf(parent),
+        ))
+        .id();
+    // (node name, world position in metres, parent node index).
+    let mut nodes: Vec<(String, Vec3, Option<usize>)> =
+        vec![("mixamorig:Hips".into(), fk.positions[0], None)];
+    let mut node_of = vec![0usize; sk.bone_count()];
+    for &b in sk.topological_order() {
+        let bone = &sk.bones()[b];
+        let up = bone.parent.map_or(0, |p| node_of[p]);
+        if !bone.rotates {
+            node_of[b] = up;
+            continue;
+        }
+        let start = fk.positions[sk.joint_parent(b + 1).unwrap()];
+        nodes.push((bone.name.clone(), start, Some(up)));
+        node_of[b] = nodes.len() - 1;
+        if !sk.bones().iter().any(|c| c.parent == Some(b)) {
+            nodes.push((
+                format!("{}_End", bone.name),
+                fk.positions[b + 1],
+                Some(nodes.len() - 1),
+            ));
+        }
+    }
+    let turn = |i: usize| Quat::from_euler(EulerRot::XYZ, 0.4 * i as f32, -0.7 * i as f32, 1.1);
+    let mut entities: Vec<Entity> = Vec::new();
+    for (i, (name, at, up)) in nodes.iter().enumerate() {
+        let (parent_at, parent_turn, parent_e) = match up {
+            Some(p) => (nodes[*p].1, turn(*p), entities[*p]),
+            None => (Vec3::ZERO, Quat::IDENTITY, armature),
+        };
+        let local = Transform {
+            translation: parent_turn.inverse() * (*at - parent_at) / ARMATURE_SCALE,
+            rotation: parent_turn.inverse() * turn(i),
+            scale: Vec3::ONE,
+        };
+        let e = app
+            .world_mut()
+            .spawn((Name::new(name.clone()), local, ChildOf(parent_e)))
+            .id();
+        entities.push(e);
+    }
+    entities[0]
 }
