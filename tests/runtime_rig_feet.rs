@@ -75,7 +75,9 @@ fn rig_run(
     let (mut app, db) = common::feet::measuring_app(assets, folder, None, feet);
     let chars = common::feet::spawn_characters(&mut app, characters);
     for &c in &chars {
-        app.world_mut().entity_mut(c).insert(CharacterRig::default());
+        app.world_mut()
+            .entity_mut(c)
+            .insert(CharacterRig::default());
     }
     let ends: Vec<[Entity; 2]> = chars
         .iter()

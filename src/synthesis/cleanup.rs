@@ -168,19 +168,75 @@ pub(crate) fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat
     }
 }
 
-/// How far from the hip (m) the leg's ankle can be: with the knee turned about its hinge to
-/// where hip and ankle are farthest apart (straight, for a knee whose hinge is square to the
-/// leg), less [`REACH_MARGIN`].
-pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> f32 {
+/// A leg's reach, and what finding it took that the solve uses again: the knee's hinge in the
+/// world, the thigh's vector, the shin's vector along the hinge, and the length of the knee's
+/// circle's radius term (see [`solve_chain`]). A translation of the leg changes none of it.
+#[derive(Clone, Copy)]
+pub(crate) struct Reach {
+    /// How far from the hip (m) the leg's ankle can be: with the knee turned about its hinge
+    /// to where hip and ankle are farthest apart (straight, for a knee whose hinge is square to
+    /// the leg), less [`REACH_MARGIN`].
+    pub(crate) reach: f32,
+    w: Vec3,
+    u: Vec3,
+    v: Vec3,
+    v_par: Vec3,
+    r: f32,
+}
+
+impl Reach {
+    /// The same leg, reaching at least `reach`.
+    pub(crate) fn at_least(self, reach: f32) -> Reach {
+        Reach {
+            reach: self.reach.max(reach),
+            ..self
+        }
+    }
+}
+
+/// The leg's [`Reach`].
+pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> Reach {
     // The knee's hinge, in the world.
     let w = (ch.m_femur * sk.bones()[f.tibia].hinge).normalize();
     let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
     let v_par = w * v.dot(w);
-    let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
-    (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
+    let (p, q) = (u.dot(v - v_par), u.dot(w.cross(v - v_par)));
+    // √(p² + q²): the two are lengths of a leg's bones multiplied, far from overflowing, so
+    // no `hypot` (a library call) is needed.
+    let r = (p * p + q * q).sqrt();
+    let reach = (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
         .max(0.0)
         .sqrt()
-        - REACH_MARGIN
+        - REACH_MARGIN;
+    Reach {
+        reach,
+        w,
+        u,
+        v,
+        v_par,
+        r,
+    }
+}
+
+/// The leg's joints `ch` with its foot bone turned to local rotation `pose`'s (the hip, knee
+/// and ankle as they are): the ball and toe moved, nothing above them recomputed.
+pub(crate) fn refoot(sk: &Skeleton, f: &Foot, pose: &Pose, ch: &Chain) -> Chain {
+    let off = |i: usize| {
+        if pose.offsets.is_empty() {
+            sk.bone_offset(i)
+        } else {
+            pose.offsets[i]
+        }
+    };
+    let m_foot = ch.m_tibia * pose.rotations[f.foot + 1];
+    let ball = ch.ankle + m_foot * off(f.foot);
+    let toe = ball + (m_foot * pose.rotations[f.toes + 1]) * off(f.toes);
+    Chain {
+        ball,
+        toe,
+        m_foot,
+        ..*ch
+    }
 }
 
 /// Turns the knee about its hinge ([`crate::skeleton::Bone::hinge`]), then the whole leg
@@ -198,11 +254,12 @@ pub(crate) fn solve_leg(
 ) {
     let ch = chain(sk, f, pose, hip, m_hip);
     let reach = leg_reach(sk, f, &ch, hip);
-    solve_chain(sk, f, pose, (hip, m_hip), &ch, reach, target, bend);
+    solve_chain(sk, f, pose, (hip, m_hip), &ch, &reach, target, bend);
 }
 
-/// [`solve_leg`] from the leg's joints `ch` as they are ([`chain`]) and its reach
-/// ([`leg_reach`]), already known.
+/// [`solve_leg`] from the leg's joints `ch` as they are ([`chain`]) and its [`Reach`]
+/// ([`leg_reach`], of these joints or of the same leg translated), already known; the
+/// correction is kept within `reach.reach`.
 #[allow(
     clippy::too_many_arguments,
     reason = "the leg, its pose and hip, its joints and reach already known, target, bend"
@@ -213,7 +270,7 @@ pub(crate) fn solve_chain(
     pose: &mut Pose,
     (hip, m_hip): (Vec3, Quat),
     ch: &Chain,
-    reach: f32,
+    reach: &Reach,
     target: Vec3,
     bend: Option<f32>,
 ) {
@@ -221,10 +278,14 @@ pub(crate) fn solve_chain(
     // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
     // a little instead of the knee snapping straight.
     let knee_axis = sk.bones()[f.tibia].hinge;
-    let w = (ch.m_femur * knee_axis).normalize();
-    let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
-    let v_par = w * v.dot(w);
-    let r = u.dot(v - v_par).hypot(u.dot(w.cross(v - v_par)));
+    let Reach {
+        reach,
+        w,
+        u,
+        v,
+        v_par,
+        r,
+    } = *reach;
     let delta = target - ch.toe;
     let from_hip = ch.ankle - hip;
     let target = if (from_hip + delta).length() > reach {
@@ -270,16 +331,23 @@ pub(crate) fn solve_chain(
             * pose.rotations[f.tibia + 1])
             .normalize();
     }
-    // Thigh: swing the leg about the hip so the ankle lands on the goal.
-    let ch = chain(sk, f, pose, hip, m_hip);
-    let from = (ch.ankle - hip).normalize_or_zero();
+    // Thigh: swing the leg about the hip so the ankle lands on the goal (the knee where it
+    // was; the shin turned as just set).
+    let m_tibia = ch.m_femur * pose.rotations[f.tibia + 1];
+    let tibia = if pose.offsets.is_empty() {
+        sk.bone_offset(f.tibia)
+    } else {
+        pose.offsets[f.tibia]
+    };
+    let ankle = ch.knee + m_tibia * tibia;
+    let from = (ankle - hip).normalize_or_zero();
     let to = (goal - hip).normalize_or_zero();
     if from == Vec3::ZERO || to == Vec3::ZERO {
         return;
     }
     let swing = Quat::from_rotation_arc(from, to);
     let m_femur = swing * ch.m_femur;
-    let m_tibia = swing * ch.m_tibia;
+    let m_tibia = swing * m_tibia;
     // L = M_parent⁻¹ · M for the thigh and the foot.
     let local = |parent: Quat, m: Quat| (parent.conjugate() * m).normalize();
     pose.rotations[f.femur + 1] = local(m_hip, m_femur);

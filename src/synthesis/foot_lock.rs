@@ -12,7 +12,7 @@
 //! controller locks its contacts the same way, "Learned Motion Matching", Holden et al.
 //! 2020).
 
-use super::cleanup::{Chain, chain, leg_reach, solve_chain};
+use super::cleanup::{Chain, chain, leg_reach, refoot, solve_chain};
 use crate::skeleton::{Foot, Pose, Skeleton};
 use crate::surface::{GroundPoint, GroundSurface};
 use glam::{Quat, Vec3};
@@ -294,7 +294,7 @@ pub(crate) fn place_feet(
         let tilted = if !level || turn.abs() > 1e-5 {
             pose.rotations[f.foot + 1] =
                 (anim.m_tibia.conjugate() * tilt * anim.m_foot).normalize();
-            chain(sk, f, pose, hip, m_hip)
+            refoot(sk, f, pose, &anim)
         } else {
             anim
         };
@@ -370,14 +370,15 @@ pub(crate) fn place_feet(
 
     // Lower the pelvis as far as the leg that falls shortest needs.
     let mut needed: f32 = 0.0;
-    let mut reaches = [0.0; MAX_FEET];
+    let mut reaches = [None; MAX_FEET];
     for (k_foot, (f, &target)) in feet.iter().zip(&targets[..n]).enumerate() {
         let (hip, _, Some(ch)) = legs[k_foot] else {
             continue;
         };
         let goal = ch.ankle + (target - ch.toe) - hip;
-        let reach = leg_reach(sk, f, &ch, hip);
-        reaches[k_foot] = reach;
+        let leg = leg_reach(sk, f, &ch, hip);
+        reaches[k_foot] = Some(leg);
+        let reach = leg.reach;
         // Only a leg short of the ground below it is helped by a lower pelvis: one reaching
         // far out to the side or behind would have the body sink to its hip's height.
         let across = goal.x * goal.x + goal.z * goal.z;
@@ -403,7 +404,7 @@ pub(crate) fn place_feet(
 
     for (k_foot, (f, &target)) in feet.iter().zip(&targets[..n]).enumerate() {
         // A foot already where it should be (swinging on level ground) needs no solve.
-        let (hip, m_hip, Some(ch)) = legs[k_foot] else {
+        let ((hip, m_hip, Some(ch)), Some(leg)) = (legs[k_foot], reaches[k_foot]) else {
             continue;
         };
         let on_target = (ch.toe - target).length_squared() < MIN_CORRECTION * MIN_CORRECTION;
@@ -423,9 +424,9 @@ pub(crate) fn place_feet(
         let side = knee_sides.get(k_foot).copied();
         let hip = hip - down;
         // A source leg a hair straighter than the reach allows may stay so.
-        let reach = reaches[k_foot].max((ch.ankle - hip).length());
-        let target = within_reach(target, &ch, hip, reach);
-        solve_chain(sk, f, pose, (hip, m_hip), &ch, reach, target, side);
+        let leg = leg.at_least((ch.ankle - hip).length());
+        let target = within_reach(target, &ch, hip, leg.reach);
+        solve_chain(sk, f, pose, (hip, m_hip), &ch, &leg, target, side);
         if [f.femur, f.tibia, f.foot]
             .iter()
             .any(|&b| !pose.rotations[b + 1].is_finite())
