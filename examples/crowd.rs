@@ -506,6 +506,7 @@ fn click_to_steer(
     cams: Query<(&Camera, &GlobalTransform)>,
     scene: Res<Scene>,
     chars: Query<Entity, With<MotionCharacter>>,
+    ground: Option<Res<bevy_motion_graph::plugin::Ground>>,
     mut dragged: Local<f32>,
 ) {
     if buttons.just_pressed(MouseButton::Left) {
@@ -528,10 +529,9 @@ fn click_to_steer(
     let Ok(ray) = camera.viewport_to_world(cam_t, cursor) else {
         return;
     };
-    let Some(d) = ray.intersect_plane(Vec3::ZERO, InfinitePlane3d::new(Vec3::Y)) else {
+    let Some(point) = terrain::pick(ray, ground.as_deref()) else {
         return;
     };
-    let point = ray.get_point(d);
     if let Some(e) = selected_entity(&scene, &sorted(chars.iter())) {
         commands.entity(e).insert(SteerTarget(point));
     }

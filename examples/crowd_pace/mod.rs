@@ -65,6 +65,10 @@ fn pace_keys(mut commands: Commands, input: Res<ButtonInput<KeyCode>>, selected:
 }
 
 /// Shift-click on the ground: the selected character and the next ones run there.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: each argument is a system parameter it reads or writes"
+)]
 fn send_group(
     mut commands: Commands,
     buttons: Res<ButtonInput<MouseButton>>,
@@ -73,6 +77,7 @@ fn send_group(
     cams: Query<(&Camera, &GlobalTransform)>,
     selected: Res<Selected>,
     chars: Query<Entity, With<MotionCharacter>>,
+    ground: Option<Res<bevy_motion_graph::plugin::Ground>>,
 ) {
     let shift = keys.pressed(KeyCode::ShiftLeft) || keys.pressed(KeyCode::ShiftRight);
     if !(shift && buttons.just_released(MouseButton::Left)) {
@@ -87,10 +92,9 @@ fn send_group(
     else {
         return;
     };
-    let Some(d) = ray.intersect_plane(Vec3::ZERO, InfinitePlane3d::new(Vec3::Y)) else {
+    let Some(point) = crate::terrain::pick(ray, ground.as_deref()) else {
         return;
     };
-    let point = ray.get_point(d);
     let mut all: Vec<Entity> = chars.iter().collect();
     all.sort();
     let first = selected

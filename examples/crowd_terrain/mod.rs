@@ -24,6 +24,42 @@ const RUN: f32 = 0.35;
 const LANDING: f32 = 2.5;
 const STEPS_Z: (f32, f32) = (-3.0, 9.0);
 
+/// Where a ray from the camera first meets `ground` (the game's [`Ground`]; without one, the
+/// plane y = 0): marched in 10 cm steps out to 200 m, then halved to well under a millimetre.
+/// A click on the steps or the hill lands on them, not on the plane under them.
+pub fn pick(ray: Ray3d, ground: Option<&Ground>) -> Option<Vec3> {
+    let Some(ground) = ground else {
+        let d = ray.intersect_plane(Vec3::ZERO, InfinitePlane3d::new(Vec3::Y))?;
+        return Some(ray.get_point(d));
+    };
+    let above = |t: f32| {
+        let p = ray.get_point(t);
+        p.y - ground.0.ground_at(p.x, p.z).map_or(0.0, |g| g.height)
+    };
+    if above(0.0) <= 0.0 {
+        return None;
+    }
+    let step = 0.1;
+    let mut a = 0.0f32;
+    while a < 200.0 {
+        let b = a + step;
+        if above(b) <= 0.0 {
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..20 {
+                let m = 0.5 * (lo + hi);
+                if above(m) > 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            return Some(ray.get_point(hi));
+        }
+        a = b;
+    }
+    None
+}
+
 /// The ground's height at `(x, z)`.
 pub fn height(x: f32, z: f32) -> f32 {
     hill(x, z) + steps(x, z)
