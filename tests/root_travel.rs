@@ -88,3 +88,50 @@ fn cmu_16_clips_made_in_place_travel_at_their_own_speed() {
     let (p50, p90) = report("cmu 16", &estimates(&db, 0.3));
     assert!(p50 < 0.08 && p90 < 0.13, "p50 {p50} p90 {p90}");
 }
+
+/// `db` at `s` times its size: every bone and the roots' positions scaled (a game's small
+/// figure, the capture's timing).
+fn scaled(db: &Database, s: f32) -> Database {
+    let sk = &db.skeleton;
+    let bones = sk
+        .bones()
+        .iter()
+        .map(|b| bevy_motion_graph::skeleton::Bone {
+            offset: b.offset * s,
+            ..b.clone()
+        })
+        .collect();
+    let skeleton = bevy_motion_graph::Skeleton::new(
+        sk.name.clone(),
+        bones,
+        sk.rest_translation() * s,
+        sk.rest_orientation(),
+    )
+    .unwrap();
+    let clips = db
+        .clips
+        .iter()
+        .map(|c| {
+            let mut poses = c.poses();
+            for p in &mut poses {
+                p.root_translation *= s;
+            }
+            Clip::from_poses(c.name.clone(), c.fps, &poses)
+        })
+        .collect();
+    Database::new(skeleton, clips).unwrap()
+}
+
+/// The same clips on a figure a third of the size (a 0.6 m game character: the feet's lifts,
+/// steps and speeds a third of a person's): they travel as well from their feet.
+#[test]
+fn a_small_figures_clips_made_in_place_travel_at_their_own_speed() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/cmu16_character.glb");
+    let db = scaled(
+        &Database::load_gltf(&[path], &Default::default()).unwrap(),
+        1.0 / 3.0,
+    );
+    let (p50, p90) = report("small character", &estimates(&db, 0.2));
+    assert!(p50 < 0.09 && p90 < 0.12, "p50 {p50} p90 {p90}");
+}

@@ -65,6 +65,9 @@ pub fn travel_from_feet(skeleton: &Skeleton, clip: &mut Clip) -> Option<f64> {
         heading.push(Quat::from_rotation_y(forward.x.atan2(forward.z)));
     }
     let n = feet.len();
+    // A small figure's plants are as much lower and slower as it is smaller.
+    let size = crate::skeleton::body_size(skeleton);
+    let (contact_height, moving) = (CONTACT_HEIGHT * size, MOVING * size);
     let ground: Vec<f32> = (0..n)
         .map(|k| {
             (0..frames)
@@ -73,8 +76,8 @@ pub fn travel_from_feet(skeleton: &Skeleton, clip: &mut Clip) -> Option<f64> {
         })
         .collect();
     let low = |f: usize, k: usize| {
-        toes[f * n + k].y - ground[k] < CONTACT_HEIGHT
-            && toes[(f + 1) * n + k].y - ground[k] < CONTACT_HEIGHT
+        toes[f * n + k].y - ground[k] < contact_height
+            && toes[(f + 1) * n + k].y - ground[k] < contact_height
     };
     let toe_step = |f: usize, k: usize| {
         heading[f].inverse() * (toes[(f + 1) * n + k] - toes[f * n + k]).with_y(0.0)
@@ -88,7 +91,7 @@ pub fn travel_from_feet(skeleton: &Skeleton, clip: &mut Clip) -> Option<f64> {
         .map(|(f, k)| toe_step(f, k))
         .filter(|s| {
             low_steps += 1;
-            s.length() * fps > MOVING
+            s.length() * fps > moving
         })
         .map(|s| (s.x, s.z))
         .unzip();
@@ -100,7 +103,7 @@ pub fn travel_from_feet(skeleton: &Skeleton, clip: &mut Clip) -> Option<f64> {
         return Some(root_ground_speed(clip));
     };
     let back = Vec3::new(x, 0.0, z);
-    if back.length() * fps < IN_PLACE_SPEED as f32 {
+    if back.length() * fps < IN_PLACE_SPEED as f32 * size {
         // The low toes go nowhere on the whole: the feet do not carry the body (an idle).
         return Some(root_ground_speed(clip));
     }

@@ -23,6 +23,22 @@ pub(crate) const MIN_CONTACT_FRAMES: usize = 4;
 /// 1.2 m/s (central difference), for at least 4 frames in a row.
 /// The result is laid out like `toes`.
 pub fn detect_contacts(toes: &[Vec3], feet: usize, fps: f32) -> Vec<bool> {
+    detect_contacts_sized(toes, feet, fps, 1.0)
+}
+
+/// [`detect_contacts`] on the toes of `skeleton`, its heights and speeds scaled to the
+/// skeleton's size ([`crate::skeleton::body_size`]).
+pub(crate) fn detect_contacts_of(
+    skeleton: &crate::skeleton::Skeleton,
+    toes: &[Vec3],
+    feet: usize,
+    fps: f32,
+) -> Vec<bool> {
+    detect_contacts_sized(toes, feet, fps, crate::skeleton::body_size(skeleton))
+}
+
+/// [`detect_contacts`] with its height and speed scaled by `size`.
+fn detect_contacts_sized(toes: &[Vec3], feet: usize, fps: f32, size: f32) -> Vec<bool> {
     if feet == 0 {
         return Vec::new();
     }
@@ -37,7 +53,8 @@ pub fn detect_contacts(toes: &[Vec3], feet: usize, fps: f32) -> Vec<bool> {
             let (a, b) = (at(i.saturating_sub(1)), at((i + 1).min(frames - 1)));
             let span = ((i + 1).min(frames - 1) - i.saturating_sub(1)).max(1) as f32;
             let speed = (b - a).length() / span * fps;
-            out[i * feet + f] = at(i).y - ground < CONTACT_HEIGHT && speed < CONTACT_SPEED;
+            out[i * feet + f] =
+                at(i).y - ground < CONTACT_HEIGHT * size && speed < CONTACT_SPEED * size;
         }
         // Drop runs too short to be a plant.
         for (s, e) in contact_runs(&out, frames, feet, f) {

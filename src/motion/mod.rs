@@ -8,6 +8,7 @@ mod descriptors;
 
 pub(crate) use contact::contact_runs;
 pub use contact::detect_contacts;
+pub(crate) use contact::detect_contacts_of;
 pub(crate) use descriptors::FrameMotionBuilder;
 pub(crate) use descriptors::STILL_SPEED;
 pub use descriptors::{FrameMotion, NodeMotion, frame_motion, speed_histogram};

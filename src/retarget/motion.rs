@@ -4,12 +4,12 @@
 //! Bone rotations carry the source's pose, but a target whose legs, feet and pelvis have other
 //! proportions does not put its toes where the source's were: scaled strides fit the legs,
 //! yet a planted toe drifts as the leg swings over it, and a shorter foot stands a little high
-//! or low. So the contacts are the source's (found on its toes, [`detect_contacts`]); the target
+//! or low. So the contacts are the source's (found on its toes, [`crate::motion::detect_contacts`]); the target
 //! is shifted up or down once so its planted toes stand as high as the source's (scaled); and
 //! the cleanup (Kovar, Schreiner & Gleicher 2002, as in synthesis) locks each planted toe.
 
 use super::transfer::{Retarget, TransferScratch};
-use crate::motion::detect_contacts;
+use crate::motion::detect_contacts_of;
 use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
 use crate::stats::quantile;
 use glam::Vec3;
@@ -69,7 +69,7 @@ pub struct GroundOptions {
 }
 
 /// The median height (m) of a motion's lowest toe joint over the frames a foot is planted
-/// ([`detect_contacts`]): where a rig's toes stand on its capture's floor. `None` without feet
+/// ([`crate::motion::detect_contacts`]): where a rig's toes stand on its capture's floor. `None` without feet
 /// or plants.
 pub fn planted_toe_height(
     skeleton: &crate::skeleton::Skeleton,
@@ -78,7 +78,7 @@ pub fn planted_toe_height(
 ) -> Option<f32> {
     let toes: Vec<usize> = Foot::find(skeleton).iter().map(|f| f.toes + 1).collect();
     let track = tracks(skeleton, poses, &toes);
-    let contacts = detect_contacts(&track, toes.len(), fps as f32);
+    let contacts = detect_contacts_of(skeleton, &track, toes.len(), fps as f32);
     planted_height(&track, &contacts, toes.len())
 }
 
@@ -104,7 +104,7 @@ pub fn retarget_motion(
     let source_toes: Vec<usize> = pairs.iter().map(|(s, _)| s.toes + 1).collect();
     let target_toes: Vec<usize> = pairs.iter().map(|(_, t)| t.toes + 1).collect();
     let from = tracks(source, poses, &source_toes);
-    let contacts = detect_contacts(&from, pairs.len(), fps as f32);
+    let contacts = detect_contacts_of(source, &from, pairs.len(), fps as f32);
 
     let mut scratch = TransferScratch::default();
     let mut out: Vec<Pose> = poses

@@ -40,6 +40,32 @@ impl Foot {
     }
 }
 
+/// An adult's thigh and shin together (m) are longer than this (CMU, Bandai and the sample:
+/// 0.80–0.86 m).
+const ADULT_LEG: f32 = 0.7;
+
+/// How the foot-contact rules' heights and speeds scale for this skeleton: its legs (thigh and
+/// shin, the mean over its feet) over [`ADULT_LEG`], at most 1. A person's capture keeps the
+/// rules as they are; a game's small figure (a 0.6 m character's legs are 0.25–0.3 m) lifts its
+/// feet and steps a third as high and as fast, which a person's 6 cm and 1.2 m/s would take
+/// for standing. 1 without feet.
+pub(crate) fn body_size(skeleton: &Skeleton) -> f32 {
+    let feet = Foot::find(skeleton);
+    if feet.is_empty() {
+        return 1.0;
+    }
+    let leg: f32 = feet
+        .iter()
+        .map(|f| skeleton.bone_offset(f.femur).length() + skeleton.bone_offset(f.tibia).length())
+        .sum::<f32>()
+        / feet.len() as f32;
+    if leg.is_finite() && leg > 0.0 {
+        (leg / ADULT_LEG).min(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,
 /// `upperleg` or `thigh` in it, ignoring case, and neither a BVH link bone (`P>K`) nor a rig's
 /// helper (`Thigh_IK_L`, [`super::is_helper_name`]).

@@ -1,7 +1,7 @@
 //! Measures of synthesized motion against its source: joint accelerations, root steps and toe
 //! sliding, from world joint positions (forward kinematics).
 
-use crate::motion::detect_contacts;
+use crate::motion::detect_contacts_of;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
 use crate::stats::quantile;
 use glam::Vec3;
@@ -17,7 +17,7 @@ pub struct MotionStats {
     /// Largest horizontal root step.
     pub root_step_max: f32,
     /// Mean horizontal toe movement per frame (m) over the frames a toe is planted
-    /// ([`detect_contacts`]).
+    /// ([`crate::motion::detect_contacts`]).
     pub toe_slide: f32,
     /// Frames measured.
     pub frames: usize,
@@ -29,7 +29,8 @@ fn percentile(mut v: Vec<f32>, q: f64) -> f32 {
 
 /// Measures several pieces of motion together (e.g. every clip of a database), played at `fps`:
 /// differences are taken within each piece, never across pieces. Toe sliding is measured over
-/// the frames [`detect_contacts`] finds planted in each piece, the contacts the cleanup locks.
+/// the frames [`crate::motion::detect_contacts`] finds planted in each piece (scaled to the skeleton's size),
+/// the contacts the cleanup locks.
 pub fn motion_stats(skeleton: &Skeleton, pieces: &[Vec<Pose>], fps: f64) -> MotionStats {
     let toes: Vec<usize> = crate::skeleton::Foot::find(skeleton)
         .iter()
@@ -65,7 +66,7 @@ pub fn motion_stats(skeleton: &Skeleton, pieces: &[Vec<Pose>], fps: f64) -> Moti
                 accel.push(worst);
             }
         }
-        let planted = detect_contacts(&toe_track, feet, fps as f32);
+        let planted = detect_contacts_of(skeleton, &toe_track, feet, fps as f32);
         for i in 1..poses.len() {
             for f in 0..feet {
                 if planted[i * feet + f] {

@@ -4,7 +4,7 @@
 
 use crate::database::Database;
 use crate::graph::FrameRef;
-use crate::motion::detect_contacts;
+use crate::motion::detect_contacts_of;
 use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
 use glam::{Quat, Vec3};
 
@@ -36,7 +36,7 @@ pub struct PoseTable {
 
 impl PoseTable {
     /// Decodes every frame of `db` and detects each clip's foot contacts
-    /// ([`detect_contacts`]) on the feet [`Foot::find`] finds.
+    /// ([`crate::motion::detect_contacts`]) on the feet [`Foot::find`] finds.
     pub fn new(db: &Database) -> Self {
         Self::with_feet(db, Foot::find(&db.skeleton))
     }
@@ -85,7 +85,8 @@ impl PoseTable {
                     toes.extend(t.feet.iter().map(|f| fk.positions[f.toes + 1]));
                 }
             }
-            t.contacts.extend(detect_contacts(&toes, nf, t.fps as f32));
+            t.contacts
+                .extend(detect_contacts_of(sk, &toes, nf, t.fps as f32));
         }
         t.knee_sides = super::knee_side::knee_sides(sk, &t.feet, &t.rotations, joints);
         t
