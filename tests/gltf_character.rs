@@ -139,13 +139,19 @@ fn every_clip_is_in_the_graph_and_played() {
 #[test]
 fn asked_speeds_are_reached() {
     let (db, g) = character();
-    for target in [0.0, 1.4, 3.0] {
-        let m = walk(&db, &g, 30.0, Some(target));
+    paces_reached(&db, &g, &[1.4, 3.0], 0.3);
+}
+
+/// Thirty seconds at each of `paces` (and at 0 m/s: below `standing`) reach the pace within
+/// 25 % (the median half-second ground speed after 3 s).
+fn paces_reached(db: &Database, g: &MotionGraph, paces: &[f64], standing: f64) {
+    for &target in [0.0].iter().chain(paces) {
+        let m = walk(db, g, 30.0, Some(target));
         let mut v = ground_speeds(&m.poses, db.fps(), 0.5).split_off(6);
         let median = f64::from(quantile(&mut v, 0.5).unwrap());
         eprintln!("speed {target}: median {median:.2} m/s");
         if target == 0.0 {
-            assert!(median < 0.3, "speed 0: median {median}");
+            assert!(median < standing, "speed 0: median {median}");
         } else {
             assert!(
                 (median - target).abs() <= 0.25 * target,
@@ -155,15 +161,14 @@ fn asked_speeds_are_reached() {
     }
 }
 
-/// A pack whose clips are in place (the hips never travel, as most game packs have them):
-/// written as a `.glb` of the character's clips held on the spot and read back, each walk, jog
-/// and run gets the travel its feet imply, within 12 % of the capture's own speed; the idle
-/// stays put, and `keep_in_place` leaves them all as the file has them.
-#[test]
-fn an_in_place_pack_walks_from_its_feet() {
-    let (db, _) = character();
-    let held: Vec<(String, Vec<bevy_motion_graph::Pose>)> = db
-        .clips
+/// The character's clips held on the spot (their roots' ground positions at the first
+/// frame's), the figure `scale` times its size, at `fps` (interpolated where it differs).
+fn in_place_pack(
+    db: &Database,
+    scale: f32,
+    fps: f64,
+) -> Vec<(String, Vec<bevy_motion_graph::Pose>)> {
+    db.clips
         .iter()
         .map(|c| {
             let mut poses = c.poses();
@@ -171,10 +176,80 @@ fn an_in_place_pack_walks_from_its_feet() {
             for p in &mut poses {
                 p.root_translation.x = start.x;
                 p.root_translation.z = start.z;
+                p.root_translation *= scale;
+            }
+            if fps != c.fps {
+                let n = ((poses.len() - 1) as f64 * fps / c.fps) as usize + 1;
+                poses = (0..n)
+                    .map(|i| {
+                        let t = i as f64 * c.fps / fps;
+                        let a = (t.floor() as usize).min(poses.len() - 1);
+                        let b = (a + 1).min(poses.len() - 1);
+                        let u = (t - a as f64) as f32;
+                        let mut p = poses[a].clone();
+                        p.root_translation =
+                            poses[a].root_translation.lerp(poses[b].root_translation, u);
+                        for (j, r) in p.rotations.iter_mut().enumerate() {
+                            *r = poses[a].rotations[j].slerp(poses[b].rotations[j], u);
+                        }
+                        p
+                    })
+                    .collect();
             }
             (c.name.clone(), poses)
         })
+        .collect()
+}
+
+/// A game's small figure (0.6 m tall: the character at 0.34 of its size, its legs 0.29 m), its
+/// clips in place at 24 fps, as a third party's pack may come: read back, the walk, jog, run
+/// and turn travel from their feet within 12 % of their own speed (measured 2026-12-24: −9, −7,
+/// −4, −3 %), the idle and the jump stay put, and a graph of them walks at the asked paces
+/// (0 / 0.4 / 1.2 m/s, the figure's own: a walk and a run).
+#[test]
+fn a_small_figures_in_place_pack_at_24_fps_walks_at_its_paces() {
+    let (db, _) = character();
+    let scale = 0.6 / 1.75;
+    let pack = in_place_pack(&db, scale, 24.0);
+    let named: Vec<(&str, &[bevy_motion_graph::Pose])> = pack
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
         .collect();
+    let skeleton = common::scaled_skeleton(&db.skeleton, scale);
+    let mesh = bevy_motion_graph::mannequin::mannequin(&skeleton);
+    let glb = bevy_motion_graph::formats::gltf::write_glb_clips(&skeleton, &mesh, &named, 24.0);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("small.glb");
+    std::fs::write(&path, &glb).unwrap();
+    let small = Database::load_gltf(&[path], &GltfOptions::default()).unwrap();
+    for (clip, own) in small.clips.iter().zip(&db.clips) {
+        let (v, want) = (
+            root_ground_speed(clip),
+            root_ground_speed(own) * f64::from(scale),
+        );
+        eprintln!("small {}: {want:.2} m/s, {v:.2} from the feet", clip.name);
+        if ["walk", "jog", "run", "turn_left"].contains(&clip.name.as_str()) {
+            assert!(
+                (v - want).abs() <= 0.12 * want,
+                "{}: {v} vs {want}",
+                clip.name
+            );
+        } else {
+            assert!(v < 0.07, "{} travels {v} m/s", clip.name);
+        }
+    }
+    let g = build_graph(&small, &GraphParams::default()).unwrap();
+    paces_reached(&small, &g, &[0.4, 1.2], 0.1);
+}
+
+/// A pack whose clips are in place (the hips never travel, as most game packs have them):
+/// written as a `.glb` of the character's clips held on the spot and read back, each walk, jog
+/// and run gets the travel its feet imply, within 12 % of the capture's own speed; the idle
+/// stays put, and `keep_in_place` leaves them all as the file has them.
+#[test]
+fn an_in_place_pack_walks_from_its_feet() {
+    let (db, _) = character();
+    let held = in_place_pack(&db, 1.0, 30.0);
     let named: Vec<(&str, &[bevy_motion_graph::Pose])> = held
         .iter()
         .map(|(n, p)| (n.as_str(), p.as_slice()))

@@ -92,22 +92,7 @@ fn cmu_16_clips_made_in_place_travel_at_their_own_speed() {
 /// `db` at `s` times its size: every bone and the roots' positions scaled (a game's small
 /// figure, the capture's timing).
 fn scaled(db: &Database, s: f32) -> Database {
-    let sk = &db.skeleton;
-    let bones = sk
-        .bones()
-        .iter()
-        .map(|b| bevy_motion_graph::skeleton::Bone {
-            offset: b.offset * s,
-            ..b.clone()
-        })
-        .collect();
-    let skeleton = bevy_motion_graph::Skeleton::new(
-        sk.name.clone(),
-        bones,
-        sk.rest_translation() * s,
-        sk.rest_orientation(),
-    )
-    .unwrap();
+    let skeleton = common::scaled_skeleton(&db.skeleton, s);
     let clips = db
         .clips
         .iter()

@@ -65,3 +65,25 @@ pub fn subjects(dir: &std::path::Path) -> Vec<PathBuf> {
 pub fn sample_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample")
 }
+
+/// The skeleton `scale` times its size.
+pub fn scaled_skeleton(
+    sk: &bevy_motion_graph::Skeleton,
+    scale: f32,
+) -> bevy_motion_graph::Skeleton {
+    let bones = sk
+        .bones()
+        .iter()
+        .map(|b| bevy_motion_graph::skeleton::Bone {
+            offset: b.offset * scale,
+            ..b.clone()
+        })
+        .collect();
+    bevy_motion_graph::Skeleton::new(
+        sk.name.clone(),
+        bones,
+        sk.rest_translation() * scale,
+        sk.rest_orientation(),
+    )
+    .unwrap()
+}
