@@ -38,6 +38,8 @@ use std::path::PathBuf;
 mod body;
 #[path = "crowd_character/mod.rs"]
 mod character;
+#[path = "common/daylight.rs"]
+mod daylight;
 #[path = "crowd_pace/mod.rs"]
 mod pace;
 #[path = "crowd_terrain/mod.rs"]
@@ -289,18 +291,7 @@ fn setup(
     if init.terrain {
         terrain::spawn(&mut commands, &mut meshes, &mut materials);
     }
-    commands.spawn((
-        DirectionalLight {
-            illuminance: 9_000.0,
-            shadow_maps_enabled: true,
-            ..Default::default()
-        },
-        Transform::from_xyz(8.0, 20.0, 6.0).looking_at(Vec3::ZERO, Vec3::Y),
-    ));
-    commands.insert_resource(GlobalAmbientLight {
-        brightness: 400.0,
-        ..Default::default()
-    });
+    daylight::spawn_daylight(&mut commands);
     let cam = if init.terrain {
         // Low and near the steps, to see the feet on them.
         OrbitCamera {

@@ -22,6 +22,8 @@ use std::path::PathBuf;
 
 #[path = "crowd_body/mod.rs"]
 mod body;
+#[path = "common/daylight.rs"]
+mod daylight;
 
 /// Walking and running paces (m/s) the stick asks for.
 const WALK: f32 = 1.3;
@@ -147,18 +149,7 @@ fn setup(
             ));
         }
     }
-    commands.spawn((
-        DirectionalLight {
-            illuminance: 9_000.0,
-            shadow_maps_enabled: true,
-            ..Default::default()
-        },
-        Transform::from_xyz(8.0, 20.0, 6.0).looking_at(Vec3::ZERO, Vec3::Y),
-    ));
-    commands.insert_resource(GlobalAmbientLight {
-        brightness: 400.0,
-        ..Default::default()
-    });
+    daylight::spawn_daylight(&mut commands);
     commands.spawn((
         Camera3d::default(),
         Transform::from_xyz(0.0, 2.5, -5.0).looking_at(Vec3::new(0.0, 1.0, 0.0), Vec3::Y),

@@ -28,6 +28,8 @@ use bevy_motion_graph::plugin::{
 
 #[path = "crowd_body/mod.rs"]
 mod body;
+#[path = "common/daylight.rs"]
+mod daylight;
 
 /// The bundled sample's files (`assets/mocap/sample`).
 const SAMPLE_FILES: [&str; 10] = [
@@ -174,18 +176,7 @@ fn setup(
             ..Default::default()
         })),
     ));
-    commands.spawn((
-        DirectionalLight {
-            illuminance: 9_000.0,
-            shadow_maps_enabled: true,
-            ..Default::default()
-        },
-        Transform::from_xyz(8.0, 20.0, 6.0).looking_at(Vec3::ZERO, Vec3::Y),
-    ));
-    commands.insert_resource(GlobalAmbientLight {
-        brightness: 400.0,
-        ..Default::default()
-    });
+    daylight::spawn_daylight(&mut commands);
     commands.spawn((
         Camera3d::default(),
         Transform::from_xyz(12.0, 7.0, 14.0).looking_at(Vec3::new(3.0, 0.8, 3.0), Vec3::Y),

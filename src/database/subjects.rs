@@ -134,15 +134,8 @@ fn subjects_in(
 /// knows, the height of the root above the lowest joint at rest. The root's translation is
 /// scaled by the ratio of two skeletons' leg lengths.
 pub fn leg_length(skeleton: &Skeleton) -> f64 {
-    let feet = crate::skeleton::Foot::find(skeleton);
-    if !feet.is_empty() {
-        let sum: f32 = feet
-            .iter()
-            .map(|f| {
-                skeleton.bone_offset(f.femur).length() + skeleton.bone_offset(f.tibia).length()
-            })
-            .sum();
-        return (sum / feet.len() as f32) as f64;
+    if let Some(legs) = crate::skeleton::legs_length(skeleton) {
+        return legs as f64;
     }
     let mut fk = JointTransforms::with_joints(skeleton.joint_count());
     forward_kinematics(skeleton, &Pose::rest(skeleton), &mut fk);

@@ -9,11 +9,11 @@
 //! rotations change, so the rig's bones keep their lengths.
 
 use crate::skeleton::{Foot, Skeleton};
+// How far (m) inside its full reach an ankle stays, as the database skeleton's legs do: a rig's
+// leg never straightens fully (its bend axis would be lost) and never passes straight.
+use crate::synthesis::REACH_MARGIN;
 use glam::{Quat, Vec3};
 
-/// How far (m) inside its full reach a rig's ankle stays: a leg never straightens fully (its
-/// bend axis would be lost) and never passes straight.
-const REACH_MARGIN: f32 = 0.004;
 /// Below this sine of the knee's bend the leg's plane is taken from the body's facing.
 const STRAIGHT: f32 = 1e-3;
 
@@ -98,23 +98,14 @@ pub(crate) fn rig_legs(
 
 /// Where the leg's ankle must go for its toe end to reach `goal` (the foot keeping its world
 /// rotation: `at` the entities' world positions, `toe_turn` the toes joint's world rotation),
-/// and how far the hips must come down for the leg to reach it (0 where it reaches, or where
-/// the goal lies so far out to the side that lowering the body would not help it:
-/// [`crate::synthesis::MAX_DROP_LEAN`]).
+/// and how far the hips must come down for the leg to reach it
+/// ([`crate::synthesis::drop_needed`], as the database skeleton's pelvis is lowered).
 pub(crate) fn ankle_goal(leg: &RigLeg, at: &[Vec3], toe_turn: Quat, goal: Vec3) -> (Vec3, f32) {
     let (h, k, a) = (at[leg.thigh], at[leg.knee], at[leg.ankle]);
     let toe = at[leg.toes] + toe_turn * leg.toe_end;
     let t = goal - (toe - a);
     let reach = (k - h).length() + (a - k).length() - REACH_MARGIN;
-    let d = t - h;
-    let across = d.x * d.x + d.z * d.z;
-    let steep = reach * crate::synthesis::MAX_DROP_LEAN.sin();
-    let drop = if across < steep * steep {
-        (-d.y - (reach * reach - across).sqrt()).max(0.0)
-    } else {
-        0.0
-    };
-    (t, if drop.is_finite() { drop } else { 0.0 })
+    (t, crate::synthesis::drop_needed(t - h, reach))
 }
 
 /// The turns (world, about the hip for the thigh and what hangs from it, and for the shin and

@@ -50,20 +50,24 @@ const ADULT_LEG: f32 = 0.7;
 /// feet and steps a third as high and as fast, which a person's 6 cm and 1.2 m/s would take
 /// for standing. 1 without feet.
 pub(crate) fn body_size(skeleton: &Skeleton) -> f32 {
+    match legs_length(skeleton) {
+        Some(leg) if leg.is_finite() && leg > 0.0 => (leg / ADULT_LEG).min(1.0),
+        _ => 1.0,
+    }
+}
+
+/// The mean over a skeleton's legs ([`Foot::find`]) of thigh plus shin (m, hip to ankle along
+/// the bones, whatever the rest pose); `None` without legs.
+pub(crate) fn legs_length(skeleton: &Skeleton) -> Option<f32> {
     let feet = Foot::find(skeleton);
     if feet.is_empty() {
-        return 1.0;
+        return None;
     }
-    let leg: f32 = feet
+    let sum: f32 = feet
         .iter()
         .map(|f| skeleton.bone_offset(f.femur).length() + skeleton.bone_offset(f.tibia).length())
-        .sum::<f32>()
-        / feet.len() as f32;
-    if leg.is_finite() && leg > 0.0 {
-        (leg / ADULT_LEG).min(1.0)
-    } else {
-        1.0
-    }
+        .sum();
+    Some(sum / feet.len() as f32)
 }
 
 /// Whether a bone name names a thigh (the bone from hip to knee): `femur`, `upleg`,

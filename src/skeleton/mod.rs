@@ -14,7 +14,7 @@ mod pose;
 
 pub use fk::{JointTransforms, forward_kinematics};
 pub use foot::Foot;
-pub(crate) use foot::{body_size, is_thigh};
+pub(crate) use foot::{body_size, is_thigh, legs_length};
 pub(crate) use helper::is_helper_name;
 pub(crate) use nodes::{pose_of_nodes, skeleton_of_nodes};
 pub use pose::Pose;

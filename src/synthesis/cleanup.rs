@@ -21,7 +21,7 @@ use glam::{Quat, Vec3};
 pub(crate) const CLEANUP_RAMP: usize = 8;
 
 /// How far (m) inside the leg's full reach a corrected ankle stays.
-const REACH_MARGIN: f32 = 0.004;
+pub(crate) const REACH_MARGIN: f32 = 0.004;
 
 /// Locks planted feet. `contacts[frame * feet.len() + foot]` says whether `foot` is planted at
 /// `frame` (e.g. from [`super::Player::contacts`]). Returns the number of frames corrected.

@@ -56,7 +56,22 @@ const LOOK_AHEAD: f32 = 0.12;
 /// … unless that is farther than this (m; a jump in the pose, not a step).
 const MAX_LOOK_AHEAD: f32 = 1.0;
 /// The steepest lean (radians from the vertical) of a leg the pelvis is lowered for.
-pub(crate) const MAX_DROP_LEAN: f32 = 0.7;
+const MAX_DROP_LEAN: f32 = 0.7;
+
+/// How far (m, at least 0) the hip must come down for an ankle `goal` (from the hip) to be
+/// within `reach` of it. Only a leg short of the ground below it is helped by a lower pelvis:
+/// one reaching farther out to the side or behind than [`MAX_DROP_LEAN`] would have the body
+/// sink to its hip's height, and asks for nothing.
+pub(crate) fn drop_needed(goal: Vec3, reach: f32) -> f32 {
+    let across = goal.x * goal.x + goal.z * goal.z;
+    let steep = reach * MAX_DROP_LEAN.sin();
+    if across < steep * steep {
+        let d = -(reach * reach - across).sqrt() - goal.y;
+        if d.is_finite() { d.max(0.0) } else { 0.0 }
+    } else {
+        0.0
+    }
+}
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
@@ -379,13 +394,7 @@ pub(crate) fn place_feet(
         let leg = leg_reach(sk, f, &ch, hip);
         reaches[k_foot] = Some(leg);
         let reach = leg.reach;
-        // Only a leg short of the ground below it is helped by a lower pelvis: one reaching
-        // far out to the side or behind would have the body sink to its hip's height.
-        let across = goal.x * goal.x + goal.z * goal.z;
-        let steep = reach * MAX_DROP_LEAN.sin();
-        if across < steep * steep {
-            needed = needed.max(-(reach * reach - across).sqrt() - goal.y);
-        }
+        needed = needed.max(drop_needed(goal, reach));
     }
     let needed = needed.clamp(0.0, config.max_pelvis_drop.max(0.0) / k);
     // Lowered as fast as it may (the targets it follows move smoothly; a leg that asks for a

@@ -27,13 +27,11 @@ mod variety;
 pub use blend::BlendCurve;
 pub(crate) use blend::blend_weight_at;
 pub use cleanup::clean_foot_skate;
-pub(crate) use cleanup::clean_foot_skate_raised;
+pub(crate) use cleanup::{REACH_MARGIN, clean_foot_skate_raised};
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use foot_lock::FootLock;
-pub(crate) use foot_lock::{
-    FeetState, GroundInput, MAX_DROP_LEAN, PoseFrame, place_feet, toe_ends,
-};
+pub(crate) use foot_lock::{FeetState, GroundInput, PoseFrame, drop_needed, place_feet, toe_ends};
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };
