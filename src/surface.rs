@@ -48,6 +48,16 @@ impl GroundPoint {
 pub trait GroundSurface: Send + Sync + 'static {
     /// The ground under `(x, z)` (world metres), or `None` where there is none.
     fn ground_at(&self, x: f32, z: f32) -> Option<GroundPoint>;
+
+    /// The height alone of the ground under `(x, z)`, asked where no normal is needed (the
+    /// ground under a foot's heel and ball, and ahead of a swinging foot). By default
+    /// [`GroundSurface::ground_at`]'s, `None` where that answer is not good ground
+    /// ([`GroundPoint::checked`]); a surface whose normals cost something may answer faster.
+    fn height_at(&self, x: f32, z: f32) -> Option<f32> {
+        self.ground_at(x, z)
+            .and_then(GroundPoint::checked)
+            .map(|g| g.height)
+    }
 }
 
 impl<F> GroundSurface for F
@@ -66,6 +76,10 @@ pub struct FlatGround(pub f32);
 impl GroundSurface for FlatGround {
     fn ground_at(&self, _x: f32, _z: f32) -> Option<GroundPoint> {
         Some(GroundPoint::flat(self.0))
+    }
+
+    fn height_at(&self, _x: f32, _z: f32) -> Option<f32> {
+        Some(self.0)
     }
 }
 
@@ -152,8 +166,10 @@ impl HeightField {
     }
 }
 
-impl GroundSurface for HeightField {
-    fn ground_at(&self, x: f32, z: f32) -> Option<GroundPoint> {
+impl HeightField {
+    /// The grid cell under `(x, z)`: where in it the point is (`u` along x, `v` along z, each
+    /// 0 to 1) and its corners' heights `[h00, h01, h10, h11]` (`h01` one column on).
+    fn patch(&self, x: f32, z: f32) -> Option<(f32, f32, [f32; 4])> {
         if !(x.is_finite() && z.is_finite()) {
             return None;
         }
@@ -164,18 +180,38 @@ impl GroundSurface for HeightField {
             (gx.floor() as usize).min(self.columns - 2),
             (gz.floor() as usize).min(self.rows - 2),
         );
-        let (u, v) = (gx - c as f32, gz - r as f32);
         let h = |r: usize, c: usize| self.heights[r * self.columns + c];
-        let (h00, h01, h10, h11) = (h(r, c), h(r, c + 1), h(r + 1, c), h(r + 1, c + 1));
-        let height = (h00 * (1.0 - u) + h01 * u) * (1.0 - v) + (h10 * (1.0 - u) + h11 * u) * v;
+        Some((
+            gx - c as f32,
+            gz - r as f32,
+            [h(r, c), h(r, c + 1), h(r + 1, c), h(r + 1, c + 1)],
+        ))
+    }
+}
+
+/// The bilinear height at `(u, v)` of a cell with corners `[h00, h01, h10, h11]`.
+fn bilinear(u: f32, v: f32, [h00, h01, h10, h11]: [f32; 4]) -> f32 {
+    (h00 * (1.0 - u) + h01 * u) * (1.0 - v) + (h10 * (1.0 - u) + h11 * u) * v
+}
+
+impl GroundSurface for HeightField {
+    fn ground_at(&self, x: f32, z: f32) -> Option<GroundPoint> {
+        let (u, v, h) = self.patch(x, z)?;
+        let [h00, h01, h10, h11] = h;
         // The patch's slopes along x and z (per metre).
+        let inv = 1.0 / self.spacing;
         let dx = ((h01 - h00) * (1.0 - v) + (h11 - h10) * v) * inv;
         let dz = ((h10 - h00) * (1.0 - u) + (h11 - h01) * u) * inv;
         // Finite heights make a finite, upward normal; its length is the caller's to fix.
         Some(GroundPoint {
-            height,
+            height: bilinear(u, v, h),
             normal: Vec3::new(-dx, 1.0, -dz),
         })
+    }
+
+    fn height_at(&self, x: f32, z: f32) -> Option<f32> {
+        let (u, v, h) = self.patch(x, z)?;
+        Some(bilinear(u, v, h))
     }
 }
 
@@ -195,6 +231,9 @@ mod tests {
         // Outside the grid: the nearest edge's height.
         assert!((f.ground_at(50.0, 0.0).unwrap().height - 5.0 * slope).abs() < 1e-4);
         assert_eq!(f.ground_at(f32::NAN, 0.0), None);
+        // The height alone is the same height.
+        assert_eq!(f.height_at(1.3, -2.2), Some(p.height));
+        assert_eq!(f.height_at(f32::NAN, 0.0), None);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use crate::skeleton::Pose;
 use crate::surface::{FlatGround, GroundSurface};
 use crate::synthesis::matching::steer;
 use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
-use crate::synthesis::{FootLock, GroundInput, PoseFrame, place_feet, toe_ends};
+use crate::synthesis::{FeetStep, FootLock, GroundInput, PoseFrame, place_feet, toe_ends};
 use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use glam::{Quat, Vec3};
@@ -211,7 +211,7 @@ pub(crate) fn sample(
     // When Bevy propagates, the body-relative transforms are not needed.
     let relative = config.transform_writes == TransformWrites::Direct;
     let surface = surface.as_ref().map(|g| &*g.0);
-    let dt = time.delta_secs();
+    let step = FeetStep::new(&config.feet, time.delta_secs());
     // The sampled poses go through one pair of buffers per task, which stays in cache.
     chars.par_iter_mut().for_each_init(
         SampleBuffers::default,
@@ -220,7 +220,7 @@ pub(crate) fn sample(
                 config: &config.feet,
                 surface,
                 lock: config.feet.enabled && !unlocked,
-                dt,
+                step,
             };
             let ground = t.translation.y;
             if sample_into(m, &mut pose, ground, relative, buffers, Some(feet)) {
@@ -250,8 +250,8 @@ pub(crate) struct FeetFrame<'a> {
     pub(crate) surface: Option<&'a dyn GroundSurface>,
     /// Whether this character's planted feet are held.
     pub(crate) lock: bool,
-    /// Seconds since the last frame.
-    pub(crate) dt: f32,
+    /// The time since the last frame.
+    pub(crate) step: FeetStep,
 }
 
 /// What [`sample_into`] reuses from character to character: the pose, a blend's second pose,
@@ -349,7 +349,7 @@ pub(crate) fn sample_into(
             &config,
             &input,
             frame,
-            f.dt,
+            &f.step,
         );
         placed_drop = Some(config.max_pelvis_drop);
     }

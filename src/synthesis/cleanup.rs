@@ -11,7 +11,6 @@
 //! straight). The root is not moved. The foot's compensating rotation is exact in memory; an
 //! AMC export keeps what the foot's dofs can express (CMU feet have `rx rz`).
 
-use crate::ground::wrap_angle_f32;
 use crate::motion::contact_runs;
 use crate::skeleton::Foot;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
@@ -288,7 +287,7 @@ pub(crate) fn solve_chain(
     } = *reach;
     let delta = target - ch.toe;
     let from_hip = ch.ankle - hip;
-    let target = if (from_hip + delta).length() > reach {
+    let target = if reach < 0.0 || (from_hip + delta).length_squared() > reach * reach {
         // |from_hip + s·delta| = reach, for s in [0, 1].
         let (a, b, c) = (
             delta.length_squared(),
@@ -316,18 +315,28 @@ pub(crate) fn solve_chain(
     let q = u.dot(w.cross(v_perp));
     let d = (want - u.length_squared() - v.length_squared() - 2.0 * u.dot(v_par)) / 2.0;
     if r > 1e-9 {
-        // The distance is largest (the knee straight) at β = φ; of the two solutions φ ± a,
-        // the smaller turn keeps the knee on the side of straight it is on.
-        let phi = q.atan2(p);
-        let a = (d / r).clamp(-1.0, 1.0).acos();
-        let (b1, b2) = (wrap_angle_f32(phi + a), wrap_angle_f32(phi - a));
-        let beta = match bend {
+        // The distance is largest (the knee straight) at β = φ (cos φ = p/r, sin φ = q/r); the
+        // turn is β = φ ± a with cos a = d/r. Of the two, the smaller turn (the larger cos β)
+        // keeps the knee on the side of straight it is on. All in cosines and sines: this runs
+        // for every planted leg of every character every frame, and the angles themselves
+        // (atan2, acos, a wrap, then sin and cos again) cost more than the rest of the solve.
+        let (cos_phi, sin_phi) = (p / r, q / r);
+        let cos_a = (d / r).clamp(-1.0, 1.0);
+        let sin_a = ((1.0 - cos_a) * (1.0 + cos_a)).max(0.0).sqrt();
+        let sign = match bend {
             // From straight (β = φ) the way the knee bends: its hinge angle grows with `side`.
-            Some(side) => wrap_angle_f32(phi + side.signum() * a),
-            None if b1.abs() <= b2.abs() => b1,
-            None => b2,
+            Some(side) => side.signum(),
+            // cos(φ + a) − cos(φ − a) = −2 sin φ sin a.
+            None if sin_phi * sin_a <= 0.0 => 1.0,
+            None => -1.0,
         };
-        pose.rotations[f.tibia + 1] = (Quat::from_axis_angle(knee_axis.normalize(), beta)
+        let sin_a = sign * sin_a;
+        let turn = half_turn(
+            cos_phi * cos_a - sin_phi * sin_a,
+            sin_phi * cos_a + cos_phi * sin_a,
+        );
+        let axis = knee_axis.normalize() * turn.1;
+        pose.rotations[f.tibia + 1] = (Quat::from_xyzw(axis.x, axis.y, axis.z, turn.0)
             * pose.rotations[f.tibia + 1])
             .normalize();
     }
@@ -354,9 +363,41 @@ pub(crate) fn solve_chain(
     pose.rotations[f.foot + 1] = local(m_tibia, m_foot);
 }
 
+/// cos(β/2) and sin(β/2) of the angle β in (−π, π] whose cosine and sine are `c` and `s`,
+/// each from the formula that is accurate there: near β = 0, 1 − c has lost the digits of a
+/// small angle, near ±π, 1 + c has.
+pub(crate) fn half_turn(c: f32, s: f32) -> (f32, f32) {
+    if c >= 0.0 {
+        let cos_half = ((1.0 + c) * 0.5).sqrt();
+        (cos_half, s / (2.0 * cos_half))
+    } else {
+        let sin_half = ((1.0 - c) * 0.5).sqrt().copysign(s);
+        (s / (2.0 * sin_half), sin_half)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn half_turns_are_the_half_angles_everywhere() {
+        for i in -1000..=1000 {
+            let beta = std::f32::consts::PI * i as f32 / 1000.0;
+            let (c, s) = half_turn(beta.cos(), beta.sin());
+            let q = Quat::from_xyzw(0.0, s, 0.0, c);
+            // The same rotation (at ±π the sine's rounding may pick the other sign of it).
+            let want = Quat::from_rotation_y(beta);
+            assert!(
+                (q - want).length().min((q + want).length()) < 2e-6,
+                "β = {beta}: {q:?} for {want:?}"
+            );
+            assert!((c * c + s * s - 1.0).abs() < 1e-6);
+        }
+        // The smallest turns keep their digits.
+        let (c, s) = half_turn(1.0, 1e-6);
+        assert!((s - 5e-7).abs() < 1e-12 && c == 1.0);
+    }
 
     #[test]
     fn a_sliding_planted_foot_is_locked() {

@@ -12,10 +12,12 @@
 //! controller locks its contacts the same way, "Learned Motion Matching", Holden et al.
 //! 2020).
 
-use super::cleanup::{Chain, chain, leg_reach, refoot, solve_chain};
+use super::cleanup::{Chain, chain, half_turn, leg_reach, refoot, solve_chain};
+pub(crate) use super::feet_step::FeetStep;
+use super::feet_step::limited_tilt;
 use crate::skeleton::{Foot, Pose, Skeleton};
 use crate::surface::{GroundPoint, GroundSurface};
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 
 /// How the runtime places characters' feet ([`crate::plugin::PlaybackConfig::feet`]; turn it
 /// off for one character with [`crate::plugin::NoFootLock`]).
@@ -47,10 +49,6 @@ impl Default for FootLock {
     }
 }
 
-/// Half-life (s) in which a swinging foot's ground follows the ground under it.
-const SWING_HALF_LIFE: f32 = 0.05;
-/// Half-life (s) in which a lowered pelvis rises again once the legs reach.
-const DROP_RISE_HALF_LIFE: f32 = 0.12;
 /// How far ahead (s) a swinging foot looks for the ground it will reach …
 const LOOK_AHEAD: f32 = 0.12;
 /// … unless that is farther than this (m; a jump in the pose, not a step).
@@ -76,8 +74,9 @@ pub(crate) fn drop_needed(goal: Vec3, reach: f32) -> f32 {
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
 const MAX_LOCK_DISTANCE: f32 = 0.2;
-/// The most (radians) a held foot is turned back from the motion's heading …
-const MAX_FOOT_TURN: f32 = 0.5;
+/// The most (radians) a held foot is turned back from the motion's heading, as its cosine and
+/// sine (0.5 rad) …
+const MAX_FOOT_TURN: (f32, f32) = (0.877_582_56, 0.479_425_55);
 /// … and how long (m, ankle from toe across the ground) a foot must lie to have a heading.
 const MIN_HEEL: f32 = 0.02;
 /// How far (m) a released toe rises before it leaves where it was held …
@@ -149,11 +148,11 @@ struct FootState {
     swing: Option<f32>,
     /// The target's displacement still fading after a jump (x, z in pose units, y in world m).
     offset: Vec3,
-    /// The heading (radians about +Y) a planted foot is held at (none until its foot lies
-    /// flat enough to have one), and the turn (radians) it is held by: what the motion's foot
-    /// would turn away from it.
-    lock_heading: Option<f32>,
-    turn: f32,
+    /// The heading a planted foot is held at (a unit `(x, z)` direction; none until its foot
+    /// lies flat enough to have one), and the turn about +Y it is held by: what the motion's
+    /// foot would turn away from it.
+    lock_heading: Option<Vec2>,
+    turn: Quat,
     /// Seconds since the foot was planted or released, and the motion's toe height then.
     released: f32,
     lift_from: f32,
@@ -179,10 +178,10 @@ pub(crate) struct GroundInput<'a> {
 }
 
 /// Locks `feet` of `pose` (world coordinates of the database's skeleton, feet planted by
-/// `contacts[foot]`, knees bending as `knee_sides` says: [`super::knee_side::knee_sides`]) and puts them on the
-/// ground, `dt` seconds after the last call for this character. Returns the character's height (world y: the pose's floor sits there) and
-/// whether the ground answered badly for the first time for this character (the caller says
-/// so, once).
+/// `contacts[foot]`, knees bending as `knee_sides` says: [`super::knee_side::knee_sides`])
+/// and puts them on the ground, `step` after the last call for this character. Returns the
+/// character's height (world y: the pose's floor sits there) and whether the ground answered
+/// badly for the first time for this character (the caller says so, once).
 #[allow(
     clippy::too_many_arguments,
     reason = "the legs, the pose and its contacts, the state, settings, ground, frame and step"
@@ -197,24 +196,18 @@ pub(crate) fn place_feet(
     config: &FootLock,
     ground: &GroundInput,
     frame: PoseFrame,
-    dt: f32,
+    step: &FeetStep,
 ) -> (f32, bool) {
-    let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
-    let decay = |half_life: f32| {
-        if half_life > 0.0 {
-            (-std::f32::consts::LN_2 * dt / half_life).exp()
-        } else {
-            0.0
-        }
-    };
-    // Each half-life's decay over this frame, once.
-    let (blend, swing, rise) = (
-        decay(config.blend_half_life),
-        decay(SWING_HALF_LIFE),
-        decay(DROP_RISE_HALF_LIFE),
-    );
-    let mut bad = false;
-    let mut query = |p: Vec3, good: &mut Option<GroundPoint>| {
+    let FeetStep {
+        dt,
+        blend,
+        swing,
+        rise,
+        body: body_decay,
+        ..
+    } = *step;
+    let bad = std::cell::Cell::new(false);
+    let query = |p: Vec3, good: &mut Option<GroundPoint>| {
         let (x, z) = frame.ground_point(p);
         match ground
             .surface
@@ -226,17 +219,26 @@ pub(crate) fn place_feet(
                 g
             }
             None => {
-                bad = true;
+                bad.set(true);
                 good.unwrap_or(GroundPoint::flat(ground.fallback))
+            }
+        }
+    };
+    // Where only the height is wanted (the ground under a foot's other points): no normal.
+    let height = |p: Vec3, good: &Option<GroundPoint>| {
+        let (x, z) = frame.ground_point(p);
+        match ground.surface.height_at(x, z).filter(|h| h.is_finite()) {
+            Some(h) => h,
+            None => {
+                bad.set(true);
+                good.map_or(ground.fallback, |g| g.height)
             }
         }
     };
     let k = frame.scale;
     let under_root = query(pose.root_translation, &mut state.root_ground).height;
     let body = match state.body {
-        Some(b) if ground.smooth_body => {
-            under_root + (b - under_root) * decay(config.body_half_life)
-        }
+        Some(b) if ground.smooth_body => under_root + (b - under_root) * body_decay,
         _ => under_root,
     };
     state.body = Some(body);
@@ -258,7 +260,7 @@ pub(crate) fn place_feet(
         if lands {
             st.lock = anim.toe;
             st.lock_heading = None;
-            st.turn = 0.0;
+            st.turn = Quat::IDENTITY;
         }
         if planted {
             // A lock is a leash: where the motion's toe strays farther (a long contact under a
@@ -284,29 +286,36 @@ pub(crate) fn place_feet(
             Quat::IDENTITY
         } else {
             // Tilts are small: a normalised lerp is a slerp here, without its trigonometry.
-            Quat::IDENTITY
-                .lerp(limited_tilt(normal, config.max_tilt), st.weight)
-                .normalize()
+            Quat::IDENTITY.lerp(limited_tilt(normal, step.max_tilt), st.weight)
         };
         // The heel is held with the toe: a planted foot keeps the heading it landed with (its
         // toe-to-ankle line about the vertical), so the blends do not swing the ankle about the
         // held toe; dragged after the motion's beyond MAX_FOOT_TURN; eased out on release.
+        // Headings are unit directions and turns their cosines and sines, not angles: this runs
+        // for every planted foot every frame, where an atan2, a wrap and a sine and cosine cost
+        // more than the vector arithmetic.
         let back = (anim.ankle - anim.toe).with_y(0.0);
-        if planted && back.length_squared() > MIN_HEEL * MIN_HEEL {
-            let heading = back.x.atan2(back.z);
+        let heel = back.length_squared();
+        if planted && heel > MIN_HEEL * MIN_HEEL {
+            let heading = Vec2::new(back.x, back.z) / heel.sqrt();
             let held = st.lock_heading.unwrap_or(heading);
-            let d = crate::ground::wrap_angle_f32(held - heading);
-            let d = d.clamp(-MAX_FOOT_TURN, MAX_FOOT_TURN);
-            st.lock_heading = Some(heading + d);
-            st.turn = d;
+            // The turn about +Y taking the motion's heading to the held one.
+            let (mut c, mut s) = (heading.dot(held), heading.y * held.x - heading.x * held.y);
+            if c < MAX_FOOT_TURN.0 {
+                (c, s) = (MAX_FOOT_TURN.0, MAX_FOOT_TURN.1.copysign(s));
+            }
+            st.lock_heading = Some(
+                Vec2::new(heading.x * c + heading.y * s, heading.y * c - heading.x * s)
+                    .normalize_or(heading),
+            );
+            let (cos_half, sin_half) = half_turn(c, s);
+            st.turn = Quat::from_xyzw(0.0, sin_half, 0.0, cos_half).normalize();
         }
-        let turn = st.turn * st.weight;
-        let tilt = if turn.abs() > 1e-5 {
-            tilt * Quat::from_rotation_y(turn)
-        } else {
-            tilt
-        };
-        let tilted = if !level || turn.abs() > 1e-5 {
+        // Eased in and out with the lock; a normalised lerp is a slerp for turns this small.
+        let turn = Quat::IDENTITY.lerp(st.turn, st.weight);
+        let turned = turn.y.abs() > 5e-6;
+        let tilt = if turned { tilt * turn } else { tilt };
+        let tilted = if !level || turned {
             pose.rotations[f.foot + 1] =
                 (anim.m_tibia.conjugate() * tilt * anim.m_foot).normalize();
             refoot(sk, f, pose, &anim)
@@ -319,7 +328,7 @@ pub(crate) fn place_feet(
         let mut support = here.height;
         for (a, t) in [(anim.ankle, tilted.ankle), (anim.ball, tilted.ball)] {
             let rel = t - tilted.toe;
-            let g = query(Vec3::new(at.x + rel.x, 0.0, at.z + rel.z), &mut st.good).height;
+            let g = height(Vec3::new(at.x + rel.x, 0.0, at.z + rel.z), &st.good);
             support = support.max(g + (a.y - rel.y - anim.toe.y) * k);
         }
         // A swinging foot looks ahead along its path, so it rises before a step's edge
@@ -327,7 +336,7 @@ pub(crate) fn place_feet(
         if let (false, Some(prev), true) = (planted, st.previous_toe, dt > 0.0) {
             let v = (anim.toe - prev).with_y(0.0) * (LOOK_AHEAD / dt);
             if v.length() < MAX_LOOK_AHEAD {
-                let g = query(anim.toe + v, &mut st.good).height;
+                let g = height(anim.toe + v, &st.good);
                 support = support.max(g);
             }
         }
@@ -381,7 +390,7 @@ pub(crate) fn place_feet(
         targets[k_foot] = Vec3::new(out.x, (out.y - body) / k, out.z);
         legs[k_foot] = (hip, m_hip, Some(tilted));
     }
-    let state_bad = bad;
+    let state_bad = bad.get();
 
     // Lower the pelvis as far as the leg that falls shortest needs.
     let mut needed: f32 = 0.0;
@@ -491,20 +500,6 @@ fn within_reach(target: Vec3, ch: &Chain, hip: Vec3, reach: f32) -> Vec3 {
     ch.toe + Vec3::new(delta.x * s, delta.y, delta.z * s)
 }
 
-/// The rotation taking +Y to `normal`, at most `max` radians.
-fn limited_tilt(normal: Vec3, max: f32) -> Quat {
-    let max = max.clamp(0.0, std::f32::consts::FRAC_PI_2);
-    // `normal` is a unit vector: its y is the cosine of its tilt.
-    if normal.y >= max.cos() {
-        return Quat::from_rotation_arc(Vec3::Y, normal);
-    }
-    let axis = Vec3::Y.cross(normal).normalize_or_zero();
-    if axis == Vec3::ZERO {
-        return Quat::IDENTITY;
-    }
-    Quat::from_axis_angle(axis, max)
-}
-
 /// The world position and rotation of the joint a thigh hangs from (its hip).
 fn hip_frame(sk: &Skeleton, pose: &Pose, femur: usize) -> (Vec3, Quat) {
     let bones = sk.bones();
@@ -537,15 +532,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_tilt_stops_at_its_limit() {
-        let steep = Vec3::new(1.0, 1.0, 0.0).normalize();
-        let t = limited_tilt(steep, 30f32.to_radians());
-        assert!((t.angle_between(Quat::IDENTITY) - 30f32.to_radians()).abs() < 1e-5);
-        // Tilted toward the slope's normal: +Y leans toward +X.
-        assert!((t * Vec3::Y).x > 0.4);
-        let gentle = Vec3::new(0.1, 1.0, 0.0).normalize();
-        assert!(((limited_tilt(gentle, 0.5) * Vec3::Y) - gentle).length() < 1e-5);
-        assert_eq!(limited_tilt(Vec3::Y, 0.5), Quat::IDENTITY);
+    fn the_held_foots_largest_turn_is_half_a_radian() {
+        assert!((MAX_FOOT_TURN.0 - 0.5f32.cos()).abs() < 1e-7);
+        assert!((MAX_FOOT_TURN.1 - 0.5f32.sin()).abs() < 1e-7);
     }
 
     #[test]

@@ -10,6 +10,7 @@ mod blend;
 mod cleanup;
 mod controller;
 mod evaluate;
+mod feet_step;
 mod foot_lock;
 mod inertia;
 mod knee_side;
@@ -31,7 +32,9 @@ pub(crate) use cleanup::{REACH_MARGIN, clean_foot_skate_raised};
 pub use controller::{Action, ActionOutcome, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use foot_lock::FootLock;
-pub(crate) use foot_lock::{FeetState, GroundInput, PoseFrame, drop_needed, place_feet, toe_ends};
+pub(crate) use foot_lock::{
+    FeetState, FeetStep, GroundInput, PoseFrame, drop_needed, place_feet, toe_ends,
+};
 pub use motion::{
     LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
 };
