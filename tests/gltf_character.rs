@@ -21,8 +21,18 @@ fn fixture() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_character.glb")
 }
 
+/// A third party's kind of download (`tools/blender-rig/make-draco-character.sh`): idle, walk
+/// and run from the same capture at 24 fps, the mesh Draco-compressed.
+fn draco_fixture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cmu16_draco_character.glb")
+}
+
 fn character() -> (Database, MotionGraph) {
-    let db = Database::load_gltf(&[fixture()], &GltfOptions::default()).unwrap();
+    character_of(fixture())
+}
+
+fn character_of(file: PathBuf) -> (Database, MotionGraph) {
+    let db = Database::load_gltf(&[file], &GltfOptions::default()).unwrap();
     let g = build_graph(&db, &GraphParams::default()).unwrap();
     (db, g)
 }
@@ -104,6 +114,12 @@ fn the_character_reads_without_its_control_rig() {
 #[test]
 fn every_clip_is_in_the_graph_and_played() {
     let (db, g) = character();
+    every_clip_kept_and_played(&db, &g, 1.1);
+}
+
+/// Every clip of `g` keeps a node, ten minutes of random walk play every clip, and its p99
+/// joint acceleration is within `accel` times the clips' own.
+fn every_clip_kept_and_played(db: &Database, g: &MotionGraph, accel: f32) {
     let kept = g.frames_kept_per_clip();
     eprintln!(
         "kept: {:?}",
@@ -116,7 +132,7 @@ fn every_clip_is_in_the_graph_and_played() {
     for (c, k) in db.clips.iter().zip(&kept) {
         assert!(*k > 0, "clip {} keeps no node", c.name);
     }
-    let m = walk(&db, &g, 600.0, None);
+    let m = walk(db, g, 600.0, None);
     let mut played = vec![0usize; db.clips.len()];
     for &n in &m.nodes {
         played[g.nodes[n as usize].clip as usize] += 1;
@@ -131,7 +147,50 @@ fn every_clip_is_in_the_graph_and_played() {
         "accel p99: {} synthesized, {} source",
         syn.accel_p99, src.accel_p99
     );
-    assert!(syn.accel_p99 <= 1.1 * src.accel_p99, "{syn:?} vs {src:?}");
+    assert!(syn.accel_p99 <= accel * src.accel_p99, "{syn:?} vs {src:?}");
+}
+
+/// The Draco-compressed character: its skin and clips read as the uncompressed one's do (the
+/// same 31 body joints, the helpers told by their names, the mesh's weights being in the
+/// compressed stream), and what was not read is said.
+#[test]
+fn a_draco_compressed_character_reads_its_skin_and_clips() {
+    let m = read_gltf(draco_fixture(), &GltfOptions::default()).unwrap();
+    let names: Vec<&str> = m.clips.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["idle", "run", "walk"]);
+    assert_eq!(m.fps, 24.0);
+    eprintln!("skipped: {:?}", m.skipped);
+    assert!(
+        m.skipped
+            .iter()
+            .any(|s| s.contains("KHR_draco_mesh_compression"))
+    );
+    assert!(m.skipped.iter().any(|s| s.contains("mesh weights")));
+    let plain = read_gltf(fixture(), &GltfOptions::default()).unwrap();
+    let joints = |m: &bevy_motion_graph::formats::gltf::GltfMotion| {
+        (0..m.skeleton.joint_count())
+            .map(|j| m.skeleton.joint_name(j).to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(joints(&m), joints(&plain));
+    let sorted = |mut v: Vec<String>| {
+        v.sort();
+        v
+    };
+    assert_eq!(sorted(m.dropped_joints), sorted(plain.dropped_joints));
+}
+
+/// A pack of only idle, walk and run at 24 fps: the idle and the run are 20 to 30 times the
+/// threshold from the walk, beyond the bridges' cap, and kept no node until a small clip set's
+/// lost clips were joined at any cost. Now every clip is kept and played and asked paces are
+/// reached; those joins are rough (a quarter-second blend from standing to walking, from
+/// walking to running): p99 joint acceleration 2.4x the clips' own, against 1.1x on the
+/// six-clip character, whose jog and turn lie between.
+#[test]
+fn a_pack_of_idle_walk_and_run_keeps_and_plays_every_clip() {
+    let (db, g) = character_of(draco_fixture());
+    every_clip_kept_and_played(&db, &g, 2.6);
+    paces_reached(&db, &g, &[1.3, 3.5], 0.3);
 }
 
 /// An asked ground speed is reached through the graph: standing (below 0.3 m/s), walking at

@@ -260,3 +260,59 @@ fn a_graph_the_cli_built_for_a_glb_is_the_runtimes() {
     );
     assert_eq!(ready.graph.params, saved.params);
 }
+
+/// A third party's kind of file, its mesh Draco-compressed: the database reads its skin and
+/// clips, but Bevy's glTF loader, without a Draco decoder, cannot load its scene. A game then
+/// takes the `CharacterRig` off (as the crowd example does, `examples/crowd_character/`), and
+/// the character moves on the database's own skeleton, its joints spawned by the plugin.
+#[test]
+fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
+    let mut app = app();
+    let file = "fixtures://cmu16_draco_character.glb";
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::gltf("hero", file))
+        .id();
+    let status = wait_ready(&mut app, db);
+    assert!(matches!(status, GraphStatus::Ready { .. }), "{status:?}");
+    let scene = app
+        .world()
+        .resource::<AssetServer>()
+        .load(GltfAssetLabel::Scene(0).from_asset(file));
+    let hero = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("hero").with_seed(4),
+            CharacterRig::default(),
+            WorldAssetRoot(scene.clone()),
+            DesiredSpeed(1.3),
+        ))
+        .id();
+    let mut failed = None;
+    for _ in 0..5_000 {
+        app.update();
+        if let bevy::asset::LoadState::Failed(e) =
+            app.world().resource::<AssetServer>().load_state(&scene)
+        {
+            failed = Some(e.to_string());
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    let failed = failed.expect("Bevy's loader loaded a Draco scene");
+    eprintln!("the scene: {failed}");
+    assert!(app.world().get::<CharacterMotion>(hero).is_none());
+    app.world_mut()
+        .entity_mut(hero)
+        .remove::<(CharacterRig, WorldAssetRoot)>();
+    let mut track = Vec::new();
+    for _ in 0..60 * 10 {
+        app.update();
+        track.push(app.world().get::<Transform>(hero).unwrap().translation);
+    }
+    let motion = app.world().get::<CharacterMotion>(hero).expect("bound");
+    assert_eq!(motion.joints().len(), 31, "the database skeleton's joints");
+    let v = median_speed(&track[60 * 4..]);
+    eprintln!("DesiredSpeed(1.3) on its own skeleton: median {v:.2} m/s");
+    assert!((v - 1.3).abs() <= 0.25 * 1.3, "{v} m/s");
+}

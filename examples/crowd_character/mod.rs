@@ -45,17 +45,30 @@ pub fn wear(commands: &mut Commands, model: &Model, character: Entity) {
     }
 }
 
-/// Says on the console why a model's rig did not bind; exits when the file did not load.
+/// Says on the console why a model's rig did not bind. Where the file's scene cannot load
+/// (a Draco-compressed mesh, which Bevy's glTF loader cannot decode; a missing file), the
+/// characters take their `CharacterRig` off and move on the database's own skeleton, dressed
+/// in the mannequin like any character without a model.
 pub fn report(
-    model: Res<Model>,
+    mut commands: Commands,
+    mut model: ResMut<Model>,
     server: Res<AssetServer>,
     unbound: Query<(Entity, &RigUnbound), Added<RigUnbound>>,
+    worn: Query<Entity, With<CharacterRig>>,
 ) {
     if let Some(scene) = &model.0
         && let bevy::asset::LoadState::Failed(e) = server.load_state(scene)
     {
-        eprintln!("--character: {e}");
-        std::process::exit(1);
+        eprintln!(
+            "--character: {e}\n--character: the characters wear the mannequin on the database's \
+             skeleton instead"
+        );
+        for c in &worn {
+            commands
+                .entity(c)
+                .remove::<(CharacterRig, WorldAssetRoot)>();
+        }
+        model.0 = None;
     }
     for (e, why) in &unbound {
         eprintln!("--character: {e} not driven: {}", why.0);

@@ -7,6 +7,9 @@
 # 3.x (Debian: apt-get install blender python3-numpy).
 #
 #   bash tools/blender-rig/make-character.sh [OUT.glb]
+#
+# FPS (default 30) samples the clips at another rate; CLIPS ("idle walk run", default all) keeps
+# only the clips named (tools/blender-rig/make-draco-character.sh uses both).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out="${1:-tests/fixtures/cmu16_character.glb}"
@@ -26,7 +29,10 @@ clips=(
 specs=()
 for c in "${clips[@]}"; do
     read -r name trial first last <<<"$c"
+    if [ -n "${CLIPS:-}" ] && [[ " $CLIPS " != *" $name "* ]]; then
+        continue
+    fi
     "$mograph" convert --motion "$cmu/$trial.amc" --out "$tmp/$trial.bvh" >/dev/null
     specs+=("$name=$tmp/$trial.bvh:$first:$last")
 done
-blender -b --python-exit-code 1 -P tools/blender-rig/clips_to_glb.py -- "$out" 30 "${specs[@]}"
+blender -b --python-exit-code 1 -P tools/blender-rig/clips_to_glb.py -- "$out" "${FPS:-30}" "${specs[@]}"

@@ -265,6 +265,51 @@ pub(super) fn add_bridges(
     added
 }
 
+/// Joins the clips of a small clip set that the capped bridges left out whole (no frame in the
+/// main component: on a game pack of idle, walk and run at 24 fps, the idle and the run, whose
+/// cheapest ways to the walk cost 20 to 30 times the threshold) by [`add_bridges`] from the
+/// `minima` (any cost, best first) that leave or enter one of them; returns how many were
+/// added. A game's pack is a handful of clips, each one there to be played: a rougher
+/// transition into its idle is better than an idle never reached (issue 27).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the build's shared state, as add_bridges takes it"
+)]
+pub(super) fn join_lost_clips(
+    minima: &[LocalMinimum],
+    starts: &[usize],
+    k: usize,
+    layout: &WindowLayout,
+    cuts: &mut Cuts,
+    refiner: &mut Refiner,
+    kept: &mut Vec<TransitionCandidate>,
+) -> usize {
+    let comps = Components::new(starts, cuts, kept);
+    let lost: Vec<bool> = starts
+        .windows(2)
+        .map(|w| (w[0]..w[1]).all(|f| comps.of_frame[f] != comps.main))
+        .collect();
+    if !lost.contains(&true) {
+        return 0;
+    }
+    let touches = |f: u32| lost[super::clip_of(starts, f as usize)];
+    let near: Vec<LocalMinimum> = minima
+        .iter()
+        .filter(|m| touches(m.a) || touches(m.b))
+        .copied()
+        .collect();
+    add_bridges(
+        &near,
+        &|_, _| f64::INFINITY,
+        starts,
+        k,
+        layout,
+        cuts,
+        refiner,
+        kept,
+    )
+}
+
 /// The closing bridges one round adds: from the cheapest (`first`), every closing candidate up
 /// to `limit` whose two components no cheaper one of the batch touches. Closing stays closing
 /// as the graph grows (reachability only grows), so a batch needs one rebuild of the

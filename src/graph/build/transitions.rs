@@ -138,29 +138,34 @@ pub(super) fn transition_points(
         .bridge_cap
         .filter(|f| f.is_finite() && *f > 1.0)
         .map(|f| threshold * f);
-    // Filtered in place (the candidates are most of the minima); the possible bridges move out.
-    let mut above = Vec::new();
+    // Filtered in place (the candidates are most of the minima); the possible bridges move out
+    // (on a small clip set, those above the cap too: `bridges::join_lost_clips`).
+    let small = starts.len() - 1 <= SMALL_CLIP_SET;
+    let (mut above, mut beyond) = (Vec::new(), Vec::new());
     let mut minima = all_minima;
+    let mut sort = |m: &LocalMinimum, r: f64| match bridge_cap {
+        Some(cap) if r <= cap * 1.01 => above.push(*m),
+        Some(_) if small => beyond.push(*m),
+        _ => {}
+    };
     minima.retain(|m| {
         let r = relative(m);
         if r <= threshold + slack {
             return true;
         }
-        if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
-            above.push(*m);
-        }
+        sort(m, r);
         false
     });
     // A small clip set's loops (a game pack's walk cycle, an idle): each short clip's last
     // window against its first is a candidate even where the valley has no local minimum, so
     // a clip of one cycle transitions back into itself.
-    if starts.len() - 1 <= SMALL_CLIP_SET {
+    if small {
         for m in clip_loops(features, params, layout, starts) {
             let r = relative(&m);
             if r <= threshold + slack {
                 minima.push(m);
-            } else if bridge_cap.is_some_and(|cap| r <= cap * 1.01) {
-                above.push(m);
+            } else {
+                sort(&m, r);
             }
         }
     }
@@ -262,6 +267,19 @@ pub(super) fn transition_points(
             &mut refiner,
             &mut kept,
         );
+        if small {
+            beyond.extend_from_slice(&above);
+            beyond.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
+            report.bridges += bridges::join_lost_clips(
+                &beyond,
+                starts,
+                k,
+                layout,
+                &mut cuts,
+                &mut refiner,
+                &mut kept,
+            );
+        }
     }
     Ok((cuts.into_sets(), kept))
 }
