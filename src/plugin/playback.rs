@@ -211,7 +211,7 @@ pub(crate) fn sample(
     // When Bevy propagates, the body-relative transforms are not needed.
     let relative = config.transform_writes == TransformWrites::Direct;
     let surface = surface.as_ref().map(|g| &*g.0);
-    let step = FeetStep::new(&config.feet, time.delta_secs());
+    let step = config.feet.step(time.delta_secs());
     // The sampled poses go through one pair of buffers per task, which stays in cache.
     chars.par_iter_mut().for_each_init(
         SampleBuffers::default,

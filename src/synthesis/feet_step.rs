@@ -3,7 +3,6 @@
 //! worked out once per frame rather than per character (four exponentials and a cosine each);
 //! and the tilt of a planted foot to its ground, within that limit.
 
-use super::FootLock;
 use glam::{Quat, Vec3};
 
 /// Half-life (s) in which a swinging foot's ground follows the ground under it.
@@ -25,8 +24,9 @@ pub(crate) struct FeetStep {
 }
 
 impl FeetStep {
-    /// The step of `dt` seconds (not finite or negative: none) under `config`'s half-lives.
-    pub(crate) fn new(config: &FootLock, dt: f32) -> Self {
+    /// The step of `dt` seconds (not finite or negative: none) under the foot lock's
+    /// half-lives and tilt limit ([`super::FootLock`]'s fields of these names).
+    pub(crate) fn new(dt: f32, blend_half_life: f32, body_half_life: f32, max_tilt: f32) -> Self {
         let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         let decay = |half_life: f32| {
             if half_life > 0.0 {
@@ -37,11 +37,11 @@ impl FeetStep {
         };
         FeetStep {
             dt,
-            blend: decay(config.blend_half_life),
+            blend: decay(blend_half_life),
             swing: decay(SWING_HALF_LIFE),
             rise: decay(DROP_RISE_HALF_LIFE),
-            body: decay(config.body_half_life),
-            max_tilt: MaxTilt::new(config.max_tilt),
+            body: decay(body_half_life),
+            max_tilt: MaxTilt::new(max_tilt),
         }
     }
 }

@@ -37,6 +37,13 @@ pub struct FootLock {
     pub max_pelvis_drop: f32,
 }
 
+impl FootLock {
+    /// This frame's [`FeetStep`] (`dt` seconds) under these settings.
+    pub(crate) fn step(&self, dt: f32) -> FeetStep {
+        FeetStep::new(dt, self.blend_half_life, self.body_half_life, self.max_tilt)
+    }
+}
+
 impl Default for FootLock {
     fn default() -> Self {
         FootLock {
