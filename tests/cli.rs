@@ -988,6 +988,8 @@ fn a_glb_is_a_database() {
         graph.to_str().unwrap(),
         "--seconds",
         "5",
+        "--seed",
+        "5",
         "--out",
         again.to_str().unwrap(),
     ]);
@@ -1010,6 +1012,43 @@ fn a_glb_is_a_database() {
         "{err}"
     );
     assert!(!amc.exists());
+    // .bvh is written from the core: the same motion (the same graph and seed) as the .glb,
+    // every joint within 0.1 mm of where the glTF puts it, on every frame.
+    let bvh = dir.path().join("again.bvh");
+    let (code, out, err) = mograph(&[
+        "synth",
+        "--db",
+        glb_s,
+        "--graph",
+        graph.to_str().unwrap(),
+        "--seconds",
+        "5",
+        "--seed",
+        "5",
+        "--out",
+        bvh.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("BVH"), "{out}");
+    let file =
+        bevy_motion_graph::formats::parse_bvh(&std::fs::read_to_string(&bvh).unwrap()).unwrap();
+    assert_eq!(file.frame_count(), 600);
+    let sk = &back.skeleton;
+    let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();
+    let mut at = bevy_motion_graph::formats::bvh::fk::BvhPose::default();
+    let mut worst: f64 = 0.0;
+    for (f, pose) in back.clips[0].poses().iter().enumerate() {
+        bevy_motion_graph::skeleton::forward_kinematics(sk, pose, &mut fk);
+        bevy_motion_graph::formats::bvh::fk::bvh_forward_kinematics(&file, f, &mut at);
+        // A bone's BVH joint stands at its start: its parent's end (or the root).
+        for bone in sk.bones() {
+            let j = file.joint_index(&bone.name).unwrap();
+            let start = fk.positions[bone.parent.map_or(0, |p| p + 1)].as_dvec3();
+            worst = worst.max((at.positions[j] / 100.0 - start).length());
+        }
+    }
+    eprintln!("bvh out of a glb: largest joint distance {worst:.2e} m");
+    assert!(worst < 1e-4, "{worst} m");
 }
 
 /// `inspect` says which clips of a glTF file travel and which stay in place (a game pack's

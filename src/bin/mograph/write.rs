@@ -1,12 +1,12 @@
 //! Writing motion in the format its file name asks for, whatever format the database was read
 //! from: `.amc` (with the `.asf` beside it when the skeleton came from BVH) or `.bvh` (in a BVH
-//! database's own hierarchy and units; an Acclaim skeleton's in centimetres) or `.glb` (the
-//! skeleton, a skinned mannequin and the motion as glTF 2.0).
+//! database's own hierarchy and units; an Acclaim or glTF skeleton's in centimetres) or `.glb`
+//! (the skeleton, a skinned mannequin and the motion as glTF 2.0).
 
 use crate::Failure;
 use bevy_motion_graph::clip::Clip;
 use bevy_motion_graph::database::Database;
-use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
+use bevy_motion_graph::formats::bvh::{acclaim_to_bvh, poses_to_bvh};
 use bevy_motion_graph::formats::{Amc, write_amc_with, write_asf, write_bvh};
 use std::path::Path;
 
@@ -83,12 +83,22 @@ pub(crate) fn write_motion(
             poses.len()
         ));
     }
-    // .bvh and .amc are written through the Acclaim skeleton every file-read database has.
+    // A database read from glTF has no Acclaim skeleton: .bvh is written from its poses (the
+    // core), .amc would need an .asf made up for it.
     let (Some(amc), Some(acclaim)) = (amc, &db.asf) else {
+        if extension(out) == "bvh" {
+            let bvh = poses_to_bvh(&db.skeleton, &played.poses(), clip.fps)
+                .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+            save(out, write_bvh(&bvh))?;
+            return Ok(format!(
+                "{} (BVH, {} joints, centimetres)",
+                out.display(),
+                bvh.joints.len()
+            ));
+        }
         return Err(Failure(format!(
-            "{}: the database has no Acclaim skeleton to write .{} with (write .glb)",
-            out.display(),
-            extension(out)
+            "{}: the database has no Acclaim skeleton to write .amc with (write .bvh or .glb)",
+            out.display()
         )));
     };
     if extension(out) == "bvh" {

@@ -15,13 +15,15 @@
 
 pub mod fk;
 mod from_acclaim;
+mod from_core;
 mod hierarchy;
 mod resample;
 mod to_acclaim;
 mod units;
 mod write;
 
-pub use from_acclaim::{ToBvhError, acclaim_to_bvh};
+pub use from_acclaim::acclaim_to_bvh;
+pub use from_core::{ToBvhError, poses_to_bvh};
 pub use resample::resample;
 pub use to_acclaim::{BvhMapping, ToAcclaimError};
 pub use units::BvhUnit;
