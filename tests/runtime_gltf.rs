@@ -262,9 +262,10 @@ fn a_graph_the_cli_built_for_a_glb_is_the_runtimes() {
 }
 
 /// A third party's kind of file, its mesh Draco-compressed: the database reads its skin and
-/// clips, but Bevy's glTF loader, without a Draco decoder, cannot load its scene. A game then
-/// takes the `CharacterRig` off (as the crowd example does, `examples/crowd_character/`), and
-/// the character moves on the database's own skeleton, its joints spawned by the plugin.
+/// clips, but Bevy's glTF loader, without a Draco decoder, cannot load its scene: after ten
+/// seconds with nothing under it, `RigUnbound` says so. A game then takes the `CharacterRig`
+/// off (as the crowd example does, `examples/crowd_character/`), and the character moves on the
+/// database's own skeleton, its joints spawned by the plugin.
 #[test]
 fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
     let mut app = app();
@@ -301,7 +302,17 @@ fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
     }
     let failed = failed.expect("Bevy's loader loaded a Draco scene");
     eprintln!("the scene: {failed}");
+    // Ten seconds with nothing under its rig, and the character says so.
+    for _ in 0..620 {
+        app.update();
+    }
     assert!(app.world().get::<CharacterMotion>(hero).is_none());
+    let why = app.world().get::<RigUnbound>(hero).map(|r| r.0.clone());
+    eprintln!("RigUnbound: {why:?}");
+    assert!(
+        why.as_ref().is_some_and(|w| w.contains("has not spawned")),
+        "{why:?}"
+    );
     app.world_mut()
         .entity_mut(hero)
         .remove::<(CharacterRig, WorldAssetRoot)>();
@@ -312,6 +323,10 @@ fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
     }
     let motion = app.world().get::<CharacterMotion>(hero).expect("bound");
     assert_eq!(motion.joints().len(), 31, "the database skeleton's joints");
+    assert!(
+        app.world().get::<RigUnbound>(hero).is_none(),
+        "bound: no reason left"
+    );
     let v = median_speed(&track[60 * 4..]);
     eprintln!("DesiredSpeed(1.3) on its own skeleton: median {v:.2} m/s");
     assert!((v - 1.3).abs() <= 0.25 * 1.3, "{v} m/s");

@@ -137,12 +137,36 @@ pub(crate) fn bind_characters(
                 .filter(|t| t.count == count && !rig_changed)
             {
                 t.frames += 1;
-                if t.frames == WARN_AFTER_FRAMES && warned.insert(entity) {
+                // A scene may take a while to load; one that never spawns has likely failed.
+                let after = if count == 0 {
+                    EMPTY_AFTER_FRAMES
+                } else {
+                    WARN_AFTER_FRAMES
+                };
+                if t.frames == after && warned.insert(entity) {
                     warn!("{entity}: CharacterRig not bound: {}", t.reason);
+                    if count == 0 {
+                        commands.entity(entity).insert(RigUnbound(t.reason.clone()));
+                    }
                 }
                 continue;
             }
             if count == 0 {
+                let reason = format!(
+                    "nothing under it after {} s: its scene has not spawned (a scene that failed \
+                     to load, e.g. a glTF whose Draco-compressed mesh Bevy's loader cannot \
+                     decode, never will); without a CharacterRig the character moves on the \
+                     database's own skeleton",
+                    EMPTY_AFTER_FRAMES / 60
+                );
+                tried.insert(
+                    entity,
+                    Tried {
+                        count,
+                        frames: 0,
+                        reason,
+                    },
+                );
                 continue;
             }
             let descendants = rig_descendants(entity, &rig);
@@ -164,6 +188,11 @@ pub(crate) fn bind_characters(
                 }
             }
             continue;
+        }
+        if own_rig.is_none() && tried.remove(&entity).is_some() {
+            // Its rig was taken off (one that never bound): the reason is gone with it.
+            warned.remove(&entity);
+            commands.entity(entity).remove::<RigUnbound>();
         }
         bind_afresh(&mut commands, start, &rig, old);
     }
@@ -197,6 +226,10 @@ struct Tried {
 /// How many frames a rig stays unbound, its hierarchy unchanged, before the log says so (two
 /// seconds at 60 Hz; [`RigUnbound`] says so at once).
 const WARN_AFTER_FRAMES: u32 = 120;
+
+/// How many frames a rig with nothing under it (its scene not spawned) waits before the log
+/// and [`RigUnbound`] say so (ten seconds at 60 Hz: a large scene may load for seconds).
+const EMPTY_AFTER_FRAMES: u32 = 600;
 
 /// A rig's binding and its entities, hips first.
 type BoundRig = (Arc<RigBinding>, Vec<Entity>);

@@ -53,8 +53,9 @@ impl CharacterRig {
 /// but holds no two thighs a name rule knows (`LeftUpLeg`, `UpperLeg_L`, `lfemur`,
 /// `mixamorig:LeftUpLeg`, …), or its joints could not be mapped. Removed when it binds; binding
 /// tries again whenever the `CharacterRig` or the number of entities under the character
-/// changes. (Before its scene spawns a character has no descendants and simply waits, without
-/// this.)
+/// changes. Before its scene spawns a character has no descendants and waits, without this,
+/// for ten seconds; then this says its scene has not spawned (one that failed to load never
+/// will: take the `CharacterRig` off and the character moves on the database's skeleton).
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
 pub struct RigUnbound(pub String);
