@@ -180,12 +180,12 @@ fn a_draco_compressed_character_reads_its_skin_and_clips() {
     assert_eq!(sorted(m.dropped_joints), sorted(plain.dropped_joints));
 }
 
-/// A pack of only idle, walk and run at 24 fps: the idle and the run are 20 to 30 times the
-/// threshold from the walk, beyond the bridges' cap, and kept no node until a small clip set's
-/// lost clips were joined at any cost. Now every clip is kept and played and asked paces are
-/// reached; those joins are rough (a quarter-second blend from standing to walking, from
-/// walking to running): p99 joint acceleration 2.4x the clips' own, against 1.1x on the
-/// six-clip character, whose jog and turn lie between.
+/// A pack of only idle, walk and run at 24 fps: the idle and the run are further from the walk
+/// than the bridges' cap (16 times the threshold; 32 joins them), and kept no node until a
+/// small clip set's lost clips were joined at any cost. Now every clip is kept and played and
+/// asked paces are reached; those joins are rough (a quarter-second blend from standing to
+/// walking, from walking to running): p99 joint acceleration 2.4x the clips' own, against 1.1x
+/// on the six-clip character, whose jog and turn lie between.
 #[test]
 fn a_pack_of_idle_walk_and_run_keeps_and_plays_every_clip() {
     let (db, g) = character_of(draco_fixture());

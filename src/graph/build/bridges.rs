@@ -266,8 +266,8 @@ pub(super) fn add_bridges(
 }
 
 /// Joins the clips of a small clip set that the capped bridges left out whole (no frame in the
-/// main component: on a game pack of idle, walk and run at 24 fps, the idle and the run, whose
-/// cheapest ways to the walk cost 20 to 30 times the threshold) by [`add_bridges`] from the
+/// main component: on a game pack of idle, walk and run at 24 fps, the idle and the run, which
+/// a cap of 32 times the threshold joins and the default 16 does not) by [`add_bridges`] from the
 /// `minima` (any cost, best first) that leave or enter one of them; returns how many were
 /// added. A game's pack is a handful of clips, each one there to be played: a rougher
 /// transition into its idle is better than an idle never reached (issue 27).
