@@ -85,20 +85,10 @@ pub fn wrap_angle(a: f64) -> f64 {
     a
 }
 
-/// [`wrap_angle`] in `f32`, into `[-π, π)`, for angles computed in `f32` (a held foot's
-/// heading, a knee's hinge angle).
+/// [`wrap_angle`] in `f32`, into `[-π, π)`, for angles computed in `f32` (a knee's hinge angle).
 pub(crate) fn wrap_angle_f32(a: f32) -> f32 {
     use std::f32::consts::{PI as PI32, TAU as TAU32};
-    // Most angles wrapped are within a turn of the range: a subtraction, not a division.
-    if (-PI32..PI32).contains(&a) {
-        a
-    } else if (PI32..PI32 + TAU32).contains(&a) {
-        a - TAU32
-    } else if (-PI32 - TAU32..-PI32).contains(&a) {
-        a + TAU32
-    } else {
-        (a + PI32).rem_euclid(TAU32) - PI32
-    }
+    (a + PI32).rem_euclid(TAU32) - PI32
 }
 
 /// Distance between two ground points `(x, z)`, metres.

@@ -979,33 +979,29 @@ fn a_glb_is_a_database() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     assert!(v["edges"].as_u64().unwrap() > 0, "{out}");
+    // Five seconds of the same graph and seed, written as `out`.
+    let synth = |out: &Path| {
+        mograph(&[
+            "synth",
+            "--db",
+            glb_s,
+            "--graph",
+            graph.to_str().unwrap(),
+            "--seconds",
+            "5",
+            "--seed",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
     let again = dir.path().join("again.glb");
-    let (code, _, err) = mograph(&[
-        "synth",
-        "--db",
-        glb_s,
-        "--graph",
-        graph.to_str().unwrap(),
-        "--seconds",
-        "5",
-        "--seed",
-        "5",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
+    let (code, _, err) = synth(&again);
     assert_eq!(code, 0, "{err}");
     let back = bevy_motion_graph::formats::gltf::read_gltf(&again, &Default::default()).unwrap();
     assert_eq!(back.clips[0].frame_count(), 600);
     let amc = dir.path().join("walk.amc");
-    let (code, _, err) = mograph(&[
-        "synth",
-        "--db",
-        glb_s,
-        "--seconds",
-        "5",
-        "--out",
-        amc.to_str().unwrap(),
-    ]);
+    let (code, _, err) = synth(&amc);
     assert_eq!(code, 1);
     assert!(
         err.contains("no Acclaim skeleton") && err.trim().lines().count() == 1,
@@ -1015,19 +1011,7 @@ fn a_glb_is_a_database() {
     // .bvh is written from the core: the same motion (the same graph and seed) as the .glb,
     // every joint within 0.1 mm of where the glTF puts it, on every frame.
     let bvh = dir.path().join("again.bvh");
-    let (code, out, err) = mograph(&[
-        "synth",
-        "--db",
-        glb_s,
-        "--graph",
-        graph.to_str().unwrap(),
-        "--seconds",
-        "5",
-        "--seed",
-        "5",
-        "--out",
-        bvh.to_str().unwrap(),
-    ]);
+    let (code, out, err) = synth(&bvh);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("BVH"), "{out}");
     let file =

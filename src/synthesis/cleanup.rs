@@ -167,19 +167,20 @@ pub(crate) fn chain(sk: &Skeleton, f: &Foot, pose: &Pose, hip: Vec3, m_hip: Quat
     }
 }
 
-/// A leg's reach, and what finding it took that the solve uses again: the knee's hinge in the
-/// world, the thigh's vector, the shin's vector along the hinge, and the length of the knee's
-/// circle's radius term (see [`solve_chain`]). A translation of the leg changes none of it.
+/// A leg's reach, and what finding it took that the solve uses again: with `u` the thigh's
+/// vector, `v` the shin's and `w` the knee's hinge in the world, the hip-to-ankle distance
+/// squared as the knee turns by β is `base + 2(p cos β + q sin β)` (see [`solve_chain`]), and
+/// `r = √(p² + q²)`. A translation of the leg changes none of it.
 #[derive(Clone, Copy)]
 pub(crate) struct Reach {
     /// How far from the hip (m) the leg's ankle can be: with the knee turned about its hinge
     /// to where hip and ankle are farthest apart (straight, for a knee whose hinge is square to
     /// the leg), less [`REACH_MARGIN`].
     pub(crate) reach: f32,
-    w: Vec3,
-    u: Vec3,
-    v: Vec3,
-    v_par: Vec3,
+    /// `|u|² + |v|² + 2 u·v∥`, `v∥` the shin's part along the hinge.
+    base: f32,
+    p: f32,
+    q: f32,
     r: f32,
 }
 
@@ -203,16 +204,13 @@ pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> Reach
     // √(p² + q²): the two are lengths of a leg's bones multiplied, far from overflowing, so
     // no `hypot` (a library call) is needed.
     let r = (p * p + q * q).sqrt();
-    let reach = (u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par) + 2.0 * r)
-        .max(0.0)
-        .sqrt()
-        - REACH_MARGIN;
+    let base = u.length_squared() + v.length_squared() + 2.0 * u.dot(v_par);
+    let reach = (base + 2.0 * r).max(0.0).sqrt() - REACH_MARGIN;
     Reach {
         reach,
-        w,
-        u,
-        v,
-        v_par,
+        base,
+        p,
+        q,
         r,
     }
 }
@@ -279,10 +277,9 @@ pub(crate) fn solve_chain(
     let knee_axis = sk.bones()[f.tibia].hinge;
     let Reach {
         reach,
-        w,
-        u,
-        v,
-        v_par,
+        base,
+        p,
+        q,
         r,
     } = *reach;
     let delta = target - ch.toe;
@@ -308,12 +305,9 @@ pub(crate) fn solve_chain(
     let goal = ch.ankle + (target - ch.toe);
     let m_foot = ch.m_foot;
     // Knee: rotate the shin about the knee's dof axis (world w) so that
-    // |ankle − hip| = |goal − hip|.
-    let v_perp = v - v_par;
+    // |ankle − hip| = |goal − hip|: p cos β + q sin β = d.
     let want = (goal - hip).length_squared();
-    let p = u.dot(v_perp);
-    let q = u.dot(w.cross(v_perp));
-    let d = (want - u.length_squared() - v.length_squared() - 2.0 * u.dot(v_par)) / 2.0;
+    let d = (want - base) / 2.0;
     if r > 1e-9 {
         // The distance is largest (the knee straight) at β = φ (cos φ = p/r, sin φ = q/r); the
         // turn is β = φ ± a with cos a = d/r. Of the two, the smaller turn (the larger cos β)
