@@ -49,9 +49,9 @@ pub trait GroundSurface: Send + Sync + 'static {
     /// The ground under `(x, z)` (world metres), or `None` where there is none.
     fn ground_at(&self, x: f32, z: f32) -> Option<GroundPoint>;
 
-    /// The height alone of the ground under `(x, z)`, asked where no normal is needed (the
-    /// ground under a foot's heel and ball, and ahead of a swinging foot). By default
-    /// [`GroundSurface::ground_at`]'s, `None` where that answer is not good ground
+    /// The height alone of the ground under `(x, z)`, asked where no normal is needed (under
+    /// the root, under a held toe, under a foot's heel and ball, ahead of a swinging foot). By
+    /// default [`GroundSurface::ground_at`]'s, `None` where that answer is not good ground
     /// ([`GroundPoint::checked`]); a surface whose normals cost something may answer faster.
     fn height_at(&self, x: f32, z: f32) -> Option<f32> {
         self.ground_at(x, z)
@@ -89,6 +89,8 @@ impl GroundSurface for FlatGround {
 pub struct HeightField {
     origin: [f32; 2],
     spacing: f32,
+    /// `1 / spacing`, kept: every query divides by the spacing.
+    inv_spacing: f32,
     columns: usize,
     rows: usize,
     heights: Vec<f32>,
@@ -139,6 +141,7 @@ impl HeightField {
         Ok(HeightField {
             origin,
             spacing,
+            inv_spacing: 1.0 / spacing,
             columns,
             rows,
             heights,
@@ -173,12 +176,14 @@ impl HeightField {
         if !(x.is_finite() && z.is_finite()) {
             return None;
         }
-        let inv = 1.0 / self.spacing;
+        let inv = self.inv_spacing;
         let gx = ((x - self.origin[0]) * inv).clamp(0.0, (self.columns - 1) as f32);
         let gz = ((z - self.origin[1]) * inv).clamp(0.0, (self.rows - 1) as f32);
+        // Both are at least 0, where truncating is flooring: `floor` is a library call on
+        // x86-64's baseline (no SSE4.1), asked several times per character and frame.
         let (c, r) = (
-            (gx.floor() as usize).min(self.columns - 2),
-            (gz.floor() as usize).min(self.rows - 2),
+            (gx as usize).min(self.columns - 2),
+            (gz as usize).min(self.rows - 2),
         );
         let h = |r: usize, c: usize| self.heights[r * self.columns + c];
         Some((
@@ -199,7 +204,7 @@ impl GroundSurface for HeightField {
         let (u, v, h) = self.patch(x, z)?;
         let [h00, h01, h10, h11] = h;
         // The patch's slopes along x and z (per metre).
-        let inv = 1.0 / self.spacing;
+        let inv = self.inv_spacing;
         let dx = ((h01 - h00) * (1.0 - v) + (h11 - h10) * v) * inv;
         let dz = ((h10 - h00) * (1.0 - u) + (h11 - h01) * u) * inv;
         // Finite heights make a finite, upward normal; its length is the caller's to fix.

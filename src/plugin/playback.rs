@@ -314,6 +314,17 @@ pub(crate) fn sample_into(
         contacts,
         toes,
     } = buffers;
+    // What the feet read after the sampling: asked for now, it arrives while the sampling runs.
+    let table = &graph.table;
+    let feet = feet.filter(|f| (f.lock || f.surface.is_some()) && !table.feet.is_empty());
+    let contact_row = feet.as_ref().map(|_| {
+        feet_state.prefetch(table.feet.len());
+        let row = player.contact_row(table);
+        table.prefetch_contacts(row);
+        row
+    });
+    // The joint outputs are written after the sampling, a character's apart from the last's.
+    crate::synthesis::prefetch_slice(out);
     player.sample(&graph.table, pose, scratch);
     if let Some(fade) = &m.fade {
         fade.apply(player.config.curve, pose);
@@ -322,9 +333,8 @@ pub(crate) fn sample_into(
     let mut bad_ground = false;
     // Whether the feet were placed, and how far the pelvis may drop then.
     let mut placed_drop = None;
-    let table = &graph.table;
-    if let Some(f) = feet.filter(|f| (f.lock || f.surface.is_some()) && !table.feet.is_empty()) {
-        player.contacts(table, contacts);
+    if let (Some(f), Some(row)) = (feet, contact_row) {
+        table.contacts_into(row, contacts);
         let flat = FlatGround(ground);
         let frame = m.rig.as_ref().map_or(PoseFrame::WORLD, |(r, o)| PoseFrame {
             origin: *o,

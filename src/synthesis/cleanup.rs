@@ -179,6 +179,8 @@ pub(crate) struct Reach {
     pub(crate) reach: f32,
     /// `|u|² + |v|² + 2 u·v∥`, `v∥` the shin's part along the hinge.
     base: f32,
+    /// The knee's hinge (unit, in the thigh's frame).
+    hinge: Vec3,
     p: f32,
     q: f32,
     r: f32,
@@ -196,8 +198,9 @@ impl Reach {
 
 /// The leg's [`Reach`].
 pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> Reach {
-    // The knee's hinge, in the world.
-    let w = (ch.m_femur * sk.bones()[f.tibia].hinge).normalize();
+    // The knee's hinge, in the world (a rotation keeps it unit).
+    let hinge = sk.bones()[f.tibia].hinge.normalize();
+    let w = ch.m_femur * hinge;
     let (u, v) = (ch.knee - hip, ch.ankle - ch.knee);
     let v_par = w * v.dot(w);
     let (p, q) = (u.dot(v - v_par), u.dot(w.cross(v - v_par)));
@@ -209,6 +212,7 @@ pub(crate) fn leg_reach(sk: &Skeleton, f: &Foot, ch: &Chain, hip: Vec3) -> Reach
     Reach {
         reach,
         base,
+        hinge,
         p,
         q,
         r,
@@ -274,10 +278,10 @@ pub(crate) fn solve_chain(
     // Out of reach (a nearly straight stance leg asked to reach further), the correction is
     // shortened until the ankle stays REACH_MARGIN inside the leg's reach: the toe then slides
     // a little instead of the knee snapping straight.
-    let knee_axis = sk.bones()[f.tibia].hinge;
     let Reach {
         reach,
         base,
+        hinge,
         p,
         q,
         r,
@@ -314,8 +318,9 @@ pub(crate) fn solve_chain(
         // keeps the knee on the side of straight it is on. All in cosines and sines: this runs
         // for every planted leg of every character every frame, and the angles themselves
         // (atan2, acos, a wrap, then sin and cos again) cost more than the rest of the solve.
-        let (cos_phi, sin_phi) = (p / r, q / r);
-        let cos_a = (d / r).clamp(-1.0, 1.0);
+        let inv_r = 1.0 / r;
+        let (cos_phi, sin_phi) = (p * inv_r, q * inv_r);
+        let cos_a = (d * inv_r).clamp(-1.0, 1.0);
         let sin_a = ((1.0 - cos_a) * (1.0 + cos_a)).max(0.0).sqrt();
         let sign = match bend {
             // From straight (β = φ) the way the knee bends: its hinge angle grows with `side`.
@@ -329,10 +334,11 @@ pub(crate) fn solve_chain(
             cos_phi * cos_a - sin_phi * sin_a,
             sin_phi * cos_a + cos_phi * sin_a,
         );
-        let axis = knee_axis.normalize() * turn.1;
-        pose.rotations[f.tibia + 1] = (Quat::from_xyzw(axis.x, axis.y, axis.z, turn.0)
-            * pose.rotations[f.tibia + 1])
-            .normalize();
+        // Unit turns of unit rotations: no normalisation (the pose is sampled afresh every
+        // frame, so nothing accumulates).
+        let axis = hinge * turn.1;
+        pose.rotations[f.tibia + 1] =
+            Quat::from_xyzw(axis.x, axis.y, axis.z, turn.0) * pose.rotations[f.tibia + 1];
     }
     // Thigh: swing the leg about the hip so the ankle lands on the goal (the knee where it
     // was; the shin turned as just set).
@@ -343,18 +349,31 @@ pub(crate) fn solve_chain(
         pose.offsets[f.tibia]
     };
     let ankle = ch.knee + m_tibia * tibia;
-    let from = (ankle - hip).normalize_or_zero();
-    let to = (goal - hip).normalize_or_zero();
-    if from == Vec3::ZERO || to == Vec3::ZERO {
+    let Some(swing) = swing_between(ankle - hip, goal - hip) else {
         return;
-    }
-    let swing = Quat::from_rotation_arc(from, to);
+    };
     let m_femur = swing * ch.m_femur;
     let m_tibia = swing * m_tibia;
-    // L = M_parent⁻¹ · M for the thigh and the foot.
-    let local = |parent: Quat, m: Quat| (parent.conjugate() * m).normalize();
-    pose.rotations[f.femur + 1] = local(m_hip, m_femur);
-    pose.rotations[f.foot + 1] = local(m_tibia, m_foot);
+    // L = M_parent⁻¹ · M for the thigh and the foot (unit rotations: no normalisation).
+    pose.rotations[f.femur + 1] = m_hip.conjugate() * m_femur;
+    pose.rotations[f.foot + 1] = m_tibia.conjugate() * m_foot;
+}
+
+/// The shortest rotation taking the direction of `a` to that of `b`, from the vectors as they
+/// are: `(a × b, |a||b| + a·b)` normalised is the half-way quaternion, one square root and one
+/// normalisation where `Quat::from_rotation_arc` normalises both vectors first. `None` where
+/// either is zero; for nearly opposite vectors (never a leg's swing), `from_rotation_arc`.
+fn swing_between(a: Vec3, b: Vec3) -> Option<Quat> {
+    let lengths = (a.length_squared() * b.length_squared()).sqrt();
+    if !lengths.is_finite() || lengths == 0.0 {
+        return None;
+    }
+    let w = lengths + a.dot(b);
+    if w < 1e-4 * lengths {
+        return Some(Quat::from_rotation_arc(a / a.length(), b / b.length()));
+    }
+    let c = a.cross(b);
+    Some(Quat::from_xyzw(c.x, c.y, c.z, w).normalize())
 }
 
 /// cos(β/2) and sin(β/2) of the angle β in (−π, π] whose cosine and sine are `c` and `s`,
@@ -373,6 +392,38 @@ pub(crate) fn half_turn(c: f32, s: f32) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_swing_is_the_shortest_arc() {
+        let mut x = 7u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        for i in 0..2000 {
+            let a = Vec3::new(next(), next(), next()) * 0.9;
+            // Every tenth pair nearly opposite, where the fallback answers.
+            let b = if i % 10 == 0 {
+                -a * 0.7 + Vec3::new(next(), next(), next()) * 1e-6
+            } else {
+                Vec3::new(next(), next(), next()) * 0.5
+            };
+            let q = swing_between(a, b).unwrap();
+            let want = Quat::from_rotation_arc(a.normalize(), b.normalize());
+            assert!((q.length() - 1.0).abs() < 1e-6);
+            assert!(
+                (q * a.normalize() - b.normalize()).length() < 1e-4,
+                "{a} {b}"
+            );
+            if i % 10 != 0 {
+                assert!(q.dot(want).abs() > 1.0 - 1e-6, "{q} {want}");
+            }
+        }
+        assert!(swing_between(Vec3::ZERO, Vec3::X).is_none());
+        assert!(swing_between(Vec3::X, Vec3::splat(f32::NAN)).is_none());
+    }
 
     #[test]
     fn half_turns_are_the_half_angles_everywhere() {

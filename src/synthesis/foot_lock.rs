@@ -15,6 +15,8 @@
 use super::cleanup::{Chain, chain, half_turn, leg_reach, refoot, solve_chain};
 pub(crate) use super::feet_step::FeetStep;
 use super::feet_step::limited_tilt;
+pub(crate) use super::leg_limits::drop_needed;
+use super::leg_limits::{hip_frame, within_reach};
 use crate::skeleton::{Foot, Pose, Skeleton};
 use crate::surface::{GroundPoint, GroundSurface};
 use glam::{Quat, Vec2, Vec3};
@@ -60,23 +62,6 @@ impl Default for FootLock {
 const LOOK_AHEAD: f32 = 0.12;
 /// … unless that is farther than this (m; a jump in the pose, not a step).
 const MAX_LOOK_AHEAD: f32 = 1.0;
-/// The steepest lean (radians from the vertical) of a leg the pelvis is lowered for.
-const MAX_DROP_LEAN: f32 = 0.7;
-
-/// How far (m, at least 0) the hip must come down for an ankle `goal` (from the hip) to be
-/// within `reach` of it. Only a leg short of the ground below it is helped by a lower pelvis:
-/// one reaching farther out to the side or behind than [`MAX_DROP_LEAN`] would have the body
-/// sink to its hip's height, and asks for nothing.
-pub(crate) fn drop_needed(goal: Vec3, reach: f32) -> f32 {
-    let across = goal.x * goal.x + goal.z * goal.z;
-    let steep = reach * MAX_DROP_LEAN.sin();
-    if across < steep * steep {
-        let d = -(reach * reach - across).sqrt() - goal.y;
-        if d.is_finite() { d.max(0.0) } else { 0.0 }
-    } else {
-        0.0
-    }
-}
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
@@ -90,14 +75,14 @@ const MIN_HEEL: f32 = 0.02;
 const RELEASE_RISE: f32 = 0.02;
 /// … or how long (s) it waits for that at most.
 const RELEASE_WAIT: f32 = 0.2;
+/// The lock's weight under which a foot is not tilted to the ground.
+const TILT_FADE: f32 = 0.05;
 /// A correction (m) smaller than this is not solved for.
 const MIN_CORRECTION: f32 = 1e-5;
 /// How far (m) a foot's eased target may stay below its ground.
 const MAX_SINK: f32 = 0.01;
 /// The most feet a character's are placed (the others are left as the motion has them).
 const MAX_FEET: usize = 4;
-/// Joints between the root and a hip, at most (CMU has two: `lhipjoint`'s parent is the root).
-const MAX_HIP_DEPTH: usize = 32;
 
 /// Where the pose's coordinates are in the world: ground points map as
 /// `origin + (p − origin) · scale` (a character on its own, differently sized rig travels
@@ -139,18 +124,31 @@ pub(crate) struct FeetState {
     body: Option<f32>,
     /// How far the pelvis is lowered now (pose units).
     drop: f32,
-    /// The last good ground under the root.
-    root_ground: Option<GroundPoint>,
+    /// The last good ground height under the root.
+    root_ground: Option<f32>,
     /// Whether the ground gave a bad answer (and it was said).
     warned: bool,
+}
+
+impl FeetState {
+    /// Asks for the memory [`place_feet`] reads of this state for `feet` feet ahead of it
+    /// ([`super::prefetch`]): the character's own fields and its feet's, not the unused ones.
+    pub(crate) fn prefetch(&self, feet: usize) {
+        use super::prefetch::{prefetch, prefetch_slice};
+        prefetch_slice(&self.feet[..feet.min(MAX_FEET)]);
+        prefetch(&self.body);
+        prefetch(&self.drop);
+        prefetch(&self.root_ground);
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default)]
 struct FootState {
     planted: bool,
-    /// Where the toe was held (pose coordinates; y unused) and the ground's normal there.
+    /// Where the toe was held (pose coordinates; y unused), and the tilt to the ground there
+    /// (within the limit; found once, at the landing).
     lock: Vec3,
-    lock_normal: Vec3,
+    lock_tilt: Quat,
     /// The ground height (world) the foot is carried to (its support).
     swing: Option<f32>,
     /// The target's displacement still fading after a jump (x, z in pose units, y in world m).
@@ -243,7 +241,19 @@ pub(crate) fn place_feet(
         }
     };
     let k = frame.scale;
-    let under_root = query(pose.root_translation, &mut state.root_ground).height;
+    let under_root = {
+        let (x, z) = frame.ground_point(pose.root_translation);
+        match ground.surface.height_at(x, z).filter(|h| h.is_finite()) {
+            Some(h) => {
+                state.root_ground = Some(h);
+                h
+            }
+            None => {
+                bad.set(true);
+                state.root_ground.unwrap_or(ground.fallback)
+            }
+        }
+    };
     let body = match state.body {
         Some(b) if ground.smooth_body => under_root + (b - under_root) * body_decay,
         _ => under_root,
@@ -280,20 +290,41 @@ pub(crate) fn place_feet(
         }
         // Where the toe stands: held where it landed, or where the motion has it.
         let at = if planted { st.lock } else { anim.toe };
-        let here = query(at, &mut st.good);
-        if lands {
-            st.lock_normal = here.normal;
-        }
         let w = if planted { 1.0 } else { 0.0 };
         st.weight = w + (st.weight - w) * blend;
-        let normal = if planted { st.lock_normal } else { here.normal };
+        // The tilt follows the lock's weight, rescaled to reach none at TILT_FADE (a tilt at
+        // most 5 % of the full one apart from the weight's own): a swinging foot, its weight
+        // halving every blend half-life, is level after four of them and skips the work.
+        let weight = ((st.weight - TILT_FADE) / (1.0 - TILT_FADE)).max(0.0);
+        // Where the ground's normal is not needed (a held toe's tilt was found where it landed;
+        // a swinging foot past TILT_FADE is level), its height alone is asked.
+        let here = if (planted && !lands) || (!planted && weight == 0.0) {
+            GroundPoint::flat(height(at, &st.good))
+        } else {
+            query(at, &mut st.good)
+        };
         // Level ground (the usual case) tilts nothing and costs nothing.
-        let level = normal.y > 1.0 - 1e-6 || st.weight < 1e-4;
+        let tilt_to = |normal: Vec3| {
+            if normal.y > 1.0 - 1e-6 {
+                Quat::IDENTITY
+            } else {
+                limited_tilt(normal, step.max_tilt)
+            }
+        };
+        if lands {
+            st.lock_tilt = tilt_to(here.normal);
+        }
+        let full = if planted {
+            st.lock_tilt
+        } else {
+            tilt_to(here.normal)
+        };
+        let level = full == Quat::IDENTITY || weight == 0.0;
         let tilt = if level {
             Quat::IDENTITY
         } else {
             // Tilts are small: a normalised lerp is a slerp here, without its trigonometry.
-            Quat::IDENTITY.lerp(limited_tilt(normal, step.max_tilt), st.weight)
+            Quat::IDENTITY.lerp(full, weight)
         };
         // The heel is held with the toe: a planted foot keeps the heading it landed with (its
         // toe-to-ankle line about the vertical), so the blends do not swing the ankle about the
@@ -316,15 +347,14 @@ pub(crate) fn place_feet(
                     .normalize_or(heading),
             );
             let (cos_half, sin_half) = half_turn(c, s);
-            st.turn = Quat::from_xyzw(0.0, sin_half, 0.0, cos_half).normalize();
+            st.turn = Quat::from_xyzw(0.0, sin_half, 0.0, cos_half);
         }
         // Eased in and out with the lock; a normalised lerp is a slerp for turns this small.
         let turn = Quat::IDENTITY.lerp(st.turn, st.weight);
         let turned = turn.y.abs() > 5e-6;
         let tilt = if turned { tilt * turn } else { tilt };
         let tilted = if !level || turned {
-            pose.rotations[f.foot + 1] =
-                (anim.m_tibia.conjugate() * tilt * anim.m_foot).normalize();
+            pose.rotations[f.foot + 1] = anim.m_tibia.conjugate() * tilt * anim.m_foot;
             refoot(sk, f, pose, &anim)
         } else {
             anim
@@ -342,7 +372,7 @@ pub(crate) fn place_feet(
         // rather than after it.
         if let (false, Some(prev), true) = (planted, st.previous_toe, dt > 0.0) {
             let v = (anim.toe - prev).with_y(0.0) * (LOOK_AHEAD / dt);
-            if v.length() < MAX_LOOK_AHEAD {
+            if v.length_squared() < MAX_LOOK_AHEAD * MAX_LOOK_AHEAD {
                 let g = height(anim.toe + v, &st.good);
                 support = support.max(g);
             }
@@ -478,62 +508,6 @@ pub(crate) fn toe_ends(sk: &Skeleton, feet: &[Foot], pose: &Pose, out: &mut Vec<
     }));
 }
 
-/// `target` for the toe of leg `ch` (hip at `hip`, ankle at most `reach` from it), brought
-/// back horizontally toward where the toe is until the ankle can get there: out of reach, a
-/// foot keeps its height (on the ground) and falls short along it, rather than short of the
-/// ground. A target whose height alone is out of reach is left for the solve to shorten.
-fn within_reach(target: Vec3, ch: &Chain, hip: Vec3, reach: f32) -> Vec3 {
-    let delta = target - ch.toe;
-    let from_hip = ch.ankle - hip;
-    if (from_hip + delta).length_squared() <= reach * reach {
-        return target;
-    }
-    let up = Vec3::new(from_hip.x, from_hip.y + delta.y, from_hip.z);
-    if up.length_squared() >= reach * reach {
-        return target;
-    }
-    // |up + s·(δx, 0, δz)| = reach for s in [0, 1].
-    let across = delta.with_y(0.0);
-    let (a, b, c) = (
-        across.length_squared(),
-        2.0 * up.dot(across),
-        up.length_squared() - reach * reach,
-    );
-    let disc = b * b - 4.0 * a * c;
-    if a <= 0.0 || disc < 0.0 {
-        return target;
-    }
-    let s = ((-b + disc.sqrt()) / (2.0 * a)).clamp(0.0, 1.0);
-    ch.toe + Vec3::new(delta.x * s, delta.y, delta.z * s)
-}
-
-/// The world position and rotation of the joint a thigh hangs from (its hip).
-fn hip_frame(sk: &Skeleton, pose: &Pose, femur: usize) -> (Vec3, Quat) {
-    let bones = sk.bones();
-    let mut up = [0usize; MAX_HIP_DEPTH];
-    let mut depth = 0;
-    let mut b = bones[femur].parent;
-    while let Some(i) = b {
-        if depth == MAX_HIP_DEPTH {
-            break;
-        }
-        up[depth] = i;
-        depth += 1;
-        b = bones[i].parent;
-    }
-    let (mut position, mut rotation) = (pose.root_translation, pose.rotations[0]);
-    for &i in up[..depth].iter().rev() {
-        rotation *= pose.rotations[i + 1];
-        let offset = if pose.offsets.is_empty() {
-            sk.bone_offset(i)
-        } else {
-            pose.offsets[i]
-        };
-        position += rotation * offset;
-    }
-    (position, rotation)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -542,32 +516,5 @@ mod tests {
     fn the_held_foots_largest_turn_is_half_a_radian() {
         assert!((MAX_FOOT_TURN.0 - 0.5f32.cos()).abs() < 1e-7);
         assert!((MAX_FOOT_TURN.1 - 0.5f32.sin()).abs() < 1e-7);
-    }
-
-    #[test]
-    fn out_of_reach_a_foot_keeps_its_height() {
-        let ch = Chain {
-            knee: Vec3::new(0.0, 0.5, 0.0),
-            ankle: Vec3::new(0.0, 0.1, 0.0),
-            ball: Vec3::new(0.0, 0.02, 0.1),
-            toe: Vec3::new(0.0, 0.0, 0.15),
-            m_femur: Quat::IDENTITY,
-            m_tibia: Quat::IDENTITY,
-            m_foot: Quat::IDENTITY,
-        };
-        let hip = Vec3::new(0.0, 0.9, 0.0);
-        // Reach 0.85: a target 0.5 m ahead and 5 cm down is out of it.
-        let target = ch.toe + Vec3::new(0.0, -0.05, 0.5);
-        let got = within_reach(target, &ch, hip, 0.85);
-        assert!((got.y - target.y).abs() < 1e-6, "height kept: {got}");
-        assert!(
-            got.z < target.z && got.z > ch.toe.z,
-            "short along the ground: {got}"
-        );
-        let ankle = ch.ankle + (got - ch.toe);
-        assert!(((ankle - hip).length() - 0.85).abs() < 1e-4);
-        // Within reach nothing changes.
-        let near = ch.toe + Vec3::new(0.0, 0.0, 0.05);
-        assert_eq!(within_reach(near, &ch, hip, 0.85), near);
     }
 }

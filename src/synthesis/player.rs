@@ -486,9 +486,13 @@ impl Player {
     /// Whether each foot of the table is planted in the source at the frame being played (by
     /// the heavier side of a blend).
     pub fn contacts(&self, table: &PoseTable, out: &mut Vec<bool>) {
-        out.clear();
+        table.contacts_into(self.contact_row(table), out);
+    }
+
+    /// The table row whose contacts are the frame's ([`Player::contacts`]).
+    pub(crate) fn contact_row(&self, table: &PoseTable) -> usize {
         let at = |clip: u32, first: i64| table.row(clip, first + self.u.round() as i64);
-        let row = match self.segment {
+        match self.segment {
             Segment::Play { clip, first, .. } => at(clip, first),
             Segment::Blend {
                 a,
@@ -504,8 +508,7 @@ impl Player {
                     at(b, b_first)
                 }
             }
-        };
-        out.extend((0..table.feet.len()).map(|f| table.contact(row, f)));
+        }
     }
 }
 

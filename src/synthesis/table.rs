@@ -109,6 +109,20 @@ impl PoseTable {
         self.contacts[row * self.feet.len() + foot]
     }
 
+    /// Whether each foot is planted at a row, into `out` (cleared first).
+    pub(crate) fn contacts_into(&self, row: usize, out: &mut Vec<bool>) {
+        out.clear();
+        out.extend((0..self.feet.len()).map(|f| self.contact(row, f)));
+    }
+
+    /// Asks for the memory [`PoseTable::contacts_into`] will read for `row`
+    /// ([`super::prefetch`]).
+    pub(crate) fn prefetch_contacts(&self, row: usize) {
+        if let Some(c) = self.contacts.get(row * self.feet.len()) {
+            super::prefetch::prefetch(c);
+        }
+    }
+
     /// The rotations of a row.
     pub fn rotations(&self, row: usize) -> &[Quat] {
         &self.rotations[row * self.joints..(row + 1) * self.joints]
