@@ -325,7 +325,7 @@ pub(crate) fn sample_into(
     });
     // The joint outputs are written after the sampling, a character's apart from the last's.
     crate::synthesis::prefetch_slice(out);
-    player.sample(&graph.table, pose, scratch);
+    player.sample(table, pose, scratch);
     if let Some(fade) = &m.fade {
         fade.apply(player.config.curve, pose);
     }
