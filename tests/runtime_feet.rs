@@ -45,6 +45,22 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
     out
 }
 
+/// The deepest any foot joint (ankle, ball, toe end), swinging or planted, goes below the
+/// surface under it (m; negative below).
+fn lowest_foot(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> f32 {
+    let mut lowest = f32::INFINITY;
+    for updates in &r.joints {
+        for j in updates.iter().skip(30) {
+            for f in &r.feet {
+                for b in [f.tibia, f.foot, f.toes] {
+                    lowest = lowest.min(j[b + 1].y - ground(j[b + 1].x, j[b + 1].z));
+                }
+            }
+        }
+    }
+    lowest
+}
+
 fn pct(v: &[f32], p: f64) -> f32 {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
@@ -171,13 +187,16 @@ fn planted_toes_hold_on_cmu_16() {
 
 /// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
-/// stands over the floor on flat ground (measured 2026-12-24: flat p5/p50/p95 1.4/3.3/5.4 cm;
-/// slope 1.6/3.7/7.4 cm, steps 1.5/3.7/10.9 cm: over a step's edge a foot stands on the higher
-/// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.05 cm);
-/// knees never past straight, legs their length, joint steps no larger than the larger
-/// of the source's p99.9 step and the motion's own on the same ground without locks (slope
-/// 0.178 m against 0.179 and 0.172; steps 0.192 against 0.179 and 0.189: the run up the stairs
-/// at 3 m/s).
+/// stands over the floor on flat ground (measured 2026-12-25: flat p5/p50/p95 1.4/3.3/5.4 cm;
+/// slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot stands on the higher
+/// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.3 cm);
+/// no foot, swinging or planted, into the ground by more than a centimetre on the slope
+/// (deepest 0.7 cm) or 7 cm on the steps (6.2 cm: a running foot's toe clipping a step's
+/// edge; 12.2 cm before the swinging feet's look-ahead was capped); knees never past straight,
+/// legs their length, joint steps no larger than the larger of the source's p99.9 step and
+/// the motion's own on the same ground without locks (slope 0.1796 m against 0.179 and 0.1741;
+/// steps 0.1810 against 0.179 and 0.1756: a runner's toe, 0.177 m across the ground in that
+/// frame, climbing; 0.192 m before the cap).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
@@ -191,18 +210,22 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
     );
     // How much higher the stance's p95 may be: a foot over a step's edge stands on the higher
     // step, its toes or heel in the air over the lower one.
-    for (name, ground, height, p95_above) in [
+    // How far below the ground any foot joint may be at any frame: a running foot's toe may
+    // clip a step's edge.
+    for (name, ground, height, p95_above, deepest) in [
         (
             "slope 15°",
             slope(15.0),
             &slope_height as &dyn Fn(f32) -> f32,
             0.03,
+            0.01,
         ),
         (
             "steps 15 cm",
             steps(0.15, 0.35),
             &|x| step_height(x, 0.15, 0.35),
             0.06,
+            0.07,
         ),
     ] {
         let r = run(
@@ -215,10 +238,11 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
         );
         let bare = run(&assets, "16", 8, 600, Some(ground), unlocked());
         let st = stance_heights(&r, &|x, _| height(x));
+        let lowest = lowest_foot(&r, &|x, _| height(x));
         eprintln!(
             "{name}: stance lowest point p0.1 {:.4} p5 {:.4} p50 {:.4} p95 {:.4} min {:.4} (flat \
-             p5 {:.4} p50 {:.4} p95 {:.4}); largest step {:.4} m (without locks {:.4}); bones \
-             {:.1e}; knee min {:.3}",
+             p5 {:.4} p50 {:.4} p95 {:.4}); any foot joint at least {lowest:.4}; largest step \
+             {:.4} m (without locks {:.4}); bones {:.1e}; knee min {:.3}",
             pct(&st, 0.001),
             pct(&st, 0.05),
             pct(&st, 0.5),
@@ -245,6 +269,11 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
             st[0] > -0.03,
             "{name}: a planted foot {} m below the ground",
             -st[0]
+        );
+        assert!(
+            lowest > -deepest,
+            "{name}: a foot {} m into the ground",
+            -lowest
         );
         assert!(leg_length_error(&r) <= 1e-5);
         assert!(

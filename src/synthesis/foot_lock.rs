@@ -60,8 +60,12 @@ impl Default for FootLock {
 
 /// How far ahead (s) a swinging foot looks for the ground it will reach …
 const LOOK_AHEAD: f32 = 0.12;
-/// … unless that is farther than this (m; a jump in the pose, not a step).
-const MAX_LOOK_AHEAD: f32 = 1.0;
+/// … and at most how far (m). A running foot swings at 6–9 m/s: looking the whole 0.12 s
+/// ahead it saw two steps of a flight higher than the one it lands on and snapped up late
+/// (13 cm in a frame), and it once did not look at all (beyond 1 m, taken for a jump in the
+/// pose) and swung through a step's edge (12 cm into it). Measured on CMU 16's runs up 15 cm
+/// steps: 0.3 m left more feet in the steps, 0.5 m and more larger steps (tests/runtime_feet.rs).
+const MAX_LOOK_AHEAD: f32 = 0.4;
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it.
@@ -371,11 +375,9 @@ pub(crate) fn place_feet(
         // A swinging foot looks ahead along its path, so it rises before a step's edge
         // rather than after it.
         if let (false, Some(prev), true) = (planted, st.previous_toe, dt > 0.0) {
-            let v = (anim.toe - prev).with_y(0.0) * (LOOK_AHEAD / dt);
-            if v.length_squared() < MAX_LOOK_AHEAD * MAX_LOOK_AHEAD {
-                let g = height(anim.toe + v, &st.good);
-                support = support.max(g);
-            }
+            let v = ((anim.toe - prev).with_y(0.0) * (LOOK_AHEAD / dt))
+                .clamp_length_max(MAX_LOOK_AHEAD);
+            support = support.max(height(anim.toe + v, &st.good));
         }
         st.previous_toe = Some(anim.toe);
         let support = if planted {
