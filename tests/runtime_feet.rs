@@ -187,7 +187,7 @@ fn planted_toes_hold_on_cmu_16() {
 
 /// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
-/// stands over the floor on flat ground (measured 2026-12-25: flat p5/p50/p95 1.4/3.3/5.4 cm;
+/// stands over the floor on flat ground (measured 2026-12-24, late: flat p5/p50/p95 1.4/3.3/5.4 cm;
 /// slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot stands on the higher
 /// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.3 cm);
 /// no foot, swinging or planted, into the ground by more than a centimetre on the slope
