@@ -151,8 +151,22 @@ impl Candidate {
     }
 }
 
+/// What bridging works on: the build's clips and layout, and what the transition search made
+/// that bridges add to.
+pub(super) struct Bridging<'a, 'd> {
+    /// Each clip's first frame, and the frame count last.
+    pub(super) starts: &'a [usize],
+    /// The blend window (frames).
+    pub(super) k: usize,
+    pub(super) layout: &'a WindowLayout,
+    pub(super) cuts: &'a mut Cuts<'d>,
+    pub(super) refiner: &'a mut Refiner<'d>,
+    /// The transitions kept so far; bridges are pushed here.
+    pub(super) kept: &'a mut Vec<TransitionCandidate>,
+}
+
 /// Adds bridges from `minima` (the local minima above the threshold, each at most
-/// `cap(a, b)`) to `kept`, cutting `cuts`; returns how many were added. Each bridge is marked
+/// `cap(a, b)`) to `build.kept`, cutting `build.cuts`; returns how many were added. Each bridge is marked
 /// [`TransitionCandidate::bridge`].
 ///
 /// Each round adds what joins the most for the least: either one closing bridge (it leaves a
@@ -160,20 +174,13 @@ impl Candidate {
 /// between joins the main component), or a detour pair (into a clip at frame `e`, out of the
 /// same clip at a frame after `e`: playing on along the clip joins them), whichever has the
 /// lower cost (a pair costs its dearer bridge).
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the build's shared state: what the transition search made, and what bridges add to"
-)]
 pub(super) fn add_bridges(
+    build: &mut Bridging<'_, '_>,
     minima: &[LocalMinimum],
     cap: &dyn Fn(usize, usize) -> f64,
-    starts: &[usize],
-    k: usize,
-    layout: &WindowLayout,
-    cuts: &mut Cuts,
-    refiner: &mut Refiner,
-    kept: &mut Vec<TransitionCandidate>,
 ) -> usize {
+    let (starts, k, layout) = (build.starts, build.k, build.layout);
+    let (cuts, refiner, kept) = (&mut *build.cuts, &mut *build.refiner, &mut *build.kept);
     let mut candidates: Vec<Candidate> = Vec::new();
     for (i, m) in minima.iter().enumerate() {
         let (a, b) = (m.a as usize, m.b as usize);
@@ -271,20 +278,9 @@ pub(super) fn add_bridges(
 /// `minima` (any cost, best first) that leave or enter one of them; returns how many were
 /// added. A game's pack is a handful of clips, each one there to be played: a rougher
 /// transition into its idle is better than an idle never reached (issue 27).
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the build's shared state, as add_bridges takes it"
-)]
-pub(super) fn join_lost_clips(
-    minima: &[LocalMinimum],
-    starts: &[usize],
-    k: usize,
-    layout: &WindowLayout,
-    cuts: &mut Cuts,
-    refiner: &mut Refiner,
-    kept: &mut Vec<TransitionCandidate>,
-) -> usize {
-    let comps = Components::new(starts, cuts, kept);
+pub(super) fn join_lost_clips(build: &mut Bridging<'_, '_>, minima: &[LocalMinimum]) -> usize {
+    let starts = build.starts;
+    let comps = Components::new(starts, build.cuts, build.kept);
     let lost: Vec<bool> = starts
         .windows(2)
         .map(|w| (w[0]..w[1]).all(|f| comps.of_frame[f] != comps.main))
@@ -298,16 +294,7 @@ pub(super) fn join_lost_clips(
         .filter(|m| touches(m.a) || touches(m.b))
         .copied()
         .collect();
-    add_bridges(
-        &near,
-        &|_, _| f64::INFINITY,
-        starts,
-        k,
-        layout,
-        cuts,
-        refiner,
-        kept,
-    )
+    add_bridges(build, &near, &|_, _| f64::INFINITY)
 }
 
 /// The closing bridges one round adds: from the cheapest (`first`), every closing candidate up

@@ -257,28 +257,19 @@ pub(super) fn transition_points(
     control.stage(at(0.95), at(1.0));
     if let Some(cap) = bridge_cap {
         above.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
-        report.bridges = bridges::add_bridges(
-            &above,
-            &|a, b| cap * pace.scale(a, b),
+        let mut build = bridges::Bridging {
             starts,
             k,
             layout,
-            &mut cuts,
-            &mut refiner,
-            &mut kept,
-        );
+            cuts: &mut cuts,
+            refiner: &mut refiner,
+            kept: &mut kept,
+        };
+        report.bridges = bridges::add_bridges(&mut build, &above, &|a, b| cap * pace.scale(a, b));
         if small {
             beyond.extend_from_slice(&above);
             beyond.sort_by(|x, y| relative(x).total_cmp(&relative(y)));
-            report.bridges += bridges::join_lost_clips(
-                &beyond,
-                starts,
-                k,
-                layout,
-                &mut cuts,
-                &mut refiner,
-                &mut kept,
-            );
+            report.bridges += bridges::join_lost_clips(&mut build, &beyond);
         }
     }
     Ok((cuts.into_sets(), kept))
