@@ -45,6 +45,34 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
     out
 }
 
+/// Stance by the toe-sliding measure's rule, on `ground`: for every foot, the frames its toe
+/// end is within 1.5 cm of its lowest height above the surface under it for at least 0.15 s
+/// (`planted_runs`, on heights above the ground); at those frames the lowest of the foot's
+/// ankle, ball and toe end above the surface under it (m).
+fn toe_planted_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
+    let above = |p: Vec3| p.y - ground(p.x, p.z);
+    let mut out = Vec::new();
+    for updates in &r.joints {
+        let updates = &updates[30.min(updates.len())..];
+        for f in &r.feet {
+            let toe: Vec<Vec3> = updates
+                .iter()
+                .map(|j| j[f.toes + 1].with_y(above(j[f.toes + 1])))
+                .collect();
+            for (s, e) in common::feet::planted_runs(&toe, 60.0) {
+                out.extend(updates[s..e].iter().map(|j| {
+                    [f.tibia, f.foot, f.toes]
+                        .iter()
+                        .map(|&b| above(j[b + 1]))
+                        .fold(f32::INFINITY, f32::min)
+                }));
+            }
+        }
+    }
+    out.sort_by(f32::total_cmp);
+    out
+}
+
 /// The deepest any foot joint (ankle, ball, toe end), swinging or planted, goes below the
 /// surface under it (m; negative below).
 fn lowest_foot(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> f32 {
@@ -189,7 +217,10 @@ fn planted_toes_hold_on_cmu_16() {
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
 /// stands over the floor on flat ground (measured 2026-12-24, late: flat p5/p50/p95 1.4/3.3/5.4 cm;
 /// slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot stands on the higher
-/// step, its toes or heel in the air); never 3 cm below it (slope −0.6 cm, steps −0.3 cm);
+/// step, its toes or heel in the air); where the toe is planted by the toe-sliding measure's
+/// rule (on heights above the ground), the same within a few millimetres (p5/p50/p95: flat
+/// 1.2/1.9/3.0 cm, slope 0.6/2.0/3.4, steps 1.2/2.0/3.2); never 3 cm below it (slope −0.6 cm,
+/// steps −0.3 cm);
 /// no foot, swinging or planted, into the ground by more than a centimetre on the slope
 /// (deepest 0.7 cm) or 7 cm on the steps (6.2 cm: a running foot's toe clipping a step's
 /// edge; 12.2 cm before the swinging feet's look-ahead was capped); knees never past straight,
@@ -204,10 +235,9 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
     let db = Database::load_dir(&assets.join("16"), None, 120.0).unwrap();
     let (p999, fps) = source_step_p999(&db);
     let step_bound = p999 * (fps / 60.0) as f32;
-    let flat = stance_heights(
-        &run(&assets, "16", 8, 600, None, FootLock::default()),
-        &|_, _| 0.0,
-    );
+    let flat_run = run(&assets, "16", 8, 600, None, FootLock::default());
+    let flat = stance_heights(&flat_run, &|_, _| 0.0);
+    let flat_toe = toe_planted_heights(&flat_run, &|_, _| 0.0);
     // How much higher the stance's p95 may be: a foot over a step's edge stands on the higher
     // step, its toes or heel in the air over the lower one.
     // How far below the ground any foot joint may be at any frame: a running foot's toe may
@@ -239,6 +269,27 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
         let bare = run(&assets, "16", 8, 600, Some(ground), unlocked());
         let st = stance_heights(&r, &|x, _| height(x));
         let lowest = lowest_foot(&r, &|x, _| height(x));
+        let toe = toe_planted_heights(&r, &|x, _| height(x));
+        eprintln!(
+            "{name}: toe planted ({} foot-frames, flat {}): lowest point p5 {:.4} p50 {:.4} p95 \
+             {:.4} (flat {:.4} {:.4} {:.4})",
+            toe.len(),
+            flat_toe.len(),
+            pct(&toe, 0.05),
+            pct(&toe, 0.5),
+            pct(&toe, 0.95),
+            pct(&flat_toe, 0.05),
+            pct(&flat_toe, 0.5),
+            pct(&flat_toe, 0.95),
+        );
+        assert!(
+            (pct(&toe, 0.5) - pct(&flat_toe, 0.5)).abs() < 0.003,
+            "{name}: toe-planted p50"
+        );
+        assert!(
+            pct(&toe, 0.95) - pct(&flat_toe, 0.95) < 0.006,
+            "{name}: toe-planted p95"
+        );
         eprintln!(
             "{name}: stance lowest point p0.1 {:.4} p5 {:.4} p50 {:.4} p95 {:.4} min {:.4} (flat \
              p5 {:.4} p50 {:.4} p95 {:.4}); any foot joint at least {lowest:.4}; largest step \
