@@ -166,8 +166,8 @@ pub(super) struct Bridging<'a, 'd> {
 }
 
 /// Adds bridges from `minima` (the local minima above the threshold, each at most
-/// `cap(a, b)`) to `build.kept`, cutting `build.cuts`; returns how many were added. Each bridge is marked
-/// [`TransitionCandidate::bridge`].
+/// `cap(a, b)`) to `build.kept`, cutting `build.cuts`; returns how many were added. Each
+/// bridge is marked [`TransitionCandidate::bridge`].
 ///
 /// Each round adds what joins the most for the least: either one closing bridge (it leaves a
 /// frame the main component reaches and enters one that plays back into it, so every frame
