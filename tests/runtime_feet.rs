@@ -3,6 +3,7 @@
 
 mod common;
 
+use bevy_motion_graph::skeleton::Foot;
 use std::path::Path;
 
 use bevy::prelude::*;
@@ -23,6 +24,14 @@ fn unlocked() -> FootLock {
     }
 }
 
+/// The lowest of foot `f`'s ankle, ball and toe end in `joints` above the surface under it (m).
+fn foot_low(joints: &[Vec3], f: &Foot, ground: &dyn Fn(f32, f32) -> f32) -> f32 {
+    [f.tibia, f.foot, f.toes]
+        .iter()
+        .map(|&b| joints[b + 1].y - ground(joints[b + 1].x, joints[b + 1].z))
+        .fold(f32::INFINITY, f32::min)
+}
+
 /// Stance on `ground`: for every planted foot, the lowest of its ankle, ball and toe end above
 /// the surface under it (m).
 fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
@@ -33,11 +42,7 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
                 if !r.planted[c][u][k] {
                     continue;
                 }
-                let low = [f.tibia, f.foot, f.toes]
-                    .iter()
-                    .map(|&b| j[b + 1].y - ground(j[b + 1].x, j[b + 1].z))
-                    .fold(f32::INFINITY, f32::min);
-                out.push(low);
+                out.push(foot_low(j, f, ground));
             }
         }
     }
@@ -50,22 +55,19 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
 /// (`planted_runs`, on heights above the ground); at those frames the lowest of the foot's
 /// ankle, ball and toe end above the surface under it (m).
 fn toe_planted_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
-    let above = |p: Vec3| p.y - ground(p.x, p.z);
     let mut out = Vec::new();
     for updates in &r.joints {
         let updates = &updates[30.min(updates.len())..];
         for f in &r.feet {
             let toe: Vec<Vec3> = updates
                 .iter()
-                .map(|j| j[f.toes + 1].with_y(above(j[f.toes + 1])))
+                .map(|j| {
+                    let t = j[f.toes + 1];
+                    t.with_y(t.y - ground(t.x, t.z))
+                })
                 .collect();
             for (s, e) in common::feet::planted_runs(&toe, 60.0) {
-                out.extend(updates[s..e].iter().map(|j| {
-                    [f.tibia, f.foot, f.toes]
-                        .iter()
-                        .map(|&b| above(j[b + 1]))
-                        .fold(f32::INFINITY, f32::min)
-                }));
+                out.extend(updates[s..e].iter().map(|j| foot_low(j, f, ground)));
             }
         }
     }
@@ -80,9 +82,7 @@ fn lowest_foot(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> f32 {
     for updates in &r.joints {
         for j in updates.iter().skip(30) {
             for f in &r.feet {
-                for b in [f.tibia, f.foot, f.toes] {
-                    lowest = lowest.min(j[b + 1].y - ground(j[b + 1].x, j[b + 1].z));
-                }
+                lowest = lowest.min(foot_low(j, f, ground));
             }
         }
     }
@@ -215,15 +215,15 @@ fn planted_toes_hold_on_cmu_16() {
 
 /// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
-/// stands over the floor on flat ground (measured 2026-12-24, late: flat p5/p50/p95 1.4/3.3/5.4 cm;
-/// slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot stands on the higher
-/// step, its toes or heel in the air); where the toe is planted by the toe-sliding measure's
-/// rule (on heights above the ground), the same within a few millimetres (p5/p50/p95: flat
-/// 1.2/1.9/3.0 cm, slope 0.6/2.0/3.4, steps 1.2/2.0/3.2); never 3 cm below it (slope −0.6 cm,
-/// steps −0.3 cm);
-/// no foot, swinging or planted, into the ground by more than a centimetre on the slope
-/// (deepest 0.7 cm) or 7 cm on the steps (6.2 cm: a running foot's toe clipping a step's
-/// edge; 12.2 cm before the swinging feet's look-ahead was capped); knees never past straight,
+/// stands over the floor on flat ground (measured 2026-12-24, late: flat p5/p50/p95
+/// 1.4/3.3/5.4 cm; slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot
+/// stands on the higher step, its toes or heel in the air); where the toe is planted by the
+/// toe-sliding measure's rule (on heights above the ground), the same within a few millimetres
+/// (p5/p50/p95: flat 1.2/1.9/3.0 cm, slope 0.6/2.0/3.4, steps 1.2/2.0/3.2); never 3 cm below
+/// it (slope −0.6 cm, steps −0.3 cm); no foot, swinging or planted, into the ground by more
+/// than a centimetre on the slope (deepest 0.7 cm) or 7 cm on the steps (6.2 cm: a running
+/// foot's toe clipping a step's edge; 12.2 cm before the swinging feet's look-ahead was
+/// capped); knees never past straight,
 /// legs their length, joint steps no larger than the larger of the source's p99.9 step and
 /// the motion's own on the same ground without locks (slope 0.1796 m against 0.179 and 0.1741;
 /// steps 0.1810 against 0.179 and 0.1756: a runner's toe, 0.177 m across the ground in that
@@ -238,10 +238,9 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
     let flat_run = run(&assets, "16", 8, 600, None, FootLock::default());
     let flat = stance_heights(&flat_run, &|_, _| 0.0);
     let flat_toe = toe_planted_heights(&flat_run, &|_, _| 0.0);
-    // How much higher the stance's p95 may be: a foot over a step's edge stands on the higher
-    // step, its toes or heel in the air over the lower one.
-    // How far below the ground any foot joint may be at any frame: a running foot's toe may
-    // clip a step's edge.
+    // How much higher the stance's p95 may be (a foot over a step's edge stands on the higher
+    // step, its toes or heel in the air over the lower one), and how far below the ground any
+    // foot joint may be at any frame (a running foot's toe may clip a step's edge).
     for (name, ground, height, p95_above, deepest) in [
         (
             "slope 15°",

@@ -233,31 +233,22 @@ pub(crate) fn place_feet(
             }
         }
     };
-    // Where only the height is wanted (the ground under a foot's other points): no normal.
-    let height = |p: Vec3, good: &Option<GroundPoint>| {
+    // Where only the height is wanted (under the root, under a foot's other points): no
+    // normal; a bad answer is the last good one's height, else the fallback.
+    let good_height = |p: Vec3| {
         let (x, z) = frame.ground_point(p);
-        match ground.surface.height_at(x, z).filter(|h| h.is_finite()) {
-            Some(h) => h,
-            None => {
-                bad.set(true);
-                good.map_or(ground.fallback, |g| g.height)
-            }
-        }
+        let h = ground.surface.height_at(x, z).filter(|h| h.is_finite());
+        bad.set(bad.get() || h.is_none());
+        h
+    };
+    let height = |p: Vec3, good: &Option<GroundPoint>| {
+        good_height(p).unwrap_or_else(|| good.map_or(ground.fallback, |g| g.height))
     };
     let k = frame.scale;
-    let under_root = {
-        let (x, z) = frame.ground_point(pose.root_translation);
-        match ground.surface.height_at(x, z).filter(|h| h.is_finite()) {
-            Some(h) => {
-                state.root_ground = Some(h);
-                h
-            }
-            None => {
-                bad.set(true);
-                state.root_ground.unwrap_or(ground.fallback)
-            }
-        }
-    };
+    if let Some(h) = good_height(pose.root_translation) {
+        state.root_ground = Some(h);
+    }
+    let under_root = state.root_ground.unwrap_or(ground.fallback);
     let body = match state.body {
         Some(b) if ground.smooth_body => under_root + (b - under_root) * body_decay,
         _ => under_root,
