@@ -10,7 +10,7 @@ use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
 use bevy_motion_graph::formats::gltf::{parse_gltf, write_glb_clips};
 use bevy_motion_graph::formats::pose_from_channels;
 use bevy_motion_graph::formats::{
-    AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, parse_bvh_bytes,
+    AmcOptions, files_with_extension, only_asf_in, parse_amc, parse_asf, parse_bvh,
 };
 use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -129,12 +129,12 @@ fn bvh_benches(c: &mut Criterion) {
         b.iter(|| {
             files
                 .iter()
-                .map(|f| parse_bvh_bytes(black_box(f)).unwrap().frame_count())
+                .map(|f| parse_bvh(black_box(f)).unwrap().frame_count())
                 .sum::<usize>()
         })
     });
     g.finish();
-    let parsed: Vec<_> = files.iter().map(|f| parse_bvh_bytes(f).unwrap()).collect();
+    let parsed: Vec<_> = files.iter().map(|f| parse_bvh(f).unwrap()).collect();
     let frames: usize = parsed.iter().map(|b| b.frame_count()).sum();
     let mut g = c.benchmark_group("fk Bandai locomotion (BVH)");
     g.throughput(Throughput::Elements(frames as u64));

@@ -75,7 +75,7 @@ pub fn facing_angle(root_rotation: Quat) -> f64 {
 }
 
 /// An angle brought into `[-π, π]` by whole turns.
-pub fn wrap_angle(a: f64) -> f64 {
+pub(crate) fn wrap_angle(a: f64) -> f64 {
     let mut a = a % TAU;
     if a > PI {
         a -= TAU;
@@ -92,7 +92,7 @@ pub(crate) fn wrap_angle_f32(a: f32) -> f32 {
 }
 
 /// Distance between two ground points `(x, z)`, metres.
-pub fn ground_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn ground_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 

@@ -287,7 +287,7 @@ fn shared_bvh_files_survive_write_and_reparse_exactly() {
     files.push(root.join("bvh-cmu/01_01.bvh"));
     for path in files {
         let b = read_bvh(&path).unwrap();
-        let again = parse_bvh(&write_bvh(&b)).unwrap();
+        let again = parse_bvh(write_bvh(&b)).unwrap();
         assert_eq!(again, b, "{}", path.display());
     }
 }
@@ -310,7 +310,7 @@ fn check_conversion(dir: &Path, limit: usize) -> (usize, f64, usize) {
         let clip = read_amc(&path, &skeleton, 120.0)
             .unwrap()
             .to_clip(&skeleton);
-        let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&skeleton, &clip).unwrap())).unwrap();
+        let bvh = parse_bvh(write_bvh(&acclaim_to_bvh(&skeleton, &clip).unwrap())).unwrap();
         assert_eq!(bvh.frame_count(), clip.frame_count());
         // Rotation channels are continuous: a jump of 90° or more between frames is a flip of
         // the Euler solution, or a one-frame spike of the capture itself.

@@ -171,7 +171,7 @@ fn moving_joints_and_other_hierarchies_are_refused_by_name() {
         })
         .collect();
     let head = text.split("MOTION").next().unwrap();
-    let moving = parse_bvh(&format!(
+    let moving = parse_bvh(format!(
         "{head}MOTION\nFrames: 3\nFrame Time: 0.0333333\n{}\n",
         rows.join("\n")
     ))
@@ -232,7 +232,7 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
         let clip = read_amc(&path, &original, 120.0)
             .unwrap()
             .to_clip(&original);
-        let bvh = parse_bvh(&write_bvh(&acclaim_to_bvh(&original, &clip).unwrap())).unwrap();
+        let bvh = parse_bvh(write_bvh(&acclaim_to_bvh(&original, &clip).unwrap())).unwrap();
         let (skeleton, s) = BvhMapping::new(&[("clip", &bvh)], 0.01).unwrap();
         let names = |k: &Skeleton| {
             let mut v: Vec<String> = k.bones().iter().map(|b| b.name.clone()).collect();

@@ -1015,7 +1015,7 @@ fn a_glb_is_a_database() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("BVH"), "{out}");
     let file =
-        bevy_motion_graph::formats::parse_bvh(&std::fs::read_to_string(&bvh).unwrap()).unwrap();
+        bevy_motion_graph::formats::parse_bvh(std::fs::read_to_string(&bvh).unwrap()).unwrap();
     assert_eq!(file.frame_count(), 600);
     let sk = &back.skeleton;
     let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();

@@ -13,11 +13,11 @@ mod common;
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::formats::bvh::acclaim_to_bvh;
 use bevy_motion_graph::formats::{
-    AmcOptions, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes, read_amc, read_asf, write_bvh,
+    AmcOptions, parse_amc, parse_asf, parse_bvh, read_amc, read_asf, write_bvh,
 };
 use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
 use bevy_motion_graph::skeleton::{JointTransforms, Pose, forward_kinematics};
-use bevy_motion_graph::synthesis::{BlendCurve, synthesize_random};
+use bevy_motion_graph::synthesis::{BlendCurve, PoseTable, SynthesisOptions, synthesize};
 use common::mutate::{campaign, clean};
 use std::path::{Path, PathBuf};
 
@@ -82,16 +82,10 @@ fn finite_fk(skeleton: &bevy_motion_graph::Skeleton, pose: &Pose) -> Result<(), 
 fn mutated_asf_files_parse_or_fail_cleanly() {
     let sample = common::sample_dir().join("sample.asf");
     let seeds = seeds("asf", &[sample, fixtures().join("tiny.asf")]);
-    campaign(
-        "asf",
-        &seeds,
-        96,
-        15,
-        &|bytes| match parse_asf_bytes(bytes) {
-            Ok(s) => finite_fk(&s, &Pose::rest(&s)).map(|()| true),
-            Err(e) => clean(&e.to_string()),
-        },
-    );
+    campaign("asf", &seeds, 96, 15, &|bytes| match parse_asf(bytes) {
+        Ok(s) => finite_fk(&s, &Pose::rest(&s)).map(|()| true),
+        Err(e) => clean(&e.to_string()),
+    });
 }
 
 #[test]
@@ -112,7 +106,7 @@ fn mutated_amc_files_parse_or_fail_cleanly() {
             &seeds,
             96,
             min_parsed,
-            &|bytes| match parse_amc_bytes(bytes, skeleton, &options) {
+            &|bytes| match parse_amc(bytes, skeleton, &options) {
                 Ok(clip) => {
                     let clip = clip.to_clip(skeleton);
                     for f in 0..clip.frame_count().min(50) {
@@ -140,7 +134,7 @@ fn mutated_bvh_files_parse_or_fail_cleanly() {
     // As `seeds` weighs its well-formed files: as many copies as malformed ones.
     let malformed = all.len();
     all.extend(std::iter::repeat_n(sample_bvh, malformed.max(1)));
-    campaign("bvh", &all, 96, 16, &|bytes| match parse_bvh_bytes(bytes) {
+    campaign("bvh", &all, 96, 16, &|bytes| match parse_bvh(bytes) {
         Ok(b) => {
             let mut pose = bevy_motion_graph::formats::bvh::fk::BvhPose::default();
             for f in 0..b.frame_count().min(50) {
@@ -179,7 +173,13 @@ fn mutated_graph_files_load_or_fail_cleanly() {
         if let Err(e) = g.check_database(&db) {
             return clean(&e.to_string());
         }
-        let walk = synthesize_random(&db, &g, 240, Some(1), BlendCurve::Sine);
+        let options = SynthesisOptions {
+            frames: 240,
+            seed: Some(1),
+            curve: BlendCurve::Sine,
+            ..Default::default()
+        };
+        let walk = synthesize(&db, &g, &PoseTable::new(&db), &options);
         for (f, pose) in walk.poses.iter().enumerate() {
             if !pose.root_translation.is_finite() || pose.rotations.iter().any(|q| !q.is_finite()) {
                 return Err(format!("frame {f} of the walk is not finite"));

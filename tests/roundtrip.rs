@@ -175,13 +175,13 @@ proptest! {
 
     #[test]
     fn amc_parse_write_parse_is_lossless((s, c) in skeleton_and_clip()) {
-        let s = parse_asf(&write_asf(&s)).unwrap();
+        let s = parse_asf(write_asf(&s)).unwrap();
         let text = write_amc(&c, &s).unwrap();
         let again = parse_amc(&text, &s, &AmcOptions::default())
             .map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
         prop_assert_eq!(&again, &c);
         // Rounded output stays within its rounding.
-        let rounded = parse_amc(&write_amc_with(&c, &s, Some(6)).unwrap(), &s, &AmcOptions::default()).unwrap();
+        let rounded = parse_amc(write_amc_with(&c, &s, Some(6)).unwrap(), &s, &AmcOptions::default()).unwrap();
         for (a, b) in rounded.data().iter().zip(c.data()) {
             prop_assert!((a - b).abs() <= 5.1e-7, "{} vs {}", a, b);
         }
@@ -193,7 +193,7 @@ proptest! {
 fn cmu_files_survive_write_and_reparse_exactly() {
     let subject = common::cmu_16("roundtrip");
     let s = read_asf(only_asf_in(&subject).unwrap()).unwrap();
-    let s2 = parse_asf(&write_asf(&s)).unwrap();
+    let s2 = parse_asf(write_asf(&s)).unwrap();
     assert_eq!(s, s2);
     for path in files_with_extension(&subject, "amc")
         .unwrap()
@@ -202,7 +202,7 @@ fn cmu_files_survive_write_and_reparse_exactly() {
     {
         let c = read_amc(path, &s, 120.0).unwrap();
         let c2 = parse_amc(
-            &write_amc(&c, &s).unwrap(),
+            write_amc(&c, &s).unwrap(),
             &s,
             &AmcOptions {
                 name: c.name.clone(),

@@ -190,7 +190,7 @@ impl Database {
 
     /// Every frame's pose and world joint positions (frame-major, [`Skeleton::joint_count`]
     /// positions per frame), converting each frame once.
-    pub fn poses_and_positions(&self) -> (Vec<Pose>, Vec<Vec3>) {
+    pub(crate) fn poses_and_positions(&self) -> (Vec<Pose>, Vec<Vec3>) {
         let mut poses = Vec::with_capacity(self.frame_count());
         let mut all = Vec::with_capacity(self.frame_count() * self.skeleton.joint_count());
         self.for_each_clip_pose(|_, p, x| {
@@ -204,7 +204,7 @@ impl Database {
     /// at a time (as [`Database::poses_and_positions`] lays them out), clip after clip: what a
     /// pass over a large database needs, without every frame's pose held at once (a pose and
     /// its positions take ~0.9 KB per frame on a CMU skeleton, 450 MB at 500,000 frames).
-    pub fn for_each_clip_pose(&self, mut visit: impl FnMut(usize, &[Pose], &[Vec3])) {
+    pub(crate) fn for_each_clip_pose(&self, mut visit: impl FnMut(usize, &[Pose], &[Vec3])) {
         let joints = self.skeleton.joint_count();
         let mut fk = JointTransforms::with_joints(joints);
         let (mut poses, mut positions) = (Vec::new(), Vec::new());

@@ -1,6 +1,6 @@
 //! Reading motion files from disk, with the file name in every error.
 
-use super::{Amc, AmcOptions, Bvh, ParseError, parse_amc_bytes, parse_asf_bytes, parse_bvh_bytes};
+use super::{Amc, AmcOptions, Bvh, ParseError, parse_amc, parse_asf, parse_bvh};
 use crate::formats::Asf;
 use std::path::{Path, PathBuf};
 
@@ -68,13 +68,13 @@ fn read(path: &Path) -> Result<Vec<u8>, ReadError> {
 /// Reads and parses an `.asf` file.
 pub fn read_asf(path: impl AsRef<Path>) -> Result<Asf, ReadError> {
     let path = path.as_ref();
-    parse_asf_bytes(&read(path)?).map_err(|e| e.with_file(path).into())
+    parse_asf(&read(path)?).map_err(|e| e.with_file(path).into())
 }
 
 /// Reads and parses a `.bvh` file.
 pub fn read_bvh(path: impl AsRef<Path>) -> Result<Bvh, ReadError> {
     let path = path.as_ref();
-    parse_bvh_bytes(&read(path)?).map_err(|e| e.with_file(path).into())
+    parse_bvh(&read(path)?).map_err(|e| e.with_file(path).into())
 }
 
 /// Reads and parses an `.amc` file against `skeleton`; the clip is named after the file stem.
@@ -87,7 +87,7 @@ pub fn read_amc(path: impl AsRef<Path>, skeleton: &Asf, fps: f64) -> Result<Amc,
             .unwrap_or_default(),
         fps,
     };
-    parse_amc_bytes(&read(path)?, skeleton, &options).map_err(|e| e.with_file(path).into())
+    parse_amc(&read(path)?, skeleton, &options).map_err(|e| e.with_file(path).into())
 }
 
 /// The skeleton file a clip uses by default: the CMU naming rule, `DIR/16_01.amc` →

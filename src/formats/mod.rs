@@ -13,14 +13,14 @@ mod in_place;
 pub(crate) mod text;
 
 pub use amc::{
-    Amc, AmcOptions, ClipDoesNotFit, DEFAULT_FPS, NotWholeFrames, parse_amc, parse_amc_bytes,
-    write_amc, write_amc_with,
+    Amc, AmcOptions, ClipDoesNotFit, DEFAULT_FPS, NotWholeFrames, parse_amc, write_amc,
+    write_amc_with,
 };
 pub use asf::{
     AngleUnit, Asf, AsfBone, AsfRoot, Axis, Dof, RotationOrder, SkeletonDifference, Units,
-    closest_euler, parse_asf, parse_asf_bytes, pose_from_channels, write_asf,
+    parse_asf, pose_from_channels, write_asf,
 };
-pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, parse_bvh_bytes, write_bvh};
+pub use bvh::{Bvh, BvhChannel, BvhJoint, parse_bvh, write_bvh};
 pub use error::{ParseError, ParseErrorKind};
 #[cfg(test)]
 pub(crate) use in_place::CONTACT_HEIGHT as IN_PLACE_CONTACT_HEIGHT;

@@ -33,7 +33,7 @@ pub enum Metric {
 /// at points that move almost rigidly with the root, thorax and head already counted. Every
 /// joint dropped makes the distance matrix cheaper. Patterns are tried in order on the
 /// lower-cased name; names that match none weigh 0.3.
-pub fn default_joint_weight(name: &str) -> f64 {
+pub(crate) fn default_joint_weight(name: &str) -> f64 {
     let n = name.to_ascii_lowercase();
     if n.contains('>') {
         return 0.0;
@@ -80,7 +80,9 @@ pub fn default_joint_weight(name: &str) -> f64 {
         .map_or(0.3, |(_, w)| *w)
 }
 
-/// One weight per joint (index 0 = root), from [`default_joint_weight`].
+/// One weight per joint (index 0 = root), by what its name says it is: knees, ankles, the
+/// pelvis and the spine most, the feet, elbows, wrists and head less, toe tips, hands, hip
+/// joints, necks, clavicles and BVH link bones (`P>K`) nothing, other names 0.3.
 pub fn default_joint_weights(skeleton: &Skeleton) -> Vec<f64> {
     (0..skeleton.joint_count())
         .map(|j| default_joint_weight(skeleton.joint_name(j)))
@@ -88,7 +90,7 @@ pub fn default_joint_weights(skeleton: &Skeleton) -> Vec<f64> {
 }
 
 /// The geodesic angle between two unit quaternions' rotations, radians in [0, π].
-pub fn geodesic(p: Quat, q: Quat) -> f64 {
+pub(crate) fn geodesic(p: Quat, q: Quat) -> f64 {
     // 2·atan2(|v|, |w|) of the relative rotation, in f64: well conditioned for small angles,
     // where 2·acos(|p·q|) loses half its digits.
     let (p, q) = (p.as_dquat(), q.as_dquat());

@@ -51,7 +51,7 @@ pub use cache::{CacheError, FORMAT_VERSION};
 pub use distance::DistanceField;
 #[cfg(feature = "heatmap")]
 pub use heatmap::{HeatmapOptions, write_heatmap};
-pub use metric::{Metric, default_joint_weight, default_joint_weights};
+pub use metric::{Metric, default_joint_weights};
 
 use crate::motion::{FrameMotion, NodeMotion};
 
@@ -252,7 +252,7 @@ impl GraphParams {
         }
     }
 
-    /// These parameters in frames of `db` ([`GraphParams::at_rate`] at its rate); for a small
+    /// These parameters in frames of `db` (their seconds as frames at its rate); for a small
     /// clip set (at most 16 clips, as a game's pack of idle, walk, run and jump loops is) whose
     /// window was given as a duration, the window is also at most a quarter of the shortest
     /// clip (not under 5 frames), so a one-second loop at 24–30 fps still holds a node between
@@ -274,7 +274,7 @@ impl GraphParams {
     /// from [`GraphParams::frame_rate`] (rounded; windows at least 10
     /// frames, or the unscaled window if shorter), `frame_rate` then `None`. What a built
     /// graph records.
-    pub fn at_rate(&self, fps: f64) -> GraphParams {
+    pub(crate) fn at_rate(&self, fps: f64) -> GraphParams {
         let Some(rate) = self.frame_rate.filter(|r| r.is_finite() && *r > 0.0) else {
             return GraphParams {
                 frame_rate: None,

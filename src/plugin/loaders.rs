@@ -5,8 +5,8 @@ use crate::clip::Clip;
 use crate::formats::Asf;
 use crate::formats::gltf::{GltfMotion, GltfOptions, external_buffer_uris, parse_gltf_reading};
 use crate::formats::{
-    AmcOptions, Bvh, DEFAULT_FPS, ParseError, default_skeleton_name, parse_amc_bytes,
-    parse_asf_bytes, parse_bvh_bytes,
+    AmcOptions, Bvh, DEFAULT_FPS, ParseError, default_skeleton_name, parse_amc, parse_asf,
+    parse_bvh,
 };
 use crate::graph::{CacheError, MotionGraph};
 use bevy::asset::io::Reader;
@@ -75,8 +75,7 @@ impl AssetLoader for SkeletonLoader {
     ) -> Result<SkeletonAsset, SkeletonLoaderError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
-        let skeleton =
-            parse_asf_bytes(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
+        let skeleton = parse_asf(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
         Ok(SkeletonAsset(skeleton))
     }
 
@@ -164,7 +163,7 @@ impl AssetLoader for ClipLoader {
             fps: settings.fps,
         };
         let skeleton = &skeleton.get().0;
-        let clip = parse_amc_bytes(&bytes, skeleton, &options)
+        let clip = parse_amc(&bytes, skeleton, &options)
             .map_err(|e| e.with_file(own_path.path()))?
             .to_clip(skeleton);
         Ok(ClipAsset {
@@ -297,7 +296,7 @@ impl AssetLoader for BvhLoader {
     ) -> Result<BvhAsset, BvhLoaderError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
-        let bvh = parse_bvh_bytes(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
+        let bvh = parse_bvh(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
         let metres_per_unit = match settings.scale {
             Some(scale) if scale.is_finite() && scale > 0.0 => Some(scale),
             Some(scale) => {

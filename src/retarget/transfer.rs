@@ -158,7 +158,7 @@ impl Retarget {
     /// The target's pose for a source pose whose joint transforms are `fk` (the source's
     /// forward kinematics of `pose`), written into `out`; `world` is scratch storage (the
     /// target's world rotations, which it holds afterwards).
-    pub fn transfer(
+    pub(crate) fn transfer(
         &self,
         pose: &Pose,
         fk: &JointTransforms,
@@ -177,7 +177,7 @@ impl Retarget {
         }
     }
 
-    /// [`Retarget::transfer`] with the source's forward kinematics computed here.
+    /// The pose on the target of a source `pose`, the source's forward kinematics computed here.
     pub fn pose(&self, pose: &Pose, scratch: &mut TransferScratch, out: &mut Pose) {
         forward_kinematics(&self.source, pose, &mut scratch.source);
         self.transfer(pose, &scratch.source, &mut scratch.world, out);

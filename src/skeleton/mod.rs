@@ -203,7 +203,7 @@ impl Skeleton {
     /// hanging from another parent), in words said of `self`; `None` for the same joints.
     /// What a file says beyond the joints (the Acclaim file's channels and proportions) is
     /// compared by [`crate::formats::Asf::difference`], which reports this first.
-    pub fn hierarchy_difference(&self, other: &Skeleton) -> Option<String> {
+    pub(crate) fn hierarchy_difference(&self, other: &Skeleton) -> Option<String> {
         if self.joint_count() != other.joint_count() {
             return Some(format!(
                 "it has {} joints, not {}",

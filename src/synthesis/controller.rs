@@ -29,7 +29,7 @@ pub enum Control {
     /// A random walk by the edge probabilities, never straight back to the previous node.
     #[default]
     Random,
-    /// Follow a ground path (branch and bound, [`super::plan_path`]); back to [`Control::Random`] at
+    /// Follow a ground path (branch and bound over walks, Kovar et al. 2002 §5); back to [`Control::Random`] at
     /// its end (within [`Controller::arrive_radius`] of its last point, or after walking twice
     /// its length). Each search starts from the walker's progress along the path (its closest
     /// point ahead of the last progress), so a walker pushed off the path is led back to it.
@@ -202,7 +202,7 @@ impl Controller {
 
     /// The next edge out of the node described by `start` (its `arc` is ignored: the
     /// controller keeps its own).
-    pub fn choose(
+    pub(crate) fn choose(
         &mut self,
         graph: &MotionGraph,
         table: &PoseTable,

@@ -2,7 +2,7 @@
 //! a [`crate::graph::MotionGraph`].
 //!
 //! [`Player`] plays a walk incrementally (the Bevy runtime calls it every frame);
-//! [`synthesize`] uses it offline: random walks or path following ([`plan_path`], branch and
+//! [`synthesize`] uses it offline: random walks or path following ([`Control::Path`], branch and
 //! bound), foot-skate cleanup ([`clean_foot_skate`]); [`crate::Clip::from_poses`] writes the
 //! result as AMC channels.
 
@@ -38,11 +38,9 @@ pub use foot_lock::FootLock;
 pub(crate) use foot_lock::{
     FeetState, FeetStep, GroundInput, PoseFrame, drop_needed, place_feet, toe_ends,
 };
-pub use motion::{
-    LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize, synthesize_random,
-};
+pub use motion::{LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize};
 pub use pace::{PaceCache, PaceValues};
-pub use plan::{Goal, GroundPath, PathError, Plan, PlanConfig, PlanStart, plan, plan_path};
+pub use plan::{GroundPath, PathError, PlanConfig};
 pub use player::{Player, PlayerConfig, TakenEdge, TransitionStyle};
 pub use response::{StickResponse, ground_track, percentile, stick_response, turn_rates};
 pub use stick::{Stick, StickCommand, StickError, StickMix};

@@ -256,33 +256,33 @@ pub fn synthesize(
     }
 }
 
-/// A seeded (or, without a seed, OS-entropy) random walk of `frames` frames with the graph's
-/// blend window and foot-skate cleanup: [`synthesize`] with default options.
-pub fn synthesize_random(
-    db: &Database,
-    graph: &MotionGraph,
-    frames: usize,
-    seed: Option<u64>,
-    curve: BlendCurve,
-) -> Synthesized {
-    let table = PoseTable::new(db);
-    synthesize(
-        db,
-        graph,
-        &table,
-        &SynthesisOptions {
-            frames,
-            seed,
-            curve,
-            ..Default::default()
-        },
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::graph::{GraphParams, build_graph};
+
+    /// A seeded (or, without a seed, OS-entropy) random walk of `frames` frames with the graph's
+    /// blend window and foot-skate cleanup: [`synthesize`] with default options.
+    fn synthesize_random(
+        db: &Database,
+        graph: &MotionGraph,
+        frames: usize,
+        seed: Option<u64>,
+        curve: BlendCurve,
+    ) -> Synthesized {
+        let table = PoseTable::new(db);
+        synthesize(
+            db,
+            graph,
+            &table,
+            &SynthesisOptions {
+                frames,
+                seed,
+                curve,
+                ..Default::default()
+            },
+        )
+    }
 
     #[test]
     fn a_minute_of_motion_is_continuous_and_reproducible() {

@@ -122,7 +122,7 @@ impl GroundPath {
 
     /// The arc length of the point of the path closest to `q`, among points at arc length
     /// `from` or more.
-    pub fn project(&self, q: [f64; 2], from: f64) -> f64 {
+    pub(crate) fn project(&self, q: [f64; 2], from: f64) -> f64 {
         let mut best = (f64::INFINITY, from.max(0.0));
         for (i, w) in self.points.windows(2).enumerate() {
             let (a, b) = (w[0], w[1]);
@@ -179,7 +179,7 @@ pub struct PlanConfig {
 
 impl PlanConfig {
     /// These settings in frames of a database playing at `fps` (`frame_rate` then `None`).
-    pub fn at_rate(&self, fps: f64) -> PlanConfig {
+    pub(crate) fn at_rate(&self, fps: f64) -> PlanConfig {
         match self.frame_rate.filter(|r| r.is_finite() && *r > 0.0) {
             Some(rate) if fps.is_finite() && fps > 0.0 => {
                 let frames = |n: usize| ((n as f64 * fps / rate).round() as usize).max(1);
@@ -215,7 +215,7 @@ impl Default for PlanConfig {
 /// Where a search starts: the node about to be played, the clip frame it is entered at, the
 /// placement of its clip, and the arc length and root position reached so far.
 #[derive(Debug, Clone, Copy)]
-pub struct PlanStart {
+pub(crate) struct PlanStart {
     /// Node index.
     pub node: usize,
     /// Clip frame the node is entered at.
@@ -230,7 +230,7 @@ pub struct PlanStart {
 
 /// The outcome of a search.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plan {
+pub(crate) struct Plan {
     /// The first edge of the best walk (index into `MotionGraph::edges`).
     pub edge: usize,
     /// That walk's cost (m²).
@@ -242,7 +242,7 @@ pub struct Plan {
 /// What a search steers toward: a path to follow, a ground speed to keep, or both (Kovar et
 /// al. 2002 §5: the search takes any goal that sums over the walk).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Goal<'a> {
+pub(crate) struct Goal<'a> {
     /// Follow this path (its point at the walk's arc length, squared ground distance, m²).
     pub path: Option<&'a GroundPath>,
     /// Keep this ground speed (m/s): each sample adds the squared speed
@@ -459,7 +459,7 @@ fn typical_speed(graph: &MotionGraph) -> f64 {
 
 /// Searches walks from `start` for the one that best follows `path`, and returns its first
 /// edge. `blend` is the blend length used when playing (the graph's window when `None`).
-pub fn plan_path(
+pub(crate) fn plan_path(
     graph: &MotionGraph,
     table: &PoseTable,
     path: &GroundPath,
@@ -476,7 +476,7 @@ pub fn plan_path(
 
 /// Searches walks from `start` for the one that best meets `goal` (a path, a speed, or both;
 /// an empty goal returns the first edge), and returns its first edge.
-pub fn plan(
+pub(crate) fn plan(
     graph: &MotionGraph,
     table: &PoseTable,
     goal: &Goal,

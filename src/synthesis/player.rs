@@ -219,7 +219,7 @@ impl Player {
     /// The clip frame and placement a rebuilt graph should go on from ([`Player::resume`]):
     /// the frame being played, or during a blend the side that weighs more now (the source
     /// before the blend's middle, the target after), so the pose moves least.
-    pub fn resume_point(&self) -> (FrameRef, Alignment) {
+    pub(crate) fn resume_point(&self) -> (FrameRef, Alignment) {
         let at = |clip: u32, first: i64| FrameRef {
             clip,
             frame: (first + self.u as i64).max(0) as u32,

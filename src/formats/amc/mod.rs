@@ -32,13 +32,14 @@ impl Default for AmcOptions {
     }
 }
 
-/// Parses AMC bytes (checked to be UTF-8) against `skeleton`.
-pub fn parse_amc_bytes(
-    bytes: &[u8],
+/// Parses an `.amc` file's text, or its bytes (checked to be UTF-8), validating every line
+/// against `skeleton`.
+pub fn parse_amc(
+    text: impl AsRef<[u8]>,
     skeleton: &Asf,
     options: &AmcOptions,
 ) -> Result<Amc, ParseError> {
-    parse_amc(decode_utf8(bytes)?, skeleton, options)
+    parse_amc_text(decode_utf8(text.as_ref())?, skeleton, options)
 }
 
 /// Where a bone's values go in a frame.
@@ -48,8 +49,7 @@ struct Slot {
     count: usize,
 }
 
-/// Parses the text of an `.amc` file, validating every line against `skeleton`.
-pub fn parse_amc(text: &str, skeleton: &Asf, options: &AmcOptions) -> Result<Amc, ParseError> {
+fn parse_amc_text(text: &str, skeleton: &Asf, options: &AmcOptions) -> Result<Amc, ParseError> {
     let text = &*super::text::plain_text(text);
     if !(options.fps.is_finite() && options.fps > 0.0) {
         return Err(ParseError::new(
@@ -411,7 +411,7 @@ mod tests {
     fn writing_then_parsing_gives_the_same_clip() {
         let s = parse_asf(TINY_ASF).unwrap();
         let c = parse_amc(TINY_AMC, &s, &AmcOptions::default()).unwrap();
-        let again = parse_amc(&write_amc(&c, &s).unwrap(), &s, &AmcOptions::default()).unwrap();
+        let again = parse_amc(write_amc(&c, &s).unwrap(), &s, &AmcOptions::default()).unwrap();
         assert_eq!(c, again);
     }
 
@@ -428,16 +428,16 @@ mod tests {
     fn validation_errors_name_the_line() {
         let s = parse_asf(TINY_ASF).unwrap();
         let o = AmcOptions::default();
-        let e = parse_amc(&TINY_AMC.replace("arm 90", "arm 90 1"), &s, &o).unwrap_err();
+        let e = parse_amc(TINY_AMC.replace("arm 90", "arm 90 1"), &s, &o).unwrap_err();
         assert_eq!(e.line, 6);
         assert!(e.cause.contains("1 dof but the line has 2 values"), "{e}");
-        let e = parse_amc(&TINY_AMC.replace("\n2\n", "\n3\n"), &s, &o).unwrap_err();
+        let e = parse_amc(TINY_AMC.replace("\n2\n", "\n3\n"), &s, &o).unwrap_err();
         assert_eq!(e.line, 8);
         assert!(e.cause.contains("does not follow frame 1"), "{e}");
-        let e = parse_amc(&TINY_AMC.replace("hand 0 0 0\n", ""), &s, &o).unwrap_err();
+        let e = parse_amc(TINY_AMC.replace("hand 0 0 0\n", ""), &s, &o).unwrap_err();
         assert_eq!(e.line, 8);
         assert!(e.cause.contains("missing hand"), "{e}");
-        let e = parse_amc(&TINY_AMC.replace("hand 90 90 0", "hand 90 NaN 0"), &s, &o).unwrap_err();
+        let e = parse_amc(TINY_AMC.replace("hand 90 90 0", "hand 90 NaN 0"), &s, &o).unwrap_err();
         assert_eq!(e.line, 7);
         assert!(e.cause.contains("not a finite number"), "{e}");
     }

@@ -29,7 +29,7 @@ pub(crate) fn quat_to_euler(q: Quat, order: RotationOrder) -> [f64; 3] {
 /// Of the two Euler solutions of a rotation (`(θ1, θ2, θ3)` and `(θ1 + π, π − θ2, θ3 + π)` in
 /// application order), each angle unwrapped by whole turns, the one closest to `previous`: so
 /// channels stay continuous from frame to frame instead of flipping by 180°.
-pub fn closest_euler(
+pub(crate) fn closest_euler(
     angles: [f64; 3],
     order: RotationOrder,
     previous: Option<[f64; 3]>,

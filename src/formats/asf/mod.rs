@@ -13,7 +13,7 @@ mod write;
 
 pub use channels::{AngleUnit, Axis, Dof, RotationOrder};
 pub use compare::SkeletonDifference;
-pub use euler::closest_euler;
+pub(crate) use euler::closest_euler;
 pub(crate) use euler::quat_to_euler;
 pub use file::{Asf, AsfBone, AsfRoot, Units};
 pub use pose::pose_from_channels;
@@ -24,9 +24,10 @@ use super::error::{MAX_FILE_VALUE, ParseError, ParseErrorKind, decode_utf8, pars
 use bone::{PartialBone, finish_bone, parse_limits, vec3};
 use std::collections::HashMap;
 
-/// Parses ASF bytes (checked to be UTF-8; the line of a bad byte is reported).
-pub fn parse_asf_bytes(bytes: &[u8]) -> Result<Asf, ParseError> {
-    parse_asf(decode_utf8(bytes)?)
+/// Parses an `.asf` file's text, or its bytes (checked to be UTF-8; the line of a bad byte is
+/// reported).
+pub fn parse_asf(text: impl AsRef<[u8]>) -> Result<Asf, ParseError> {
+    parse_asf_text(decode_utf8(text.as_ref())?)
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -42,8 +43,7 @@ enum Section {
 /// The smallest `:units length` taken: one unit is then 254 m (`0.0254 / length`).
 const MIN_UNITS_LENGTH: f64 = 1e-4;
 
-/// Parses the text of an `.asf` file.
-pub fn parse_asf(text: &str) -> Result<Asf, ParseError> {
+fn parse_asf_text(text: &str) -> Result<Asf, ParseError> {
     let text = &*super::text::plain_text(text);
     let mut section = Section::Start;
     let mut version = String::new();
@@ -565,7 +565,7 @@ mod tests {
     #[test]
     fn writing_then_parsing_gives_the_same_skeleton() {
         let s = parse_asf(TINY).unwrap();
-        let again = parse_asf(&write_asf(&s)).unwrap();
+        let again = parse_asf(write_asf(&s)).unwrap();
         assert_eq!(s, again);
     }
 
@@ -580,7 +580,7 @@ mod tests {
             s.bones[2].extra,
             vec![("bodymass".to_string(), "3.5".to_string())]
         );
-        assert_eq!(parse_asf(&write_asf(&s)).unwrap(), s);
+        assert_eq!(parse_asf(write_asf(&s)).unwrap(), s);
     }
 
     #[test]
@@ -589,7 +589,7 @@ mod tests {
         let e = parse_asf(&bad).unwrap_err();
         assert_eq!(e.line, 40);
         assert!(e.cause.contains("`rq`"), "{e}");
-        let e = parse_asf(&TINY.replace("arm hand", "arm foot")).unwrap_err();
+        let e = parse_asf(TINY.replace("arm hand", "arm foot")).unwrap_err();
         assert!(e.cause.contains("unknown bone `foot`"), "{e}");
         assert_eq!(e.line, 48);
     }

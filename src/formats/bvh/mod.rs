@@ -147,14 +147,13 @@ impl Bvh {
     }
 }
 
-/// Parses BVH bytes: they must be UTF-8 (the line of the first bad byte is reported); a
-/// byte-order mark is skipped by [`parse_bvh`].
-pub fn parse_bvh_bytes(bytes: &[u8]) -> Result<Bvh, ParseError> {
-    parse_bvh(decode_utf8(bytes)?)
+/// Parses a `.bvh` file's text, or its bytes: they must be UTF-8 (the line of the first bad
+/// byte is reported); a byte-order mark is skipped.
+pub fn parse_bvh(text: impl AsRef<[u8]>) -> Result<Bvh, ParseError> {
+    parse_bvh_text(decode_utf8(text.as_ref())?)
 }
 
-/// Parses the text of a `.bvh` file.
-pub fn parse_bvh(text: &str) -> Result<Bvh, ParseError> {
+fn parse_bvh_text(text: &str) -> Result<Bvh, ParseError> {
     let text = &*crate::formats::text::plain_text(text);
     let mut lines = Lines::new(text);
     let joints = hierarchy::parse_hierarchy(&mut lines)?;
@@ -271,7 +270,7 @@ mod tests {
 
     #[test]
     fn reads_hierarchy_channels_and_frames() {
-        let b = parse_bvh_bytes(format!("\u{feff}{TINY}").as_bytes()).unwrap();
+        let b = parse_bvh(format!("\u{feff}{TINY}").as_bytes()).unwrap();
         assert_eq!(b.joints.len(), 2);
         assert_eq!(b.joints[1].parent, Some(0));
         assert_eq!(b.joints[1].offset, [0.0, 10.0, 0.0]);

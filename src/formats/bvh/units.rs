@@ -101,7 +101,7 @@ mod tests {
             (68.0, "inches"),
             (30.5, "CMU units (inches / 0.45)"),
         ] {
-            let b = parse_bvh(&standing(height)).unwrap();
+            let b = parse_bvh(standing(height)).unwrap();
             assert!(
                 (b.pose_height() - height).abs() < 1e-9,
                 "{}",

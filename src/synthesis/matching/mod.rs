@@ -19,5 +19,5 @@ mod trajectory;
 pub use features::{MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
 pub use search::{Match, MatchIndex};
 pub(crate) use steer::Ask;
-pub use steer::{MatchConfig, Steered, desired_motion, steer};
+pub use steer::{MatchConfig, Steered, steer};
 pub use trajectory::{DesiredMotion, RootState, predicted_trajectory};

@@ -94,7 +94,7 @@ pub enum Steered {
 /// for a random walk at its own pace. A heading (or a target's, a path's direction ahead)
 /// without a speed keeps the current pace, or [`MatchConfig::default_pace`] from standing; a
 /// speed without a direction keeps the current direction of travel (the facing when still).
-pub fn desired_motion(
+pub(crate) fn desired_motion(
     controller: &Controller,
     now: RootState,
     config: &MatchConfig,
