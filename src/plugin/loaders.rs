@@ -47,32 +47,63 @@ impl Deref for ClipAsset {
     }
 }
 
+/// Why a motion file did not load (an `.asf`, `.amc`, `.bvh` or `.mgraph` file, or a glTF
+/// file's motion): the error of every loader here.
+#[derive(Debug, thiserror::Error)]
+pub enum MocapLoadError {
+    /// The bytes could not be read.
+    #[error("could not read the file: {0}")]
+    Io(#[from] std::io::Error),
+    /// The text is not a valid file of its format (`FILE:LINE: cause`).
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    /// A clip's skeleton path in its settings is not a valid asset path.
+    #[error("invalid skeleton path in the clip settings: {0}")]
+    SkeletonPath(#[from] ParseAssetPathError),
+    /// A clip's skeleton could not be loaded.
+    #[error("the clip's skeleton did not load: {0}")]
+    Skeleton(#[from] Box<LoadDirectError>),
+    /// Not a motion graph file, or one of another format version.
+    #[error("{path}: {source}")]
+    Graph {
+        /// The asset path.
+        path: String,
+        /// What is wrong.
+        source: CacheError,
+    },
+    /// A BVH file's settings give a scale that is not a positive number.
+    #[error("{path}: scale must be a positive number of metres per unit, got {scale}")]
+    Scale {
+        /// The asset path.
+        path: String,
+        /// The scale given.
+        scale: f64,
+    },
+    /// A glTF file gives no motion.
+    #[error("{path}: {cause}")]
+    Gltf {
+        /// The asset path.
+        path: String,
+        /// Why.
+        cause: String,
+    },
+}
+
 /// Loads `.asf` files as [`SkeletonAsset`]s.
 #[derive(Default, TypePath)]
 pub struct SkeletonLoader;
 
-/// Why an `.asf` file did not load.
-#[derive(Debug, thiserror::Error)]
-pub enum SkeletonLoaderError {
-    /// The bytes could not be read.
-    #[error("could not read the skeleton file: {0}")]
-    Io(#[from] std::io::Error),
-    /// The text is not a valid ASF file (`FILE:LINE: cause`).
-    #[error(transparent)]
-    Parse(#[from] ParseError),
-}
-
 impl AssetLoader for SkeletonLoader {
     type Asset = SkeletonAsset;
     type Settings = ();
-    type Error = SkeletonLoaderError;
+    type Error = MocapLoadError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         _settings: &(),
         load_context: &mut LoadContext<'_>,
-    ) -> Result<SkeletonAsset, SkeletonLoaderError> {
+    ) -> Result<SkeletonAsset, MocapLoadError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let skeleton = parse_asf(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
@@ -107,34 +138,17 @@ impl Default for ClipLoaderSettings {
 #[derive(Default, TypePath)]
 pub struct ClipLoader;
 
-/// Why an `.amc` file did not load.
-#[derive(Debug, thiserror::Error)]
-pub enum ClipLoaderError {
-    /// The bytes could not be read.
-    #[error("could not read the clip file: {0}")]
-    Io(#[from] std::io::Error),
-    /// The text is not valid AMC for its skeleton (`FILE:LINE: cause`).
-    #[error(transparent)]
-    Parse(#[from] ParseError),
-    /// The skeleton path in the settings is not a valid asset path.
-    #[error("invalid skeleton path in the clip settings: {0}")]
-    SkeletonPath(#[from] ParseAssetPathError),
-    /// The skeleton could not be loaded.
-    #[error("the clip's skeleton did not load: {0}")]
-    Skeleton(#[from] Box<LoadDirectError>),
-}
-
 impl AssetLoader for ClipLoader {
     type Asset = ClipAsset;
     type Settings = ClipLoaderSettings;
-    type Error = ClipLoaderError;
+    type Error = MocapLoadError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         settings: &ClipLoaderSettings,
         load_context: &mut LoadContext<'_>,
-    ) -> Result<ClipAsset, ClipLoaderError> {
+    ) -> Result<ClipAsset, MocapLoadError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let own_path = load_context.path().clone();
@@ -194,38 +208,22 @@ impl Deref for MotionGraphAsset {
 #[derive(Default, TypePath)]
 pub struct MotionGraphLoader;
 
-/// Why a `.mgraph` file did not load.
-#[derive(Debug, thiserror::Error)]
-pub enum MotionGraphLoaderError {
-    /// The bytes could not be read.
-    #[error("could not read the motion graph file: {0}")]
-    Io(#[from] std::io::Error),
-    /// Not a motion graph file, or one of another format version.
-    #[error("{path}: {source}")]
-    Format {
-        /// The asset path.
-        path: String,
-        /// What is wrong.
-        source: CacheError,
-    },
-}
-
 impl AssetLoader for MotionGraphLoader {
     type Asset = MotionGraphAsset;
     type Settings = ();
-    type Error = MotionGraphLoaderError;
+    type Error = MocapLoadError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         _settings: &(),
         load_context: &mut LoadContext<'_>,
-    ) -> Result<MotionGraphAsset, MotionGraphLoaderError> {
+    ) -> Result<MotionGraphAsset, MocapLoadError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         MotionGraph::from_bytes(&bytes)
             .map(MotionGraphAsset)
-            .map_err(|source| MotionGraphLoaderError::Format {
+            .map_err(|source| MocapLoadError::Graph {
                 path: load_context.path().to_string(),
                 source,
             })
@@ -264,43 +262,24 @@ pub struct BvhLoaderSettings {
 #[derive(Default, TypePath)]
 pub struct BvhLoader;
 
-/// Why a `.bvh` file did not load.
-#[derive(Debug, thiserror::Error)]
-pub enum BvhLoaderError {
-    /// The bytes could not be read.
-    #[error("could not read the BVH file: {0}")]
-    Io(#[from] std::io::Error),
-    /// The text is not a valid BVH file (`FILE:LINE: cause`).
-    #[error(transparent)]
-    Parse(#[from] ParseError),
-    /// The settings' scale is not a positive number.
-    #[error("{path}: scale must be a positive number of metres per unit, got {scale}")]
-    Scale {
-        /// The asset path.
-        path: String,
-        /// The scale given.
-        scale: f64,
-    },
-}
-
 impl AssetLoader for BvhLoader {
     type Asset = BvhAsset;
     type Settings = BvhLoaderSettings;
-    type Error = BvhLoaderError;
+    type Error = MocapLoadError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         settings: &BvhLoaderSettings,
         load_context: &mut LoadContext<'_>,
-    ) -> Result<BvhAsset, BvhLoaderError> {
+    ) -> Result<BvhAsset, MocapLoadError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let bvh = parse_bvh(&bytes).map_err(|e| e.with_file(load_context.path().path()))?;
         let metres_per_unit = match settings.scale {
             Some(scale) if scale.is_finite() && scale > 0.0 => Some(scale),
             Some(scale) => {
-                return Err(BvhLoaderError::Scale {
+                return Err(MocapLoadError::Scale {
                     path: load_context.path().to_string(),
                     scale,
                 });
@@ -344,37 +323,21 @@ pub struct GltfMotionAsset(pub GltfMotion);
 #[derive(Default, TypePath)]
 pub struct GltfMotionLoader;
 
-/// Why a glTF file gave no motion (`FILE: cause`, one line).
-#[derive(Debug, thiserror::Error)]
-pub enum GltfMotionLoaderError {
-    /// The bytes could not be read.
-    #[error("could not read the glTF file: {0}")]
-    Io(#[from] std::io::Error),
-    /// The file gives no motion.
-    #[error("{path}: {cause}")]
-    Gltf {
-        /// The asset path.
-        path: String,
-        /// Why.
-        cause: String,
-    },
-}
-
 impl AssetLoader for GltfMotionLoader {
     type Asset = GltfMotionAsset;
     type Settings = GltfOptions;
-    type Error = GltfMotionLoaderError;
+    type Error = MocapLoadError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         settings: &GltfOptions,
         load_context: &mut LoadContext<'_>,
-    ) -> Result<GltfMotionAsset, GltfMotionLoaderError> {
+    ) -> Result<GltfMotionAsset, MocapLoadError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let path = load_context.path().clone_owned();
-        let fail = |cause: String| GltfMotionLoaderError::Gltf {
+        let fail = |cause: String| MocapLoadError::Gltf {
             path: path.to_string(),
             cause,
         };

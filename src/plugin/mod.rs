@@ -38,9 +38,9 @@ pub use rig::{CharacterRig, RigUnbound};
 pub use rig_spawn::spawn_skeleton_rig;
 
 pub use loaders::{
-    BvhAsset, BvhLoader, BvhLoaderError, BvhLoaderSettings, ClipAsset, ClipLoader, ClipLoaderError,
-    ClipLoaderSettings, GltfMotionAsset, GltfMotionLoader, GltfMotionLoaderError, MotionGraphAsset,
-    MotionGraphLoader, MotionGraphLoaderError, SkeletonAsset, SkeletonLoader, SkeletonLoaderError,
+    BvhAsset, BvhLoader, BvhLoaderSettings, ClipAsset, ClipLoader, ClipLoaderSettings,
+    GltfMotionAsset, GltfMotionLoader, MocapLoadError, MotionGraphAsset, MotionGraphLoader,
+    SkeletonAsset, SkeletonLoader,
 };
 
 use crate::synthesis::matching::MatchConfig;

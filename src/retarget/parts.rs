@@ -14,7 +14,7 @@ use crate::skeleton::{Foot, JointTransforms, Pose, Skeleton, forward_kinematics}
 
 /// Left or right, as the character sees it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
+pub(crate) enum Side {
     /// The character's left.
     Left,
     /// The character's right.
@@ -23,7 +23,7 @@ pub enum Side {
 
 /// A leg, as bone indices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Leg {
+pub(crate) struct Leg {
     /// The bone from the pelvis to the hip joint, when the rig has one (CMU's `lhipjoint`, a
     /// BVH link `Hips>UpperLeg_L`).
     pub hip: Option<usize>,
@@ -39,7 +39,7 @@ pub struct Leg {
 
 /// An arm, as bone indices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Arm {
+pub(crate) struct Arm {
     /// The collar bone above the upper arm (`lclavicle`, `Shoulder_L`, `LeftShoulder`).
     pub clavicle: Option<usize>,
     /// Shoulder to elbow.
@@ -52,7 +52,7 @@ pub struct Arm {
 
 /// The parts of one skeleton that a joint map pairs.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct BodyParts {
+pub(crate) struct BodyParts {
     /// Bones with rotation channels from the pelvis up to the chest, lowest first.
     pub spine: Vec<usize>,
     /// Bones with rotation channels from the chest up to the head, the head last.
@@ -152,7 +152,7 @@ impl BodyParts {
     /// Finds the parts of `skeleton` (see the module documentation). Parts it cannot find are
     /// left out (`None`, empty chains); a side a name does not say is taken from where the limb
     /// sits at rest (a character faces +Z with its left on +X, as CMU's and Bandai's do).
-    pub fn find(skeleton: &Skeleton) -> BodyParts {
+    pub(crate) fn find(skeleton: &Skeleton) -> BodyParts {
         let rest = rest_positions(skeleton);
         let root = rest.positions[0];
         let facing = rest.rotations[0];

@@ -39,7 +39,7 @@ pub enum Control {
     Toward([f64; 2]),
     /// Walk along a heading (radians about +Y, 0 = +Z), re-planned at every node.
     Heading(f64),
-    /// A player's stick along a heading: motion matching ([`super::matching::steer`]) answers
+    /// A player's stick along a heading: motion matching ([`super::matching`]) answers
     /// the direction; at a node's end the graph only keeps the pace ([`Controller::speed`],
     /// as [`Control::Random`] does), without the branch-and-bound search
     /// [`Control::Heading`] runs at every node (which would cost a search at every jump).

@@ -180,7 +180,7 @@ impl Player {
     /// player had that clip): a character whose graph was rebuilt over the same clips carries
     /// on from the frame it was playing instead of jumping to a new start. `None` when no node
     /// of `graph` holds the frame (the rebuild pruned it).
-    pub fn resume(
+    pub(crate) fn resume(
         graph: &MotionGraph,
         table: &PoseTable,
         controller: &mut Controller,

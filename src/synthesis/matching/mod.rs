@@ -19,5 +19,6 @@ mod trajectory;
 pub use features::{MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
 pub use search::{Match, MatchIndex};
 pub(crate) use steer::Ask;
-pub use steer::{MatchConfig, Steered, steer};
+pub(crate) use steer::{Steered, steer};
+pub use steer::MatchConfig;
 pub use trajectory::{DesiredMotion, RootState, predicted_trajectory};

@@ -74,7 +74,7 @@ impl Default for MatchConfig {
 
 /// What one call of [`steer`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Steered {
+pub(crate) enum Steered {
     /// Nothing is asked that matching serves (a random walk at its own pace).
     Idle,
     /// Not time to search yet.
@@ -194,7 +194,7 @@ impl Ask {
 /// Searches when it is time (or at once when the controller asks something new) and jumps
 /// when the best frame beats playing on by [`MatchConfig::margin`]. Between searches it costs
 /// a comparison of the request with the last one.
-pub fn steer(
+pub(crate) fn steer(
     player: &mut Player,
     graph: &MotionGraph,
     table: &PoseTable,
