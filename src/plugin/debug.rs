@@ -30,7 +30,7 @@ pub struct MotionGraphGizmos;
 
 /// A character's recent root positions (added by [`MotionGraphDebugPlugin`]).
 #[derive(Component, Debug, Clone, Default)]
-pub struct RootTrail(pub VecDeque<Vec3>);
+pub(crate) struct RootTrail(pub(crate) VecDeque<Vec3>);
 
 #[derive(Resource, Clone, Copy)]
 struct TrailLength(usize);

@@ -29,7 +29,7 @@ pub use components::{
     SteerHeading, SteerTarget, TransitionTaken,
 };
 #[cfg(feature = "debug-gizmos")]
-pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos, RootTrail};
+pub use debug::{MotionGraphDebugPlugin, MotionGraphGizmos};
 pub use error::BuildError;
 pub use feet::{Ground, NoFootLock};
 pub use motion::{CharacterMotion, CharacterPose};

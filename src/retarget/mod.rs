@@ -15,7 +15,7 @@ mod reference;
 mod transfer;
 
 pub use map::{JointMap, MapError};
-pub(crate) use parts::{Arm, BodyParts, Leg};
 pub use motion::{GroundOptions, RetargetedMotion, planted_toe_height, retarget_motion};
+pub(crate) use parts::{Arm, BodyParts, Leg};
 pub use reference::reference_pose;
 pub use transfer::{Retarget, TransferScratch};

@@ -95,7 +95,7 @@ pub struct Controller {
 
 /// What became of an action request.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActionOutcome {
+pub(crate) enum ActionOutcome {
     /// The requested motion started playing.
     Started(Action),
     /// The graph holds no such motion (or none reachable); the request was dropped.

@@ -32,7 +32,8 @@ pub use blend::BlendCurve;
 pub(crate) use blend::blend_weight_at;
 pub use cleanup::clean_foot_skate;
 pub(crate) use cleanup::{REACH_MARGIN, clean_foot_skate_raised};
-pub use controller::{Action, ActionOutcome, Control, Controller};
+pub(crate) use controller::ActionOutcome;
+pub use controller::{Action, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use foot_lock::FootLock;
 pub(crate) use foot_lock::{

@@ -19,6 +19,6 @@ mod trajectory;
 pub use features::{MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
 pub use search::{Match, MatchIndex};
 pub(crate) use steer::Ask;
-pub(crate) use steer::{Steered, steer};
 pub use steer::MatchConfig;
+pub(crate) use steer::{Steered, steer};
 pub use trajectory::{DesiredMotion, RootState, predicted_trajectory};
