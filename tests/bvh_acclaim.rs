@@ -1,13 +1,15 @@
-//! BVH as Acclaim ([`BvhMapping`]): every Acclaim joint sits where BVH forward kinematics puts
-//! the BVH joint it stands for, in every frame, and writing the clip back gives the BVH file's
-//! own channel values. On a hand-made hierarchy (a still, turned joint above the moving root,
+//! BVH as the core's skeleton and clips, and as Acclaim ([`BvhMapping`]): every joint sits where
+//! BVH forward kinematics puts the BVH joint it stands for, in every frame, the clips are those
+//! of the Acclaim files the hierarchy converts to bit for bit, and writing the channels back
+//! gives the BVH file's own values. On a hand-made hierarchy (a still, turned joint above the moving root,
 //! joints with several, one and no children, channel orders and counts that differ) and on
 //! every shared BVH file.
 
 mod common;
 
+use bevy_motion_graph::Clip;
 use bevy_motion_graph::formats::bvh::fk::{BvhPose, bvh_forward_kinematics};
-use bevy_motion_graph::formats::bvh::{BvhMapping, ToAcclaimError};
+use bevy_motion_graph::formats::bvh::{BvhMapping, BvhMappingError};
 use bevy_motion_graph::formats::{Bvh, files_with_extension, parse_bvh, read_bvh};
 use bevy_motion_graph::skeleton::{JointTransforms, Skeleton, forward_kinematics};
 use glam::DVec3;
@@ -38,19 +40,32 @@ fn expected(skeleton: &Skeleton, s: &BvhMapping, pose: &BvhPose) -> Vec<DVec3> {
     out
 }
 
+/// Every number of a clip, bit for bit (a sign of zero included).
+fn bits(clip: &Clip) -> (Vec<u32>, String, u64) {
+    let roots = clip.roots().iter().flat_map(|v| v.to_array());
+    let rotations = clip.rotations().iter().flat_map(|q| q.to_array());
+    let offsets = clip.offsets().iter().flat_map(|v| v.to_array());
+    let numbers = roots.chain(rotations).chain(offsets).map(f32::to_bits);
+    (numbers.collect(), clip.name.clone(), clip.fps.to_bits())
+}
+
 /// Converts `files` together; returns frames compared, the largest position difference
 /// (metres) and the largest channel difference after writing each clip back as BVH.
 fn check(files: &[(String, Bvh)], scale: f64) -> (usize, f64, f64) {
     let named: Vec<(&str, &Bvh)> = files.iter().map(|(n, b)| (n.as_str(), b)).collect();
     let (skeleton, s) = BvhMapping::new(&named, scale).unwrap();
-    // Every BVH joint below the still ones is some Acclaim joint's position.
+    // The skeleton is the one of the Acclaim file the hierarchy converts to.
+    assert_eq!(&skeleton, s.acclaim().skeleton());
+    // Every BVH joint below the still ones is some joint's position.
     let mut fk = JointTransforms::default();
     let mut pose = BvhPose::default();
     let (mut frames, mut worst, mut channels) = (0, 0.0f64, 0.0f64);
     for (name, bvh) in files {
-        let clip = s.clip(bvh, name).unwrap();
-        assert_eq!(clip.frame_count(), bvh.frame_count());
-        let poses = clip.to_clip(&skeleton);
+        let poses = s.clip(bvh, name).unwrap();
+        assert_eq!(poses.frame_count(), bvh.frame_count());
+        // Read straight from the file, the clip is the one its Acclaim channels play.
+        let clip = s.channels(bvh, name).unwrap();
+        assert_eq!(bits(&poses), bits(&clip.to_clip(s.acclaim())), "{name}");
         for f in 0..bvh.frame_count() {
             forward_kinematics(&skeleton, &poses.pose(f), &mut fk);
             bvh_forward_kinematics(bvh, f, &mut pose);
@@ -137,7 +152,7 @@ fn a_hand_made_hierarchy_keeps_every_joint_position_and_channel() {
     assert!(channels < 1e-9, "{channels}");
     let (skeleton, s) = BvhMapping::new(&[("a", &b)], 0.01).unwrap();
     assert_eq!(s.joints[s.motion_root].name, "Hips");
-    let names: Vec<&str> = skeleton.bones.iter().map(|b| b.name.as_str()).collect();
+    let names: Vec<&str> = skeleton.bones().iter().map(|b| b.name.as_str()).collect();
     assert_eq!(
         names,
         [
@@ -178,11 +193,11 @@ fn moving_joints_and_other_hierarchies_are_refused_by_name() {
     .unwrap();
     assert_eq!(
         BvhMapping::new(&[("m", &moving)], 0.01).unwrap_err(),
-        ToAcclaimError::MovingJoint("Arm".into())
+        BvhMappingError::MovingJoint("Arm".into())
     );
     let e = BvhMapping::new(&[("a", &b), ("m", &moving)], 0.01).unwrap_err();
     assert!(
-        matches!(&e, ToAcclaimError::Hierarchy { clip, .. } if clip == "m"),
+        matches!(&e, BvhMappingError::Hierarchy { clip, .. } if clip == "m"),
         "{e}"
     );
     assert!(
@@ -240,7 +255,7 @@ fn cmu_16_through_bvh_and_back_keeps_every_world_joint_position() {
             v
         };
         assert_eq!(names(&skeleton), names(&original));
-        let back = s.clip(&bvh, "clip").unwrap().to_clip(&skeleton);
+        let back = s.clip(&bvh, "clip").unwrap();
         let at: Vec<usize> = (0..original.joint_count())
             .map(|j| match j {
                 0 => 0,

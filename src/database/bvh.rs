@@ -1,17 +1,18 @@
-//! Databases of BVH files: one hierarchy, one frame rate, and the Acclaim skeleton that graphs
-//! and synthesis run on ([`BvhMapping`]), kept so motion can be written back as BVH.
+//! Databases of BVH files: one hierarchy, one frame rate, the skeleton and clips graphs and
+//! synthesis run on, and the [`BvhMapping`] kept so motion can be written back as BVH (or as
+//! Acclaim files).
 
 use super::Database;
-use crate::formats::bvh::{BvhMapping, ToAcclaimError, resample};
+use crate::formats::bvh::{BvhMapping, BvhMappingError, resample};
 use crate::formats::{Bvh, ReadError, files_with_extension, read_bvh};
 use std::path::Path;
 
 /// Why BVH motions do not make a database.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BvhDatabaseError {
-    /// The files do not make one Acclaim skeleton.
+    /// The files do not make one skeleton.
     #[error(transparent)]
-    Skeleton(#[from] ToAcclaimError),
+    Skeleton(#[from] BvhMappingError),
     /// No scale was given and the first clip's pose has no height to guess a unit from.
     #[error("clip `{0}`: the first frame has no height to guess a unit from; give a scale")]
     NoUnit(String),
@@ -31,7 +32,7 @@ impl Database {
         scale: Option<f64>,
     ) -> Result<Self, BvhDatabaseError> {
         let Some((first_name, first)) = files.first() else {
-            return Err(ToAcclaimError::Empty("no BVH clips".into()).into());
+            return Err(BvhMappingError::Empty("no BVH clips".into()).into());
         };
         let (scale, unit) = match scale {
             Some(s) if s.is_finite() && s > 0.0 => (s, format!("{s} m per unit (given)")),
@@ -55,11 +56,11 @@ impl Database {
         mapping.unit = unit;
         let clips = files
             .iter()
-            .map(|(n, b)| Ok(mapping.clip(b, n)?.to_clip(&skeleton)))
+            .map(|(n, b)| Ok(mapping.clip(b, n)?))
             .collect::<Result<_, BvhDatabaseError>>()?;
         Ok(Self {
-            skeleton: skeleton.skeleton().clone(),
-            asf: Some(skeleton),
+            skeleton,
+            asf: None,
             clips,
             bvh: Some(mapping),
         })
@@ -113,8 +114,8 @@ impl Database {
         let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
         let db = Self::from_bvh(files, scale).map_err(|e| {
             let named = match &e {
-                BvhDatabaseError::Skeleton(ToAcclaimError::Hierarchy { clip, .. })
-                | BvhDatabaseError::Skeleton(ToAcclaimError::Empty(clip))
+                BvhDatabaseError::Skeleton(BvhMappingError::Hierarchy { clip, .. })
+                | BvhDatabaseError::Skeleton(BvhMappingError::Empty(clip))
                 | BvhDatabaseError::NoUnit(clip) => names.iter().position(|n| n == clip),
                 BvhDatabaseError::BadScale(_) => None,
                 // A moving joint or an unusable name: the first file's hierarchy says so.

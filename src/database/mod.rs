@@ -23,9 +23,9 @@ use std::path::Path;
 pub struct Database {
     /// The skeleton every clip plays on.
     pub skeleton: Skeleton,
-    /// The Acclaim skeleton file the clips were read with (for a database of BVH files, the
-    /// one their hierarchy lowers to): what writing motion back as `.amc` needs, its skeleton
-    /// [`Database::skeleton`]. `None` for a database made from a [`Skeleton`] alone.
+    /// The Acclaim skeleton file the clips were read with, its skeleton [`Database::skeleton`].
+    /// `None` for a database of BVH files (their mapping converts to one:
+    /// [`Database::acclaim`]) or made from a [`Skeleton`] alone.
     pub asf: Option<Asf>,
     /// The clips.
     pub clips: Vec<Clip>,
@@ -226,11 +226,22 @@ impl Database {
         self.poses_and_positions().1
     }
 
+    /// The Acclaim skeleton motion of this database is written as `.amc` with: the file the
+    /// clips were read with, or the one a BVH database's hierarchy converts to
+    /// ([`BvhMapping::acclaim`]); `None` for a database made from a [`Skeleton`] alone.
+    pub fn acclaim(&self) -> Option<&Asf> {
+        self.asf
+            .as_ref()
+            .or(self.bvh.as_ref().map(BvhMapping::acclaim))
+    }
+
     /// A stable 64-bit FNV-1a hash of the skeleton and every clip's name, rate and poses: a
     /// cached graph records it to detect a changed database.
     pub fn content_hash(&self) -> u64 {
         let mut h = Fnv::default();
-        match &self.asf {
+        // A BVH database hashes the Acclaim skeleton it converts to, as it did when it was read
+        // through one (graphs saved then stay current).
+        match self.acclaim() {
             Some(asf) => {
                 h.write(crate::formats::write_asf(asf).as_bytes());
                 h.write(&asf.scale.to_le_bytes());

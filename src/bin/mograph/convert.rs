@@ -43,7 +43,7 @@ pub(crate) fn convert(
         let db = Database::from_bvh(vec![(name.clone(), bvh.clone())], scale)
             .map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
         // The file's own channels, so AMC and BVH out are written from them, exactly.
-        let channels = db.bvh.as_ref().map(|m| m.clip(&bvh, &name)).transpose();
+        let channels = db.bvh.as_ref().map(|m| m.channels(&bvh, &name)).transpose();
         let channels = channels.map_err(|e| Failure(format!("{}: {e}", motion.display())))?;
         (db, channels)
     } else {

@@ -53,7 +53,7 @@ pub(crate) fn write_motion(
     // with its channels is already that; a database without an Acclaim skeleton plays its
     // poses as they are.
     let (made, decoded);
-    let (amc, played) = match (channels, &db.asf) {
+    let (amc, played) = match (channels, db.acclaim()) {
         (Some(amc), _) => (Some(amc), clip),
         (None, Some(asf)) => {
             let mut amc = Amc::from_poses(asf, &clip.poses(), clip.fps, &clip.name);
@@ -85,7 +85,7 @@ pub(crate) fn write_motion(
     }
     // A database read from glTF has no Acclaim skeleton: .bvh is written from its poses (the
     // core), .amc would need an .asf made up for it.
-    let (Some(amc), Some(acclaim)) = (amc, &db.asf) else {
+    let (Some(amc), Some(acclaim)) = (amc, db.acclaim()) else {
         if extension(out) == "bvh" {
             let bvh = poses_to_bvh(&db.skeleton, &played.poses(), clip.fps)
                 .map_err(|e| Failure(format!("{}: {e}", out.display())))?;

@@ -11,6 +11,7 @@ mod file;
 mod pose;
 mod write;
 
+pub(crate) use channels::axis_quat;
 pub use channels::{AngleUnit, Axis, Dof, RotationOrder};
 pub use compare::SkeletonDifference;
 pub(crate) use euler::closest_euler;

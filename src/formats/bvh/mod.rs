@@ -13,19 +13,23 @@
 //! Tabs, CRLF line ends, a UTF-8 byte-order mark and blank lines are accepted; anything else
 //! unexpected is a [`ParseError`] naming its line.
 
+mod acclaim;
+mod bones;
+mod core;
 pub mod fk;
 mod from_acclaim;
 mod from_core;
 mod hierarchy;
+mod mapping;
+mod mapping_error;
 mod resample;
-mod to_acclaim;
 mod units;
 mod write;
 
 pub use from_acclaim::acclaim_to_bvh;
 pub use from_core::{ToBvhError, poses_to_bvh};
+pub use mapping::{BvhMapping, BvhMappingError};
 pub use resample::resample;
-pub use to_acclaim::{BvhMapping, ToAcclaimError};
 pub use units::BvhUnit;
 pub use write::write_bvh;
 
