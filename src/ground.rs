@@ -37,12 +37,12 @@ impl Alignment {
     }
 
     /// The rotation as a quaternion.
-    pub fn rotation(&self) -> Quat {
+    pub(crate) fn rotation(&self) -> Quat {
         Quat::from_rotation_y(self.angle as f32)
     }
 
     /// The inverse motion.
-    pub fn inverse(&self) -> Alignment {
+    pub(crate) fn inverse(&self) -> Alignment {
         let (s, c) = self.angle.sin_cos();
         let [tx, tz] = self.translation;
         // R(-θ) · (-t)
@@ -54,7 +54,7 @@ impl Alignment {
 
     /// `self` applied first, then `outer`: `outer ∘ self`. Chains of clip placements read left
     /// to right: `clip.then(&placement)`.
-    pub fn then(&self, outer: &Alignment) -> Alignment {
+    pub(crate) fn then(&self, outer: &Alignment) -> Alignment {
         let (s, c) = outer.angle.sin_cos();
         let [x, z] = self.translation;
         Alignment {

@@ -168,7 +168,7 @@ impl Database {
     }
 
     /// The global index of each clip's first frame, plus the total at the end.
-    pub fn clip_starts(&self) -> Vec<usize> {
+    pub(crate) fn clip_starts(&self) -> Vec<usize> {
         let mut starts = Vec::with_capacity(self.clips.len() + 1);
         let mut at = 0;
         for c in &self.clips {
@@ -177,15 +177,6 @@ impl Database {
         }
         starts.push(at);
         starts
-    }
-
-    /// Every frame's pose, clip after clip.
-    pub fn poses(&self) -> Vec<Pose> {
-        let mut out = Vec::with_capacity(self.frame_count());
-        for c in &self.clips {
-            out.extend(c.poses());
-        }
-        out
     }
 
     /// Every frame's pose and world joint positions (frame-major, [`Skeleton::joint_count`]

@@ -59,7 +59,7 @@ pub enum ParseErrorKind {
 
 impl ParseError {
     /// An error of `kind` on `line` (1-based) with the given cause.
-    pub fn new(line: usize, kind: ParseErrorKind, cause: impl Into<String>) -> Self {
+    pub(crate) fn new(line: usize, kind: ParseErrorKind, cause: impl Into<String>) -> Self {
         Self {
             file: None,
             line,

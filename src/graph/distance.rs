@@ -10,7 +10,7 @@ use crate::ground::Alignment;
 /// The windowed distance of a database under some parameters, evaluated exactly (f64) on
 /// demand: what the graph builder's fast path approximates and then refines.
 ///
-/// Frames are numbered globally, clip after clip ([`Database::clip_starts`]).
+/// Frames are numbered globally, clip after clip ([`DistanceField::global`]).
 pub struct DistanceField {
     features: Features,
     layout: WindowLayout,
@@ -29,11 +29,6 @@ impl DistanceField {
             metric: params.metric,
             starts,
         }
-    }
-
-    /// Frames in the database.
-    pub fn frame_count(&self) -> usize {
-        self.layout.n
     }
 
     /// The global index of a clip frame.

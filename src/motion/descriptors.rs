@@ -54,7 +54,7 @@ pub struct NodeMotion {
 
 impl NodeMotion {
     /// The summary of `frames` (one clip's frames, in order) played at `fps`.
-    pub fn of(frames: &[FrameMotion], fps: f64) -> Self {
+    pub(crate) fn of(frames: &[FrameMotion], fps: f64) -> Self {
         if frames.is_empty() {
             return Self::default();
         }

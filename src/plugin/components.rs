@@ -89,7 +89,7 @@ impl MotionDatabase {
     }
 
     /// Every folder of the database, the first one first.
-    pub fn folders(&self) -> impl Iterator<Item = &str> {
+    pub(crate) fn folders(&self) -> impl Iterator<Item = &str> {
         std::iter::once(self.folder.as_str()).chain(self.more_folders.iter().map(String::as_str))
     }
 }

@@ -63,7 +63,7 @@ pub struct Controller {
     /// whose root moves at this speed (the character changes pace through the graph, never by
     /// playing faster). `None` leaves the pace to the mode.
     pub speed: Option<f64>,
-    /// A one-off action to play next ([`Controller::request`]).
+    /// A one-off action (a jump) to play as soon as the graph allows; taken when it starts.
     pub action: Option<Action>,
     /// Search settings for paths and steering.
     pub plan: PlanConfig,
@@ -128,17 +128,12 @@ impl Controller {
     }
 
     /// Switches mode (a new path starts counting arc length from the next decision).
-    pub fn set(&mut self, control: Control) {
+    pub(crate) fn set(&mut self, control: Control) {
         if self.control != control {
             self.control = control;
             self.path_started = false;
             self.arrived = false;
         }
-    }
-
-    /// Asks for a one-off action (a jump) as soon as the graph allows.
-    pub fn request(&mut self, action: Action) {
-        self.action = Some(action);
     }
 
     /// What became of the last action request since the previous call.
@@ -392,7 +387,8 @@ impl Controller {
     }
 
     /// A random-walk step: `random_edge`, remembered as taken.
-    pub fn walk(&mut self, graph: &MotionGraph, node: usize) -> usize {
+    #[cfg(test)]
+    pub(crate) fn walk(&mut self, graph: &MotionGraph, node: usize) -> usize {
         let edge = self.random_edge(graph, node);
         self.record(graph, node, edge);
         edge

@@ -25,7 +25,12 @@ const SHARED_PACES: usize = 32;
 
 impl PaceCache {
     /// The table for `speed` on `graph` at `fps`, computed on first use.
-    pub fn get(&self, graph: &MotionGraph, speed: f64, fps: f64) -> std::sync::Arc<PaceValues> {
+    pub(crate) fn get(
+        &self,
+        graph: &MotionGraph,
+        speed: f64,
+        fps: f64,
+    ) -> std::sync::Arc<PaceValues> {
         let mut kept = self.0.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(p) = kept
             .iter()

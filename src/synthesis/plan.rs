@@ -145,7 +145,7 @@ impl GroundPath {
     }
 
     /// The point at arc length `s`, clamped to the path.
-    pub fn at(&self, s: f64) -> [f64; 2] {
+    pub(crate) fn at(&self, s: f64) -> [f64; 2] {
         if s <= 0.0 {
             return self.points[0];
         }

@@ -278,22 +278,22 @@ impl Player {
     }
 
     /// The node being played (the target once a blend starts).
-    pub fn node(&self) -> usize {
+    pub(crate) fn node(&self) -> usize {
         self.node
     }
 
     /// Frames played since the start.
-    pub fn clock(&self) -> f64 {
+    pub(crate) fn clock(&self) -> f64 {
         self.clock
     }
 
     /// Whether a transition is being blended now.
-    pub fn blending(&self) -> bool {
+    pub(crate) fn blending(&self) -> bool {
         matches!(self.segment, Segment::Blend { .. })
     }
 
     /// The clip frame being played (the target's during a blend).
-    pub fn frame(&self) -> FrameRef {
+    pub(crate) fn frame(&self) -> FrameRef {
         match self.segment {
             Segment::Play { clip, first, .. } => FrameRef {
                 clip,

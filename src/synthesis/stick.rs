@@ -80,7 +80,7 @@ impl Stick {
     }
 
     /// The command in force at `t` (the first before the first command's time).
-    pub fn at(&self, t: f64) -> StickCommand {
+    pub(crate) fn at(&self, t: f64) -> StickCommand {
         let i = self.commands.partition_point(|c| c.t <= t);
         self.commands[i.saturating_sub(1)]
     }

@@ -34,7 +34,7 @@ pub struct Amc {
 
 impl Amc {
     /// An empty clip for `skeleton`, to be filled with [`Amc::push_frame`].
-    pub fn new(name: impl Into<String>, skeleton: &Asf, fps: f64, unit: AngleUnit) -> Self {
+    pub(crate) fn new(name: impl Into<String>, skeleton: &Asf, fps: f64, unit: AngleUnit) -> Self {
         Self::of_frames(name.into(), skeleton.channel_count(), Vec::new(), fps, unit)
     }
 
@@ -87,7 +87,7 @@ impl Amc {
     ///
     /// # Panics
     /// When `channels` has the wrong length (a programming error, not bad input).
-    pub fn push_frame(&mut self, channels: &[f64]) {
+    pub(crate) fn push_frame(&mut self, channels: &[f64]) {
         assert_eq!(
             channels.len(),
             self.channels_per_frame,
@@ -123,7 +123,7 @@ impl Amc {
     }
 
     /// Whether this clip's channel layout fits `skeleton`.
-    pub fn fits(&self, skeleton: &Asf) -> bool {
+    pub(crate) fn fits(&self, skeleton: &Asf) -> bool {
         self.channels_per_frame == skeleton.channel_count()
     }
 
@@ -132,8 +132,8 @@ impl Amc {
         pose_from_channels(skeleton, self.frame(i), self.angle_unit, pose);
     }
 
-    /// The motion: every frame's pose on `skeleton` (which the channels must fit,
-    /// [`Amc::fits`]), under the same name and rate.
+    /// The motion: every frame's pose on `skeleton` (whose channels these must be), under the
+    /// same name and rate.
     pub fn to_clip(&self, skeleton: &Asf) -> Clip {
         let mut clip = Clip::new(self.name.clone(), self.fps, skeleton.joint_count());
         let mut pose = Pose::rest(skeleton);

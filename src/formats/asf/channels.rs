@@ -17,7 +17,7 @@ pub enum Axis {
 
 impl Axis {
     /// The unit vector along this axis.
-    pub fn unit(self) -> Vec3 {
+    pub(crate) fn unit(self) -> Vec3 {
         match self {
             Axis::X => Vec3::X,
             Axis::Y => Vec3::Y,
@@ -118,7 +118,7 @@ pub enum Dof {
 
 impl Dof {
     /// Parses a dof token (`rx`, `TX`, `l`, …; case-insensitive).
-    pub fn parse(token: &str) -> Option<Self> {
+    pub(crate) fn parse(token: &str) -> Option<Self> {
         Some(match token.to_ascii_lowercase().as_str() {
             "rx" => Dof::Rx,
             "ry" => Dof::Ry,
@@ -132,7 +132,7 @@ impl Dof {
     }
 
     /// The token as bone `dof` lines write it (lower case).
-    pub fn token(self) -> &'static str {
+    pub(crate) fn token(self) -> &'static str {
         match self {
             Dof::Rx => "rx",
             Dof::Ry => "ry",
@@ -178,7 +178,7 @@ pub enum AngleUnit {
 impl AngleUnit {
     /// Converts a value in this unit to radians.
     #[inline]
-    pub fn to_radians(self, v: f64) -> f64 {
+    pub(crate) fn to_radians(self, v: f64) -> f64 {
         match self {
             AngleUnit::Degrees => v.to_radians(),
             AngleUnit::Radians => v,

@@ -27,7 +27,7 @@ pub enum SkeletonDifference {
 impl SkeletonDifference {
     /// Whether the two are the same rig (only their proportions differ), so one's clips can be
     /// carried onto the other.
-    pub fn same_rig(&self) -> bool {
+    pub(crate) fn same_rig(&self) -> bool {
         matches!(self, Self::Proportions(_))
     }
 }
@@ -46,7 +46,7 @@ impl Asf {
     /// How `self` differs from `other` (`None`: the same skeleton, whose clips play on the
     /// other as they are). The first difference of the coarsest kind is the one reported,
     /// said of `self` ("its bone 3 is `lhipjoint`, not `lfemur`").
-    pub fn difference(&self, other: &Asf) -> Option<SkeletonDifference> {
+    pub(crate) fn difference(&self, other: &Asf) -> Option<SkeletonDifference> {
         self.skeleton()
             .hierarchy_difference(other)
             .map(SkeletonDifference::Hierarchy)

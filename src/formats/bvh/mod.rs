@@ -68,7 +68,7 @@ impl BvhChannel {
     }
 
     /// Its `CHANNELS` token.
-    pub fn token(self) -> &'static str {
+    pub(crate) fn token(self) -> &'static str {
         match self {
             Self::Xposition => "Xposition",
             Self::Yposition => "Yposition",
@@ -80,7 +80,7 @@ impl BvhChannel {
     }
 
     /// The axis (0 = X, 1 = Y, 2 = Z) and whether it is a rotation.
-    pub fn axis(self) -> (usize, bool) {
+    pub(crate) fn axis(self) -> (usize, bool) {
         match self {
             Self::Xposition => (0, false),
             Self::Yposition => (1, false),

@@ -120,7 +120,7 @@ impl Player {
     /// Jumps to clip frame `entry` of `node` now (a motion-matching jump): the new clip is
     /// placed where the root is, facing where it faces, and the difference between the pose
     /// shown and the new one decays by inertialization.
-    pub fn jump(
+    pub(crate) fn jump(
         &mut self,
         graph: &MotionGraph,
         table: &PoseTable,
