@@ -65,7 +65,7 @@ pub(super) fn acclaim_skeleton(layout: &Layout, scale: f64) -> Result<Asf, Inval
 }
 
 /// The unit direction of a bone's vector (up for a zero vector), as an `.asf` states it.
-pub(super) fn direction(v: DVec3) -> [f64; 3] {
+fn direction(v: DVec3) -> [f64; 3] {
     let length = v.length();
     if length > 0.0 {
         (v / length).to_array()
@@ -76,6 +76,6 @@ pub(super) fn direction(v: DVec3) -> [f64; 3] {
 
 /// The root's rest orientation as the `.asf` writes it: XYZ Euler angles in degrees of the
 /// still joints' rotation above the motion root.
-pub(super) fn rest_orientation_degrees(layout: &Layout) -> [f64; 3] {
+fn rest_orientation_degrees(layout: &Layout) -> [f64; 3] {
     quat_to_euler(layout.above.1.as_quat(), RotationOrder::XYZ).map(f64::to_degrees)
 }

@@ -1,56 +1,44 @@
 //! BVH motion as the core's [`Skeleton`] and [`Clip`]s, straight from the file's channels: the
 //! bones of the [`Layout`], each frame's rotations from the joints' Euler channels.
 //!
-//! The numbers are those of the Acclaim skeleton the same hierarchy converts to
-//! ([`super::acclaim`]), operation for operation (a bone's vector through its direction and
-//! length, the root's rest orientation through its Euler angles in degrees), so a BVH database
-//! and its `.asf`/`.amc` conversion play the same motion bit for bit (tests/bvh_acclaim.rs).
+//! A BVH database and its `.asf`/`.amc` conversion ([`super::acclaim`]) play the same motion:
+//! the Acclaim route passes the bone vectors through a direction and a length and the rest
+//! orientation through Euler degrees in f64, which changes nothing once rounded to f32
+//! (tests/bvh_acclaim.rs holds the two equal bit for bit on every shared BVH file).
 
 use super::Bvh;
-use super::acclaim::{direction, rest_orientation_degrees};
 use super::bones::Layout;
 use super::fk::local_transform;
 use crate::Clip;
-use crate::formats::asf::{AngleUnit, Dof, RotationOrder, axis_quat};
+use crate::formats::asf::{AngleUnit, Dof, axis_quat};
 use crate::skeleton::{Bone, InvalidSkeleton, Pose, Skeleton};
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 /// The skeleton of `layout` in metres (`scale` metres per file unit).
 pub(super) fn core_skeleton(layout: &Layout, scale: f64) -> Result<Skeleton, InvalidSkeleton> {
-    // No bone has an `axis` frame: its rotation is the one an Acclaim file of no axis states.
-    let frame = no_axis();
     let bones = layout
         .bones
         .iter()
-        .map(|b| {
-            let length = b.vector.length();
-            let d = direction(b.vector).map(|v| v * length * scale);
-            Bone {
-                name: b.name.clone(),
-                parent: b.parent,
-                offset: Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32),
-                rotates: !b.dofs.is_empty(),
-                hinge: frame
-                    * b.dofs
-                        .first()
-                        .and_then(|&(d, _)| d.rotation_axis())
-                        .map_or(Vec3::X, |a| a.unit()),
-            }
+        .map(|b| Bone {
+            name: b.name.clone(),
+            parent: b.parent,
+            offset: (b.vector * scale).as_vec3(),
+            rotates: !b.dofs.is_empty(),
+            // A knee's hinge is its first rotation channel's axis.
+            hinge: b
+                .dofs
+                .first()
+                .and_then(|&(d, _)| d.rotation_axis())
+                .map_or(Vec3::X, |a| a.unit()),
         })
         .collect();
-    let orientation = rest_orientation_degrees(layout).map(|v| AngleUnit::Degrees.to_radians(v));
     Ok(Skeleton::new(
         layout.joints[layout.motion_root].name.clone(),
         bones,
         Vec3::ZERO,
-        RotationOrder::XYZ.to_quat(orientation),
+        layout.above.1.as_quat(),
     )?
     .with_bone_translation(false))
-}
-
-/// The rotation of a bone's (absent) `axis` frame.
-fn no_axis() -> Quat {
-    RotationOrder::XYZ.to_quat([0.0; 3])
 }
 
 /// What decoding a clip reads of the mapping.
@@ -74,7 +62,6 @@ impl Decode<'_> {
             rotations: vec![Quat::IDENTITY; joints],
             ..Pose::default()
         };
-        let frame_axis = no_axis();
         // The product of a joint's rotation channels (degrees), innermost first.
         let turn = |dofs: &[(Dof, usize)], values: &[f64]| {
             dofs.iter()
@@ -94,8 +81,7 @@ impl Decode<'_> {
             );
             pose.rotations[0] = self.rest * turn(self.root_dofs, values);
             for (i, dofs) in self.bone_dofs.iter().enumerate() {
-                let q = turn(dofs, values);
-                pose.rotations[i + 1] = frame_axis * q * frame_axis.conjugate();
+                pose.rotations[i + 1] = turn(dofs, values);
             }
             clip.push(&pose);
         }
