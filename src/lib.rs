@@ -1,9 +1,9 @@
 //! Motion graphs (Kovar, Gleicher & Pighin, *Motion Graphs*, SIGGRAPH 2002) for Bevy.
 //!
-//! Give it an unlabelled motion-capture database in Acclaim format (one `.asf` skeleton and its
-//! `.amc` clips, as in the CMU database): it builds a graph whose edges are good transitions
-//! between clips, then drives any number of characters through that graph, continuous and
-//! steerable.
+//! Give it an unlabelled motion-capture database (Acclaim `.asf` and `.amc` files as in the CMU
+//! database, BVH files, or a game character's glTF clips): it builds a graph whose edges are
+//! good transitions between clips, then drives any number of characters through that graph,
+//! continuous and steerable.
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -27,14 +27,15 @@
 //!     .run();
 //! ```
 //!
-//! Steer characters with [`plugin::SteerTarget`], [`plugin::SteerHeading`] and
-//! [`plugin::FollowPath`]; hear about them through [`plugin::TransitionTaken`] and
+//! Steer characters with a player's stick ([`plugin::MovementInput`]),
+//! [`plugin::SteerTarget`], [`plugin::SteerHeading`] and [`plugin::FollowPath`]; hear about them through [`plugin::TransitionTaken`] and
 //! [`plugin::CharacterArrived`].
 //!
-//! The stages, each usable without Bevy: [`formats`] (ASF/AMC reading and writing),
-//! [`skeleton`] (poses, forward kinematics), [`database`], [`graph`] (construction, cache),
-//! [`synthesis`] (playback, blending, random walks, path following, foot-skate cleanup, AMC
-//! export); then [`plugin`], the Bevy side. Features: `cli` (the `mograph` binary), `heatmap`,
+//! The stages, each usable without Bevy: [`skeleton`] and [`clip`] (the core: skeletons,
+//! poses, clips, forward kinematics), [`formats`] (ASF/AMC, BVH and glTF reading and writing,
+//! into and out of the core), [`database`], [`graph`] (construction, cache), [`synthesis`]
+//! (playback, blending, random walks, path following, motion matching, foot placement,
+//! foot-skate cleanup); then [`plugin`], the Bevy side. Features: `cli` (the `mograph` binary), `heatmap`,
 //! `file_watcher` (hot reload), `debug-gizmos`, `viewer` (the example scene),
 //! `animation-compare`.
 #![warn(missing_docs)]
