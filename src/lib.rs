@@ -27,17 +27,16 @@
 //!     .run();
 //! ```
 //!
-//! Steer characters with a player's stick ([`plugin::MovementInput`]),
-//! [`plugin::SteerTarget`], [`plugin::SteerHeading`] and [`plugin::FollowPath`]; hear about them through [`plugin::TransitionTaken`] and
-//! [`plugin::CharacterArrived`].
+//! Steer characters with a player's stick ([`plugin::MovementInput`]), [`plugin::SteerTarget`],
+//! [`plugin::SteerHeading`] and [`plugin::FollowPath`]; hear about them through
+//! [`plugin::TransitionTaken`] and [`plugin::CharacterArrived`].
 //!
-//! The stages, each usable without Bevy: [`skeleton`] and [`clip`] (the core: skeletons,
-//! poses, clips, forward kinematics), [`formats`] (ASF/AMC, BVH and glTF reading and writing,
-//! into and out of the core), [`database`], [`graph`] (construction, cache), [`synthesis`]
-//! (playback, blending, random walks, path following, motion matching, foot placement,
-//! foot-skate cleanup); then [`plugin`], the Bevy side. Features: `cli` (the `mograph` binary), `heatmap`,
-//! `file_watcher` (hot reload), `debug-gizmos`, `viewer` (the example scene),
-//! `animation-compare`.
+//! The stages, each usable without Bevy: [`skeleton`] and [`clip`] (the core: skeletons, poses,
+//! clips, forward kinematics), [`formats`] (ASF/AMC, BVH and glTF reading and writing, into and out
+//! of the core), [`database`], [`graph`] (construction, cache), [`synthesis`] (playback, blending,
+//! random walks, path following, motion matching, foot placement, foot-skate cleanup); then
+//! [`plugin`], the Bevy side. Features: `cli` (the `mograph` binary), `heatmap`, `file_watcher`
+//! (hot reload), `debug-gizmos`, `viewer` (the example scene), `animation-compare`.
 #![warn(missing_docs)]
 
 pub mod clip;

@@ -2,13 +2,13 @@
 //! renderer deforms with the joints (what the crowd example shows and `mograph synth --out
 //! X.glb` writes, so motion can be looked at on a body rather than on sticks).
 //!
-//! [`mannequin`] gives a [`SkinnedMesh`], which [`crate::formats::gltf::write_glb`] writes.
-//! Every bone longer than a centimetre gets a body segment: an ellipsoid from the bone's start
-//! to its end, as thick as the part it is (torso, head, thigh, forearm… from
-//! the body parts retargeting finds). A segment's vertices near the bone's start are skinned partly to the parent
-//! joint, so limbs and torso bend smoothly at the joints instead of breaking apart. Joint `j`
-//! of the skin is node `j` of the skeleton's joints in the glTF and Bevy conventions: the
-//! root, then bone `i` at `1 + i`, placed at the bone's start and turned by its world rotation.
+//! [`mannequin`] gives a [`SkinnedMesh`], which [`crate::formats::gltf::write_glb`] writes. Every
+//! bone longer than a centimetre gets a body segment: an ellipsoid from the bone's start to its
+//! end, as thick as the part it is (torso, head, thigh, forearm… from the body parts retargeting
+//! finds). A segment's vertices near the bone's start are skinned partly to the parent joint, so
+//! limbs and torso bend smoothly at the joints instead of breaking apart. Joint `j` of the skin is
+//! node `j` of the skeleton's joints in the glTF and Bevy conventions: the root, then bone `i` at
+//! `1 + i`, placed at the bone's start and turned by its world rotation.
 
 use crate::formats::gltf::SkinnedMesh;
 use crate::retarget::BodyParts;

@@ -1,9 +1,9 @@
 //! BVH as the core's skeleton and clips, and as Acclaim ([`BvhMapping`]): every joint sits where
-//! BVH forward kinematics puts the BVH joint it stands for, in every frame, the clips are those
-//! of the Acclaim files the hierarchy converts to bit for bit, and writing the channels back
-//! gives the BVH file's own values. On a hand-made hierarchy (a still, turned joint above the moving root,
-//! joints with several, one and no children, channel orders and counts that differ) and on
-//! every shared BVH file.
+//! BVH forward kinematics puts the BVH joint it stands for, in every frame, the clips are those of
+//! the Acclaim files the hierarchy converts to bit for bit, and writing the channels back gives the
+//! BVH file's own values. On a hand-made hierarchy (a still, turned joint above the moving root,
+//! joints with several, one and no children, channel orders and counts that differ) and on every
+//! shared BVH file.
 
 mod common;
 

@@ -155,10 +155,10 @@ fn knee_bends(r: &FeetRun) -> Vec<f32> {
 }
 
 /// Issue 28's measure on CMU 16 with the plugin's defaults: planted toes slide at most 0.3× the
-/// source's own (measured 2026-12-24: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked
-/// 13.4 mm/s = 0.15×), and the ankle over the same frames moves less than the source's (91.1
-/// mm/s; unlocked 150.0, locked 55.5: the heel held too); legs keep their length, knees never pass straight, no joint jumps
-/// beyond the source's largest steps.
+/// source's own (measured 2026-12-24: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked 13.4
+/// mm/s = 0.15×), and the ankle over the same frames moves less than the source's (91.1 mm/s;
+/// unlocked 150.0, locked 55.5: the heel held too); legs keep their length, knees never pass
+/// straight, no joint jumps beyond the source's largest steps.
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn planted_toes_hold_on_cmu_16() {

@@ -147,10 +147,10 @@ pub fn leg_length(skeleton: &Skeleton) -> f64 {
     (fk.positions[0].y - lowest) as f64
 }
 
-/// `clip`, of `from`, played on `to` (the same rig: the same joints and channels, other
-/// proportions at most, [`crate::formats::SkeletonDifference`]): each bone's rotation relative to its
-/// parent kept (what a [`Pose`] holds, whatever `axis` frames the two files write angles in),
-/// the root's rotation kept, its translation scaled by `leg_length(to) / leg_length(from)`.
+/// `clip`, of `from`, played on `to` (the same rig: the same joints and channels, other proportions
+/// at most, [`crate::formats::SkeletonDifference`]): each bone's rotation relative to its parent
+/// kept (what a [`Pose`] holds, whatever `axis` frames the two files write angles in), the root's
+/// rotation kept, its translation scaled by `leg_length(to) / leg_length(from)`.
 pub fn carry_clip(clip: &Clip, from: &Skeleton, to: &Skeleton) -> Clip {
     let ratio = leg_length(to) / leg_length(from);
     let ratio = if ratio.is_finite() && ratio > 0.0 {

@@ -29,10 +29,11 @@ pub enum Control {
     /// A random walk by the edge probabilities, never straight back to the previous node.
     #[default]
     Random,
-    /// Follow a ground path (branch and bound over walks, Kovar et al. 2002 §5); back to [`Control::Random`] at
-    /// its end (within [`Controller::arrive_radius`] of its last point, or after walking twice
-    /// its length). Each search starts from the walker's progress along the path (its closest
-    /// point ahead of the last progress), so a walker pushed off the path is led back to it.
+    /// Follow a ground path (branch and bound over walks, Kovar et al. 2002 §5); back to
+    /// [`Control::Random`] at its end (within [`Controller::arrive_radius`] of its last point, or
+    /// after walking twice its length). Each search starts from the walker's progress along the
+    /// path (its closest point ahead of the last progress), so a walker pushed off the path is led
+    /// back to it.
     Path(GroundPath),
     /// Walk toward a point on the ground (x, z), re-planned at every node; back to
     /// [`Control::Random`] once within [`Controller::arrive_radius`].

@@ -8,15 +8,15 @@
 
 use super::acclaim::acclaim_skeleton;
 use super::bones::{Layout, hierarchy_difference};
-use super::core::{Decode, core_skeleton};
 use super::fk::local_transform;
 pub use super::mapping_error::BvhMappingError;
+use super::skeleton::core_skeleton;
 use super::{Bvh, BvhJoint};
 use crate::Clip;
 use crate::formats::Amc;
-use crate::formats::asf::{AngleUnit, Asf, Dof};
-use crate::skeleton::Skeleton;
-use glam::{DQuat, DVec3, Quat};
+use crate::formats::asf::{AngleUnit, Asf, Dof, axis_quat};
+use crate::skeleton::{Pose, Skeleton};
+use glam::{DQuat, DVec3, Quat, Vec3};
 
 /// Where one BVH channel's value comes from when a clip is written back.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,10 +42,9 @@ pub struct BvhMapping {
     pub unit: String,
     /// Metres per file unit.
     scale: f64,
-    /// The still joints' transform above the motion root (file units).
+    /// The still joints' transform above the motion root (file units); its rotation is the
+    /// skeleton's rest orientation.
     above: (DVec3, DQuat),
-    /// The skeleton's rest orientation.
-    rest: Quat,
     /// The motion root's rotation channels, and each bone's (application order), with the
     /// BVH channel each reads.
     root_dofs: Vec<(Dof, usize)>,
@@ -95,7 +94,6 @@ impl BvhMapping {
         let mapping = Self {
             width: acclaim.channel_count(),
             bone_dofs: layout.bones.iter().map(|b| b.dofs.clone()).collect(),
-            rest: skeleton.rest_orientation(),
             root_dofs: layout.root_dofs,
             above: layout.above,
             motion_root: layout.motion_root,
@@ -119,15 +117,43 @@ impl BvhMapping {
     /// when its hierarchy is not this one's.
     pub fn clip(&self, bvh: &Bvh, name: &str) -> Result<Clip, BvhMappingError> {
         self.check(bvh, name)?;
-        let decode = Decode {
-            motion_root: self.motion_root,
-            above: self.above,
-            scale: self.scale,
-            root_dofs: &self.root_dofs,
-            bone_dofs: &self.bone_dofs,
-            rest: self.rest,
+        Ok(self.decode(bvh, name))
+    }
+
+    /// Every frame of `bvh` (of this mapping's hierarchy) as a pose of the mapping's skeleton,
+    /// in a clip called `name` at the file's rate.
+    fn decode(&self, bvh: &Bvh, name: &str) -> Clip {
+        let joints = 1 + self.bone_dofs.len();
+        let mut clip = Clip::new(name, bvh.fps(), joints);
+        let mut pose = Pose {
+            rotations: vec![Quat::IDENTITY; joints],
+            ..Pose::default()
         };
-        Ok(decode.clip(bvh, name))
+        // The product of a joint's rotation channels (degrees), innermost first.
+        let turn = |dofs: &[(Dof, usize)], values: &[f64]| {
+            dofs.iter()
+                .fold(Quat::IDENTITY, |q, &(dof, c)| match dof.rotation_axis() {
+                    Some(axis) => axis_quat(axis, AngleUnit::Degrees.to_radians(values[c])) * q,
+                    None => q,
+                })
+        };
+        for f in 0..bvh.frame_count() {
+            let values = bvh.frame(f);
+            let (t, _) = local_transform(bvh, self.motion_root, values);
+            let p = (self.above.0 + self.above.1 * t).to_array();
+            pose.root_translation = Vec3::new(
+                (p[0] * self.scale) as f32,
+                (p[1] * self.scale) as f32,
+                (p[2] * self.scale) as f32,
+            );
+            // The skeleton's rest orientation (`core_skeleton`'s) after the root's own turn.
+            pose.rotations[0] = self.above.1.as_quat() * turn(&self.root_dofs, values);
+            for (i, dofs) in self.bone_dofs.iter().enumerate() {
+                pose.rotations[i + 1] = turn(dofs, values);
+            }
+            clip.push(&pose);
+        }
+        clip
     }
 
     /// An error where `bvh` (clip `name`) has another hierarchy than this one.

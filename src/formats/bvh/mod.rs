@@ -15,7 +15,6 @@
 
 mod acclaim;
 mod bones;
-mod core;
 pub mod fk;
 mod from_acclaim;
 mod from_core;
@@ -23,6 +22,7 @@ mod hierarchy;
 mod mapping;
 mod mapping_error;
 mod resample;
+mod skeleton;
 mod units;
 mod write;
 
