@@ -401,6 +401,10 @@ fn a_movement_input_character_follows_the_stick_at_once() {
 /// median, 1.36x without the past); the graph alone: turns p50 2.17 s, 20 of 30 missed).
 /// 2026-12-24, a new pace asked with a 0.08 s half-life: turns p50 0.72 s, p95 0.93 s; paces
 /// p50 0.79 s (0.93 s with 0.2 s), 4 of 48 missed; acceleration 1.12x; turning 1.24x (median).
+/// 2026-12-25, a pace not reached asked harder (`MatchConfig::pace_overshoot` 0.25): paces p50
+/// 0.89 s, p95 1.30 s, none of 48 missed (the four were turns asked at 2.5 m/s from a walk,
+/// which stayed a 1.7 m/s walk; now answered, in about a second); acceleration 1.15x; turning
+/// 1.22x (median).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn cmu_16_answers_a_stick_within_a_second() {
@@ -436,8 +440,9 @@ fn cmu_16_answers_a_stick_within_a_second() {
     assert_eq!(r.heading_missed(), 0, "{r:?}");
     assert!(p(&r.heading_times, 0.5) <= 0.8, "{r:?}");
     assert!(p(&r.heading_times, 0.95) <= 1.0, "{r:?}");
-    assert!(r.pace_missed() <= 6, "{r:?}");
-    assert!(p(&r.pace_times, 0.5) <= 0.85, "{r:?}");
+    assert!(r.pace_missed() <= 1, "{r:?}");
+    assert!(p(&r.pace_times, 0.5) <= 0.95, "{r:?}");
+    assert!(p(&r.pace_times, 0.95) <= 1.4, "{r:?}");
     assert!(
         accel <= 1.25,
         "p99 joint acceleration {accel:.2}x the source's"

@@ -32,6 +32,13 @@ pub struct MatchConfig {
     /// 0.08 s answers paces in 0.75 s (p50) instead of 0.95 s at the same joint acceleration,
     /// docs/measurements.md, "A sharper pace").
     pub pace_halflife: f64,
+    /// While the asked pace is [`Self::urgent_change`] or more from the root's, and the root
+    /// already travels within 30° of the asked direction, the query asks for the pace overshot by
+    /// this fraction of the difference (1.7 m/s with 2.5 asked: 2.7). A walk nearest in pose
+    /// otherwise keeps winning over a jog nearest in pace: on CMU 16, a turn asked at 2.5 m/s
+    /// from a walk ended in a 1.7 m/s walk held until the next command in 85 of 1,191 pace
+    /// changes; with 0.25, 1 (docs/measurements.md, "A pace asked harder"). 0 turns it off.
+    pub pace_overshoot: f64,
     /// A best frame within this many seconds of the one playing, in the same clip, is playing
     /// on: no jump.
     pub near: f64,
@@ -61,6 +68,7 @@ impl Default for MatchConfig {
             margin: 0.1,
             halflife: 0.2,
             pace_halflife: 0.08,
+            pace_overshoot: 0.25,
             near: 0.2,
             urgent_change: 0.5,
             default_pace: 1.3,
@@ -71,6 +79,12 @@ impl Default for MatchConfig {
         }
     }
 }
+
+/// How far (radians) the root's direction of travel may be from the asked one for a pace to be
+/// overshot ([`MatchConfig::pace_overshoot`]): a turn is answered first at the pace the
+/// capture turns at (overshot through the turn, a jog was asked to turn as CMU 16 never does,
+/// and spun faster), the pace once it travels that way.
+const PACE_OVERSHOOT_ANGLE: f64 = std::f64::consts::FRAC_PI_6;
 
 /// What one call of [`steer`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -242,13 +256,19 @@ pub(crate) fn steer(
     // is the new clip's, not what was shown, but the jump matched it, and no history is kept.
     let mut query = features.row(row).to_vec();
     let speed = |v: [f64; 2]| v[0].hypot(v[1]);
-    let halflife = if (speed(desired.velocity) - speed(now.velocity)).abs() > config.urgent_change {
+    let (asked, going) = (speed(desired.velocity), speed(now.velocity));
+    let urgent_pace = (asked - going).abs() > config.urgent_change;
+    let halflife = if urgent_pace {
         config.pace_halflife
     } else {
         config.halflife
     };
-    let trajectory: [f32; TRAJECTORY_DIMS] =
-        predicted_trajectory(now, desired, halflife, features.facing_offset);
+    let trajectory: [f32; TRAJECTORY_DIMS] = predicted_trajectory(
+        now,
+        overshoot_pace(desired, now, urgent_pace, config.pace_overshoot),
+        halflife,
+        features.facing_offset,
+    );
     features.normalise_trajectory(&trajectory, &mut query);
     // Only a frame cheaper than playing on by the margin is jumped to: the search looks for
     // nothing else (and proves most often that there is none).
@@ -270,6 +290,29 @@ pub(crate) fn steer(
     Steered::Jumped {
         row: best.row,
         cost: best.cost,
+    }
+}
+
+/// `desired` with its pace overshot by `overshoot` of its difference from `now`'s, where the
+/// pace is `urgent` and `now` already travels within [`PACE_OVERSHOOT_ANGLE`] of it (or
+/// stands); otherwise `desired` as it is.
+fn overshoot_pace(
+    desired: DesiredMotion,
+    now: RootState,
+    urgent: bool,
+    overshoot: f64,
+) -> DesiredMotion {
+    let [ax, az] = desired.velocity;
+    let [nx, nz] = now.velocity;
+    let (asked, going) = (ax.hypot(az), nx.hypot(nz));
+    let along = going < 0.3 || ax * nx + az * nz >= asked * going * PACE_OVERSHOOT_ANGLE.cos();
+    if !urgent || overshoot <= 0.0 || asked < 1e-6 || !along {
+        return desired;
+    }
+    let pace = (asked + overshoot * (asked - going)).max(0.0);
+    DesiredMotion {
+        velocity: [ax * pace / asked, az * pace / asked],
+        ..desired
     }
 }
 
@@ -308,4 +351,63 @@ fn adjust(
     let k = 1.0 - (-std::f64::consts::LN_2 * seconds / config.adjust_halflife.max(1e-3)).exp();
     let cap = config.adjust_rate * seconds;
     player.turn_about((error * k).clamp(-cap, cap), now);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root(velocity: [f64; 2]) -> RootState {
+        RootState {
+            position: [0.0, 0.0],
+            velocity,
+            facing: 0.0,
+            turning: 0.0,
+        }
+    }
+
+    fn asked(velocity: [f64; 2]) -> DesiredMotion {
+        DesiredMotion {
+            velocity,
+            facing: None,
+        }
+    }
+
+    #[test]
+    fn a_pace_not_reached_is_asked_harder_once_the_turn_is_made() {
+        // Walking 1.7 m/s along +Z, 2.5 asked the same way: 2.7 asked.
+        let v = overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, 0.25).velocity;
+        assert!(v[0].abs() < 1e-12 && (v[1] - 2.7).abs() < 1e-12, "{v:?}");
+        // Slowing from 3.0 to 1.3: 0.875 asked, along the same direction.
+        let v = overshoot_pace(asked([1.3, 0.0]), root([3.0, 0.0]), true, 0.25).velocity;
+        assert!((v[0] - 0.875).abs() < 1e-12 && v[1].abs() < 1e-12, "{v:?}");
+        // From standing: overshot too.
+        let v = overshoot_pace(asked([0.0, 1.5]), root([0.0, 0.1]), true, 0.25).velocity;
+        assert!((v[1] - (1.5 + 0.25 * 1.4)).abs() < 1e-12, "{v:?}");
+    }
+
+    #[test]
+    fn a_turn_a_stop_or_a_near_pace_is_asked_as_it_is() {
+        let same = |d: DesiredMotion, now: RootState, urgent: bool| {
+            overshoot_pace(d, now, urgent, 0.25) == d
+        };
+        // 45° away from the asked direction: the turn first.
+        let d = asked([2.5 * 0.5f64.sqrt(), 2.5 * 0.5f64.sqrt()]);
+        assert!(same(d, root([0.0, 1.7]), true));
+        // 25° away: overshot.
+        let a = 25f64.to_radians();
+        assert!(!same(
+            asked([2.5 * a.sin(), 2.5 * a.cos()]),
+            root([0.0, 1.7]),
+            true
+        ));
+        // A stop stays a stop; a pace within the urgent change is not overshot.
+        assert!(same(asked([0.0, 0.0]), root([0.0, 3.0]), true));
+        assert!(same(asked([0.0, 2.5]), root([0.0, 2.2]), false));
+        // Off.
+        assert_eq!(
+            overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, 0.0),
+            asked([0.0, 2.5])
+        );
+    }
 }
