@@ -32,12 +32,13 @@ pub struct MatchConfig {
     /// 0.08 s answers paces in 0.75 s (p50) instead of 0.95 s at the same joint acceleration,
     /// docs/measurements.md, "A sharper pace").
     pub pace_halflife: f64,
-    /// While the asked pace is [`Self::urgent_change`] or more from the root's, and the root
+    /// While the asked pace is more than [`Self::urgent_change`] from the root's, and the root
     /// already travels within 30° of the asked direction, the query asks for the pace overshot by
     /// this fraction of the difference (1.7 m/s with 2.5 asked: 2.7). A walk nearest in pose
     /// otherwise keeps winning over a jog nearest in pace: on CMU 16, a turn asked at 2.5 m/s
     /// from a walk ended in a 1.7 m/s walk held until the next command in 85 of 1,191 pace
-    /// changes; with 0.25, 1 (docs/measurements.md, "A pace asked harder"). 0 turns it off.
+    /// changes; with 0.25, 1 (docs/measurements.md, "A pace asked harder"). 0 (or a value
+    /// that is not a finite number) turns it off.
     pub pace_overshoot: f64,
     /// A best frame within this many seconds of the one playing, in the same clip, is playing
     /// on: no jump.
@@ -306,7 +307,10 @@ fn overshoot_pace(
     let [nx, nz] = now.velocity;
     let (asked, going) = (ax.hypot(az), nx.hypot(nz));
     let along = going < 0.3 || ax * nx + az * nz >= asked * going * PACE_OVERSHOOT_ANGLE.cos();
-    if !urgent || overshoot <= 0.0 || asked < 1e-6 || !along {
+    // A NaN setting would ask for a stop and an infinite one put infinities into the query:
+    // neither is an overshoot.
+    let overshoot_on = overshoot > 0.0 && overshoot.is_finite();
+    if !urgent || !overshoot_on || asked < 1e-6 || !along {
         return desired;
     }
     let pace = (asked + overshoot * (asked - going)).max(0.0);
@@ -404,10 +408,12 @@ mod tests {
         // A stop stays a stop; a pace within the urgent change is not overshot.
         assert!(same(asked([0.0, 0.0]), root([0.0, 3.0]), true));
         assert!(same(asked([0.0, 2.5]), root([0.0, 2.2]), false));
-        // Off.
-        assert_eq!(
-            overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, 0.0),
-            asked([0.0, 2.5])
-        );
+        // Off, and a setting that is no number is off too.
+        for off in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, off),
+                asked([0.0, 2.5])
+            );
+        }
     }
 }
