@@ -82,9 +82,8 @@ impl Default for MatchConfig {
 }
 
 /// How far (radians) the root's direction of travel may be from the asked one for a pace to be
-/// overshot ([`MatchConfig::pace_overshoot`]): a turn is answered first at the pace the
-/// capture turns at (overshot through the turn, a jog was asked to turn as CMU 16 never does,
-/// and spun faster), the pace once it travels that way.
+/// overshot ([`MatchConfig::pace_overshoot`]). Through a turn the pace is asked as it is: the
+/// capture turns at a walk, and a jog reached mid-turn turned as CMU 16 never does (faster).
 const PACE_OVERSHOOT_ANGLE: f64 = std::f64::consts::FRAC_PI_6;
 
 /// What one call of [`steer`] did.
@@ -256,17 +255,14 @@ pub(crate) fn steer(
     // The pose, the feet and the past ⅓ s are the playing frame's own: after a jump that past
     // is the new clip's, not what was shown, but the jump matched it, and no history is kept.
     let mut query = features.row(row).to_vec();
-    let speed = |v: [f64; 2]| v[0].hypot(v[1]);
-    let (asked, going) = (speed(desired.velocity), speed(now.velocity));
-    let urgent_pace = (asked - going).abs() > config.urgent_change;
-    let halflife = if urgent_pace {
+    let halflife = if pace_is_urgent(desired, now, config) {
         config.pace_halflife
     } else {
         config.halflife
     };
     let trajectory: [f32; TRAJECTORY_DIMS] = predicted_trajectory(
         now,
-        overshoot_pace(desired, now, urgent_pace, config.pace_overshoot),
+        overshoot_pace(desired, now, config),
         halflife,
         features.facing_offset,
     );
@@ -294,23 +290,26 @@ pub(crate) fn steer(
     }
 }
 
-/// `desired` with its pace overshot by `overshoot` of its difference from `now`'s, where the
-/// pace is `urgent` and `now` already travels within [`PACE_OVERSHOOT_ANGLE`] of it (or
-/// stands); otherwise `desired` as it is.
-fn overshoot_pace(
-    desired: DesiredMotion,
-    now: RootState,
-    urgent: bool,
-    overshoot: f64,
-) -> DesiredMotion {
+/// Whether the asked pace differs from the root's by more than [`MatchConfig::urgent_change`]
+/// (the springs then take [`MatchConfig::pace_halflife`], the pace may be overshot).
+fn pace_is_urgent(desired: DesiredMotion, now: RootState, config: &MatchConfig) -> bool {
+    let speed = |v: [f64; 2]| v[0].hypot(v[1]);
+    (speed(desired.velocity) - speed(now.velocity)).abs() > config.urgent_change
+}
+
+/// `desired` with its pace overshot by [`MatchConfig::pace_overshoot`] of its difference from
+/// `now`'s, where the pace is urgent ([`pace_is_urgent`]) and `now` already travels within
+/// [`PACE_OVERSHOOT_ANGLE`] of it (or stands); otherwise `desired` as it is.
+fn overshoot_pace(desired: DesiredMotion, now: RootState, config: &MatchConfig) -> DesiredMotion {
     let [ax, az] = desired.velocity;
     let [nx, nz] = now.velocity;
     let (asked, going) = (ax.hypot(az), nx.hypot(nz));
     let along = going < 0.3 || ax * nx + az * nz >= asked * going * PACE_OVERSHOOT_ANGLE.cos();
     // A NaN setting would ask for a stop and an infinite one put infinities into the query:
     // neither is an overshoot.
+    let overshoot = config.pace_overshoot;
     let overshoot_on = overshoot > 0.0 && overshoot.is_finite();
-    if !urgent || !overshoot_on || asked < 1e-6 || !along {
+    if !overshoot_on || asked < 1e-6 || !along || !pace_is_urgent(desired, now, config) {
         return desired;
     }
     let pace = (asked + overshoot * (asked - going)).max(0.0);
@@ -370,6 +369,15 @@ mod tests {
         }
     }
 
+    /// [`overshoot_pace`] with the default settings but `overshoot`.
+    fn overshot(d: DesiredMotion, now: RootState, overshoot: f64) -> DesiredMotion {
+        let config = MatchConfig {
+            pace_overshoot: overshoot,
+            ..MatchConfig::default()
+        };
+        overshoot_pace(d, now, &config)
+    }
+
     fn asked(velocity: [f64; 2]) -> DesiredMotion {
         DesiredMotion {
             velocity,
@@ -380,38 +388,35 @@ mod tests {
     #[test]
     fn a_pace_not_reached_is_asked_harder_once_the_turn_is_made() {
         // Walking 1.7 m/s along +Z, 2.5 asked the same way: 2.7 asked.
-        let v = overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, 0.25).velocity;
+        let v = overshot(asked([0.0, 2.5]), root([0.0, 1.7]), 0.25).velocity;
         assert!(v[0].abs() < 1e-12 && (v[1] - 2.7).abs() < 1e-12, "{v:?}");
         // Slowing from 3.0 to 1.3: 0.875 asked, along the same direction.
-        let v = overshoot_pace(asked([1.3, 0.0]), root([3.0, 0.0]), true, 0.25).velocity;
+        let v = overshot(asked([1.3, 0.0]), root([3.0, 0.0]), 0.25).velocity;
         assert!((v[0] - 0.875).abs() < 1e-12 && v[1].abs() < 1e-12, "{v:?}");
         // From standing: overshot too.
-        let v = overshoot_pace(asked([0.0, 1.5]), root([0.0, 0.1]), true, 0.25).velocity;
+        let v = overshot(asked([0.0, 1.5]), root([0.0, 0.1]), 0.25).velocity;
         assert!((v[1] - (1.5 + 0.25 * 1.4)).abs() < 1e-12, "{v:?}");
     }
 
     #[test]
     fn a_turn_a_stop_or_a_near_pace_is_asked_as_it_is() {
-        let same = |d: DesiredMotion, now: RootState, urgent: bool| {
-            overshoot_pace(d, now, urgent, 0.25) == d
-        };
+        let same = |d: DesiredMotion, now: RootState| overshot(d, now, 0.25) == d;
         // 45° away from the asked direction: the turn first.
         let d = asked([2.5 * 0.5f64.sqrt(), 2.5 * 0.5f64.sqrt()]);
-        assert!(same(d, root([0.0, 1.7]), true));
+        assert!(same(d, root([0.0, 1.7])));
         // 25° away: overshot.
         let a = 25f64.to_radians();
         assert!(!same(
             asked([2.5 * a.sin(), 2.5 * a.cos()]),
-            root([0.0, 1.7]),
-            true
+            root([0.0, 1.7])
         ));
         // A stop stays a stop; a pace within the urgent change is not overshot.
-        assert!(same(asked([0.0, 0.0]), root([0.0, 3.0]), true));
-        assert!(same(asked([0.0, 2.5]), root([0.0, 2.2]), false));
+        assert!(same(asked([0.0, 0.0]), root([0.0, 3.0])));
+        assert!(same(asked([0.0, 2.5]), root([0.0, 2.2])));
         // Off, and a setting that is no number is off too.
         for off in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert_eq!(
-                overshoot_pace(asked([0.0, 2.5]), root([0.0, 1.7]), true, off),
+                overshot(asked([0.0, 2.5]), root([0.0, 1.7]), off),
                 asked([0.0, 2.5])
             );
         }
