@@ -7,8 +7,8 @@
 //!
 //! `cargo run --release --example stick -- [--db DIR] [--bvh] [--minutes M] [--seeds N]
 //! [--walk-run] [--transitions blend|inertialize] [--write-stick FILE]`, and the settings
-//! studied: `--weights TP,TD,FP,FV,HV[,PAST] --margin M --min-between S --adjust RAD_S --interval S
-//! --trajectory-halflife S --pace-halflife S --pace-overshoot F --inertia-halflife S
+//! studied: `--weights TP,TD,FP,FV,HV[,PAST] --margin M --min-between S --adjust RAD_S
+//! --adjust-halflife S --interval S --trajectory-halflife S --pace-halflife S --pace-overshoot F --inertia-halflife S
 //! --root-halflife S` (default `$MOCAP_DIR/16`, else `../shared/mocap/cmu/16`).
 
 use bevy_motion_graph::database::Database;
@@ -69,6 +69,9 @@ fn main() {
     }
     if let Some(m) = arg("--adjust") {
         config.adjust_rate = m.parse().expect("--adjust");
+    }
+    if let Some(m) = arg("--adjust-halflife") {
+        config.adjust_halflife = m.parse().expect("--adjust-halflife");
     }
     if let Some(m) = arg("--interval") {
         config.interval = m.parse().expect("--interval");

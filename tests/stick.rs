@@ -24,10 +24,18 @@ use rand::{Rng, SeedableRng};
 // 0 of 30 turns missed, p99 joint acceleration 2.79x the sample's (very smooth, procedural)
 // source (2.46x before the past trajectory); the runtime's p50 0.80 s. 2026-12-24, a new pace
 // asked with a 0.08 s half-life: heading p50 0.86 s, pace p50 0.45 s, acceleration 3.08x.
+// 2026-12-25, toes kept above the floor by the cleanup: acceleration 3.59x (3.13x without:
+// lifting a sunk toe bends the knee fast where the leg is nearly straight).
 const SAMPLE_HEADING_P50: f64 = 0.95;
 const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
-const SAMPLE_ACCEL: f32 = 3.2;
+const SAMPLE_ACCEL: f32 = 3.7;
+// How far below the source's lowest toe end the lowest under a stick may go (m). Measured
+// 2026-12-25 with toes kept above the floor by the cleanup: the sample 2.3 cm (legs that
+// cannot reach), CMU 16 under 0.5 cm; before, 10-12 cm on the sample and 6-7 cm on CMU 16
+// (inertialized jumps carried a landing leg through the floor).
+const SAMPLE_SINK: f32 = 0.03;
+const CMU_SINK: f32 = 0.015;
 const RUNTIME_P50: f64 = 1.0;
 // Measured 2026-12-20: root step 1.02x the source's p99.9, p99 joint acceleration 0.83x (blends:
 // 1.01x, 0.83x).
@@ -177,12 +185,17 @@ fn play_stick(
     minutes: f64,
     seeds: std::ops::RangeInclusive<u64>,
     matching: bool,
-) -> (StickResponse, f32) {
+) -> (StickResponse, f32, f32) {
     let fps = db.fps();
     let pieces: Vec<Vec<Pose>> = db.clips.iter().map(|c| c.poses()).collect();
     let source = motion_stats(&db.skeleton, &pieces, fps);
+    let source_lowest = pieces
+        .iter()
+        .map(|p| lowest_toe(&db.skeleton, p))
+        .fold(f32::INFINITY, f32::min);
     let mut all = StickResponse::default();
     let mut accel: f32 = 0.0;
+    let mut sink: f32 = 0.0;
     for seed in seeds {
         let stick = Stick::random(seed, minutes * 60.0, mix);
         let options = SynthesisOptions {
@@ -204,9 +217,28 @@ fn play_stick(
             )
         );
         all.add(&stick_response(&ground_track(&m.poses), fps, &stick));
+        sink = sink.max(source_lowest - lowest_toe(&db.skeleton, &m.poses));
         accel = accel.max(motion_stats(&db.skeleton, &[m.poses], fps).accel_p99 / source.accel_p99);
     }
-    (all, accel)
+    eprintln!("lowest toe end {sink:.3} m below the source's lowest");
+    (all, accel, sink)
+}
+
+/// The lowest any toe end gets in `poses` (m).
+fn lowest_toe(skeleton: &bevy_motion_graph::skeleton::Skeleton, poses: &[Pose]) -> f32 {
+    let toes: Vec<usize> = bevy_motion_graph::skeleton::Foot::find(skeleton)
+        .iter()
+        .map(|f| f.toes + 1)
+        .collect();
+    let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();
+    let mut lowest = f32::INFINITY;
+    for pose in poses {
+        bevy_motion_graph::skeleton::forward_kinematics(skeleton, pose, &mut fk);
+        for &t in &toes {
+            lowest = lowest.min(fk.positions[t].y);
+        }
+    }
+    lowest
 }
 
 fn report(name: &str, r: &StickResponse, accel: f32) {
@@ -229,8 +261,8 @@ fn report(name: &str, r: &StickResponse, accel: f32) {
 fn the_sample_answers_a_stick_within_a_fraction_of_a_second() {
     let (db, g, t) = sample();
     let mix = StickMix::standing_and_running();
-    let (alone, _) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, false);
-    let (matched, accel) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, true);
+    let (alone, _, _) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, false);
+    let (matched, accel, sink) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, true);
     report("sample, graph alone", &alone, 0.0);
     report("sample, matching", &matched, accel);
     let p = |v: &[f64], q| percentile(v, q).unwrap_or(f64::INFINITY);
@@ -254,6 +286,10 @@ fn the_sample_answers_a_stick_within_a_fraction_of_a_second() {
     assert!(
         accel <= SAMPLE_ACCEL,
         "p99 joint acceleration {accel:.2}x the source's"
+    );
+    assert!(
+        sink <= SAMPLE_SINK,
+        "a toe end {sink:.3} m below the source's lowest"
     );
 }
 
@@ -413,8 +449,12 @@ fn cmu_16_answers_a_stick_within_a_second() {
     let g = build_graph(&db, &GraphParams::default()).unwrap();
     let t = PoseTable::new(&db);
     let mix = StickMix::standing_and_running();
-    let (r, accel) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, true);
+    let (r, accel, sink) = play_stick(&db, &g, &t, &mix, 2.0, 1..=2, true);
     report("cmu 16, matching", &r, accel);
+    assert!(
+        sink <= CMU_SINK,
+        "a toe end {sink:.3} m below the source's lowest"
+    );
     // Spin: the median of three 3-minute seeds (one seed's p99.9 is a few events).
     let mut rates: Vec<f64> = db
         .clips
@@ -449,7 +489,7 @@ fn cmu_16_answers_a_stick_within_a_second() {
     );
     // Looking around: a new heading every 1.5-3 s, the direction of travel within 30 degrees
     // of the stick most of the time (measured 76 %, 19 % for the graph alone).
-    let (r, _) = play_stick(&db, &g, &t, &StickMix::looking_around(), 2.0, 1..=2, true);
+    let (r, _, _) = play_stick(&db, &g, &t, &StickMix::looking_around(), 2.0, 1..=2, true);
     let share = r.on_heading / 2.0;
     eprintln!("cmu 16, looking around: on heading {share:.3}");
     assert!(share >= 0.72, "on heading {share:.2}");

@@ -144,7 +144,7 @@ pub fn retarget_motion(
         .collect();
     let feet: Vec<Foot> = pairs.iter().map(|(_, t)| *t).collect();
     let cleaned = if !ground.no_cleanup {
-        crate::synthesis::clean_foot_skate_raised(target, &feet, &mut out, &contacts, &raise)
+        crate::synthesis::clean_foot_skate_raised(target, &feet, &mut out, &contacts, &raise, None)
     } else {
         0
     };

@@ -19,6 +19,9 @@ use glam::{Quat, Vec3};
 /// Frames over which a lock eases in before a plant and out after it.
 pub(crate) const CLEANUP_RAMP: usize = 8;
 
+/// The frame rate at which [`CLEANUP_RAMP`] frames are the floor lift's ease.
+const LIFT_RAMP_FPS: f64 = 120.0;
+
 /// How far (m) inside the leg's full reach a corrected ankle stays.
 pub(crate) const REACH_MARGIN: f32 = 0.004;
 
@@ -30,22 +33,38 @@ pub fn clean_foot_skate(
     poses: &mut [Pose],
     contacts: &[bool],
 ) -> usize {
-    clean_foot_skate_raised(skeleton, feet, poses, contacts, &vec![0.0; feet.len()])
+    clean_foot_skate_raised(
+        skeleton,
+        feet,
+        poses,
+        contacts,
+        &vec![0.0; feet.len()],
+        None,
+    )
 }
 
 /// [`clean_foot_skate`], each planted toe also raised by `raise[foot]` metres (lowered where
 /// negative), easing in and out with the lock: how a retargeted foot whose rig stands it a
-/// little high or low is put back on the floor ([`crate::retarget`]).
+/// little high or low is put back on the floor ([`crate::retarget`]). With `floors` (heights
+/// by foot, and the motion's frame rate), a toe lower than its floor is raised to it (after
+/// `raise`), planted or not: a jump's decaying offsets can carry a landing leg's old reach
+/// into the new stance, through the floor.
 pub(crate) fn clean_foot_skate_raised(
     skeleton: &Skeleton,
     feet: &[Foot],
     poses: &mut [Pose],
     contacts: &[bool],
     raise: &[f32],
+    floors: Option<(&[f32], f64)>,
 ) -> usize {
     let nf = feet.len();
     let n = poses.len();
-    if nf == 0 || n == 0 || contacts.len() != n * nf || raise.len() != nf {
+    if nf == 0
+        || n == 0
+        || contacts.len() != n * nf
+        || raise.len() != nf
+        || floors.is_some_and(|(f, _)| f.len() != nf)
+    {
         return 0;
     }
     // One FK per frame: toe positions, and each hip's world position and rotation (the legs'
@@ -63,7 +82,13 @@ pub(crate) fn clean_foot_skate_raised(
     }
     let mut corrected = 0;
     for (k, foot) in feet.iter().enumerate() {
-        let delta = lock_offsets(&toes, contacts, n, nf, k, raise[k]);
+        let floor = floors.map_or(f32::NEG_INFINITY, |(f, _)| f[k]);
+        // The lift eases over the lock's ramp in time (8 frames at 120 fps, 2 at 30): on
+        // Bandai's 30 fps, 8 frames (0.27 s) raised p99 joint acceleration 1.83 -> 1.94x.
+        let lift_ramp = floors.map_or(0, |(_, fps)| {
+            (CLEANUP_RAMP as f64 * fps / LIFT_RAMP_FPS).round() as usize
+        });
+        let delta = lock_offsets(&toes, contacts, n, nf, k, raise[k], (floor, lift_ramp));
         for t in 0..n {
             let d = delta[t];
             if d == Vec3::ZERO {
@@ -84,7 +109,8 @@ pub(crate) fn clean_foot_skate_raised(
     corrected
 }
 
-/// Toe corrections of foot `k` per frame: horizontal locks, and `raise` up while planted.
+/// Toe corrections of foot `k` per frame: horizontal locks, and `raise` up while planted; then
+/// up to `floor.0` wherever the toe is still below it, eased over `floor.1` frames.
 fn lock_offsets(
     toes: &[Vec3],
     contacts: &[bool],
@@ -92,6 +118,7 @@ fn lock_offsets(
     nf: usize,
     k: usize,
     raise: f32,
+    (floor, lift_ramp): (f32, usize),
 ) -> Vec<Vec3> {
     let mut delta = vec![Vec3::ZERO; n];
     let mut planted = vec![false; n];
@@ -121,6 +148,25 @@ fn lock_offsets(
     for i in 0..n {
         if !planted[i] {
             delta[i] = ramps[i];
+        }
+    }
+    // Whether planted or not (a landing foot the source has not planted yet sinks too), each
+    // frame's lift eased in and out over `lift_ramp` frames around it, so a toe lifted over
+    // the floor does not start and stop rising at once.
+    let need: Vec<f32> = (0..n)
+        .map(|i| (floor - (toes[i * nf + k].y + delta[i].y)).max(0.0))
+        .collect();
+    if need.iter().any(|&x| x > 0.0) {
+        let r = lift_ramp;
+        let weights: Vec<f32> = (0..=r)
+            .map(|d| ease(1.0 - d as f32 / (r + 1) as f32))
+            .collect();
+        for i in 0..n {
+            let (a, b) = (i.saturating_sub(r), (i + r).min(n - 1));
+            let lift = (a..=b)
+                .map(|j| need[j] * weights[i.abs_diff(j)])
+                .fold(0.0, f32::max);
+            delta[i].y += lift;
         }
     }
     delta
@@ -484,5 +530,77 @@ mod tests {
         let knee = poses[15].rotations[feet[0].tibia + 1];
         let (axis, _) = knee.to_axis_angle();
         assert!(axis.cross(Vec3::X).length() < 1e-3 || knee.angle_between(Quat::IDENTITY) < 1e-4);
+    }
+
+    #[test]
+    fn a_toe_below_the_floor_is_lifted_to_it_and_nothing_else_moves() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let feet = Foot::find(&db.skeleton);
+        // A walking clip lowered 3 cm for frames 30-49, neither foot planted anywhere: the
+        // toes sink below a floor at their source height.
+        let clip = &db.clips[0];
+        let mut poses: Vec<Pose> = (0..80).map(|i| clip.pose(i)).collect();
+        for p in &mut poses[30..50] {
+            p.root_translation.y -= 0.03;
+        }
+        let toes = |poses: &[Pose]| -> Vec<[Vec3; 2]> {
+            let mut fk = JointTransforms::default();
+            poses
+                .iter()
+                .map(|p| {
+                    forward_kinematics(&db.skeleton, p, &mut fk);
+                    [0, 1].map(|k| fk.positions[feet[k].toes + 1])
+                })
+                .collect()
+        };
+        let before = toes(&poses);
+        let floor = (0..80)
+            .filter(|i| !(30..50).contains(i))
+            .flat_map(|i| before[i].map(|t| t.y))
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            before[35].iter().any(|t| t.y < floor - 0.01),
+            "the toes did not sink"
+        );
+        let contacts = vec![false; 80 * 2];
+        let mut cleaned = poses.clone();
+        clean_foot_skate_raised(
+            &db.skeleton,
+            &feet,
+            &mut cleaned,
+            &contacts,
+            &[0.0, 0.0],
+            Some((&[floor, floor], 120.0)),
+        );
+        let after = toes(&cleaned);
+        for (i, (a, b)) in after.iter().zip(&before).enumerate() {
+            for k in 0..2 {
+                assert!(
+                    a[k].y >= floor - 1e-3,
+                    "frame {i}: toe at {} under {floor}",
+                    a[k].y
+                );
+                if b[k].y >= floor && !(22..58).contains(&i) {
+                    // Away from the sunk frames and the ease around them, nothing moves.
+                    assert!((a[k] - b[k]).length() < 1e-5, "frame {i}: toe moved");
+                }
+            }
+            assert_eq!(cleaned[i].root_translation, poses[i].root_translation);
+        }
+        // Without a floor nothing is lifted.
+        let mut unfloored = poses.clone();
+        assert_eq!(
+            clean_foot_skate_raised(
+                &db.skeleton,
+                &feet,
+                &mut unfloored,
+                &contacts,
+                &[0.0; 2],
+                None
+            ),
+            0
+        );
+        assert_eq!(unfloored, poses);
     }
 }

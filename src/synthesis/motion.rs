@@ -2,7 +2,7 @@
 //! and blend over the transition's window (Kovar et al. 2002 §4: alignment, then blending).
 
 use super::blend::BlendCurve;
-use super::cleanup::clean_foot_skate;
+use super::cleanup::clean_foot_skate_raised;
 use super::controller::{Control, Controller};
 use super::matching::{MatchConfig, MatchFeatures, MatchIndex, Steered, steer};
 use super::plan::{GroundPath, PlanConfig, PlanStart, plan_path};
@@ -69,7 +69,8 @@ pub struct SynthesisOptions {
     pub path: Option<GroundPath>,
     /// Path-search settings.
     pub plan: PlanConfig,
-    /// Foot-skate cleanup ([`clean_foot_skate`]).
+    /// Foot-skate cleanup ([`super::clean_foot_skate`]; toes also kept above the floor the
+    /// database's planted toes stand on).
     pub cleanup: bool,
     /// A ground speed (m/s) to keep all along ([`Controller::speed`]; 0 stands still).
     pub speed: Option<f64>,
@@ -246,7 +247,14 @@ pub fn synthesize(
         }
     }
     if options.cleanup {
-        clean_foot_skate(&db.skeleton, &table.feet, &mut out, &contacts);
+        clean_foot_skate_raised(
+            &db.skeleton,
+            &table.feet,
+            &mut out,
+            &contacts,
+            &vec![0.0; table.feet.len()],
+            Some((&table.toe_floors, table.fps)),
+        );
     }
     Synthesized {
         poses: out,

@@ -6,6 +6,7 @@ use crate::database::Database;
 use crate::graph::FrameRef;
 use crate::motion::detect_contacts_of;
 use crate::skeleton::{Foot, JointTransforms, Pose, forward_kinematics};
+use crate::stats::quantile;
 use glam::{Quat, Vec3};
 
 /// Every frame of a database, decoded once.
@@ -32,7 +33,15 @@ pub struct PoseTable {
     pub contacts: Vec<bool>,
     /// The way each foot's knee bends ([`super::knee_side::knee_sides`]).
     pub(crate) knee_sides: Vec<f32>,
+    /// Each foot's floor: the height its toe end stands at when planted, low (the 1st
+    /// percentile over the planted frames of every clip; [`TOE_FLOOR_QUANTILE`]). The cleanup
+    /// keeps a planted toe from sinking below it.
+    pub(crate) toe_floors: Vec<f32>,
 }
+
+/// Which quantile of the planted toe heights is a foot's floor: low, so the capture's own
+/// lowest stances are left as they are, but not the lowest (one glitched frame).
+const TOE_FLOOR_QUANTILE: f64 = 0.01;
 
 impl PoseTable {
     /// Decodes every frame of `db` and detects each clip's foot contacts
@@ -60,11 +69,13 @@ impl PoseTable {
             feet,
             contacts: Vec::new(),
             knee_sides: Vec::new(),
+            toe_floors: Vec::new(),
         };
         let mut pose = Pose::rest(sk);
         let mut fk = JointTransforms::default();
         let nf = t.feet.len();
         let mut toes: Vec<Vec3> = Vec::new();
+        let mut planted_heights: Vec<Vec<f32>> = vec![Vec::new(); nf];
         for clip in &db.clips {
             t.clip_start.push(t.roots.len());
             t.clip_len.push(clip.frame_count());
@@ -85,9 +96,18 @@ impl PoseTable {
                     toes.extend(t.feet.iter().map(|f| fk.positions[f.toes + 1]));
                 }
             }
-            t.contacts
-                .extend(detect_contacts_of(sk, &toes, nf, t.fps as f32));
+            let planted = detect_contacts_of(sk, &toes, nf, t.fps as f32);
+            for (i, (&p, toe)) in planted.iter().zip(&toes).enumerate() {
+                if p {
+                    planted_heights[i % nf].push(toe.y);
+                }
+            }
+            t.contacts.extend(planted);
         }
+        t.toe_floors = planted_heights
+            .iter_mut()
+            .map(|h| quantile(h, TOE_FLOOR_QUANTILE).unwrap_or(f32::NEG_INFINITY))
+            .collect();
         t.knee_sides = super::knee_side::knee_sides(sk, &t.feet, &t.rotations, joints);
         t
     }
