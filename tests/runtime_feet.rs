@@ -9,8 +9,8 @@ use std::path::Path;
 use bevy::prelude::*;
 use bevy_motion_graph::prelude::*;
 use common::feet::{
-    FeetRun, run, slope, source_ankle_speed, source_planted_speed, source_step_p999, step_height,
-    steps,
+    FeetRun, run, run_stick, slope, source_ankle_speed, source_planted_speed, source_step_p999,
+    step_height, steps,
 };
 
 fn cmu_assets(test: &str) -> std::path::PathBuf {
@@ -577,4 +577,56 @@ fn a_character_on_its_own_rig_stands_on_a_slope() {
     assert!((0.6..1.2).contains(&root_above[0]));
     assert!(root_above[root_above.len() - 1] < 1.2);
     assert!(lowest > -0.03, "a toe {lowest} m into the slope");
+}
+
+/// Characters on a player's stick (CMU 16, eight, a new turn, pace or stop every 2 s, 20 s;
+/// flat ground): a straight stance leg under a lowered pelvis is still solved toward its
+/// target, not left where the lowered pelvis puts it. Measured 2026-12-25, the lowest toe
+/// end: locked −5.5 cm (−8.0 before, for one frame: the straight leg left 8.9 cm down with
+/// the pelvis); unlocked (no placement on the default flat ground) −5.6 cm, the motion's own
+/// sink after matching jumps, which the offline cleanup lifts and the runtime does not yet;
+/// the source's own lowest −1.9 cm.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn a_straight_stance_leg_follows_its_target_under_a_stick_cmu_16() {
+    let assets = cmu_assets("feet stick");
+    let db = Database::load_dir(&assets.join("16"), None, 120.0).unwrap();
+    let flat = |_: f32, _: f32| 0.0;
+    let source_lowest = db
+        .clips
+        .iter()
+        .flat_map(|c| c.poses())
+        .map(|p| {
+            let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();
+            bevy_motion_graph::skeleton::forward_kinematics(&db.skeleton, &p, &mut fk);
+            Foot::find(&db.skeleton)
+                .iter()
+                .map(|f| fk.positions[f.toes + 1].y)
+                .fold(f32::INFINITY, f32::min)
+        })
+        .fold(f32::INFINITY, f32::min);
+    let on = run_stick(&assets, "16", 8, 1200, FootLock::default());
+    let off = run_stick(&assets, "16", 8, 1200, unlocked());
+    let toe_lowest = |r: &FeetRun| {
+        r.joints
+            .iter()
+            .flat_map(|c| c.iter().skip(30))
+            .flat_map(|j| r.feet.iter().map(move |f| j[f.toes + 1].y))
+            .fold(f32::INFINITY, f32::min)
+    };
+    let (lo_on, lo_off) = (toe_lowest(&on), toe_lowest(&off));
+    eprintln!(
+        "stick characters: lowest toe end locked {lo_on:.3} m, unlocked {lo_off:.3} m, source \
+         {source_lowest:.3} m; deepest foot joint locked {:.3} m, unlocked {:.3} m; planted toe \
+         speed locked {:.1} mm/s, unlocked {:.1}",
+        lowest_foot(&on, &flat),
+        lowest_foot(&off, &flat),
+        on.planted_speed() * 1e3,
+        off.planted_speed() * 1e3,
+    );
+    assert!(
+        lo_off < source_lowest - 0.02,
+        "the stick no longer sinks the motion's feet: the test sees nothing"
+    );
+    assert!(lo_on >= source_lowest - 0.045, "a toe end at {lo_on} m");
 }

@@ -25,11 +25,12 @@ use rand::{Rng, SeedableRng};
 // source (2.46x before the past trajectory); the runtime's p50 0.80 s. 2026-12-24, a new pace
 // asked with a 0.08 s half-life: heading p50 0.86 s, pace p50 0.45 s, acceleration 3.08x.
 // 2026-12-25, toes kept above the floor by the cleanup: acceleration 3.59x (3.13x without:
-// lifting a sunk toe bends the knee fast where the leg is nearly straight).
+// lifting a sunk toe bends the knee fast where the leg is nearly straight); with the straight
+// leg's IK mended too, 3.31x.
 const SAMPLE_HEADING_P50: f64 = 0.95;
 const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
-const SAMPLE_ACCEL: f32 = 3.7;
+const SAMPLE_ACCEL: f32 = 3.45;
 // How far below the source's lowest toe end the lowest under a stick may go (m). Measured
 // 2026-12-25 with toes kept above the floor by the cleanup: the sample 2.3 cm (legs that
 // cannot reach), CMU 16 under 0.5 cm; before, 10-12 cm on the sample and 6-7 cm on CMU 16

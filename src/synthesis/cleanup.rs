@@ -11,6 +11,7 @@
 //! straight). The root is not moved. The foot's compensating rotation is exact in memory; an
 //! AMC export keeps what the foot's dofs can express (CMU feet have `rx rz`).
 
+use super::toe_floor::{ease_weight, lift_ramp, lift_to_floor};
 use crate::motion::contact_runs;
 use crate::skeleton::Foot;
 use crate::skeleton::{JointTransforms, Pose, Skeleton, forward_kinematics};
@@ -18,9 +19,6 @@ use glam::{Quat, Vec3};
 
 /// Frames over which a lock eases in before a plant and out after it.
 pub(crate) const CLEANUP_RAMP: usize = 8;
-
-/// The frame rate at which [`CLEANUP_RAMP`] frames are the floor lift's ease.
-const LIFT_RAMP_FPS: f64 = 120.0;
 
 /// How far (m) inside the leg's full reach a corrected ankle stays.
 pub(crate) const REACH_MARGIN: f32 = 0.004;
@@ -82,13 +80,11 @@ pub(crate) fn clean_foot_skate_raised(
     }
     let mut corrected = 0;
     for (k, foot) in feet.iter().enumerate() {
-        let floor = floors.map_or(f32::NEG_INFINITY, |(f, _)| f[k]);
-        // The lift eases over the lock's ramp in time (8 frames at 120 fps, 2 at 30): on
-        // Bandai's 30 fps, 8 frames (0.27 s) raised p99 joint acceleration 1.83 -> 1.94x.
-        let lift_ramp = floors.map_or(0, |(_, fps)| {
-            (CLEANUP_RAMP as f64 * fps / LIFT_RAMP_FPS).round() as usize
-        });
-        let delta = lock_offsets(&toes, contacts, n, nf, k, raise[k], (floor, lift_ramp));
+        let mut delta = lock_offsets(&toes, contacts, n, nf, k, raise[k]);
+        if let Some((floors, fps)) = floors {
+            let ramp = lift_ramp(CLEANUP_RAMP, fps);
+            lift_to_floor(&toes, nf, k, floors[k], ramp, &mut delta);
+        }
         for t in 0..n {
             let d = delta[t];
             if d == Vec3::ZERO {
@@ -109,8 +105,7 @@ pub(crate) fn clean_foot_skate_raised(
     corrected
 }
 
-/// Toe corrections of foot `k` per frame: horizontal locks, and `raise` up while planted; then
-/// up to `floor.0` wherever the toe is still below it, eased over `floor.1` frames.
+/// Toe corrections of foot `k` per frame: horizontal locks, and `raise` up while planted.
 fn lock_offsets(
     toes: &[Vec3],
     contacts: &[bool],
@@ -118,12 +113,10 @@ fn lock_offsets(
     nf: usize,
     k: usize,
     raise: f32,
-    (floor, lift_ramp): (f32, usize),
 ) -> Vec<Vec3> {
     let mut delta = vec![Vec3::ZERO; n];
     let mut planted = vec![false; n];
     let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
-    let ease = |x: f32| (1.0 - (std::f32::consts::PI * x).cos()) / 2.0;
     let runs = contact_runs(contacts, n, nf, k);
     for &(s, e) in &runs {
         let mean = (s..=e).map(|i| horizontal(toes[i * nf + k])).sum::<Vec3>() / (e - s + 1) as f32;
@@ -136,7 +129,7 @@ fn lock_offsets(
     let r = CLEANUP_RAMP;
     for &(s, e) in &runs {
         for j in 1..=r {
-            let w = ease(1.0 - j as f32 / (r + 1) as f32);
+            let w = ease_weight(j, r);
             if s >= j && !planted[s - j] {
                 ramps[s - j] += delta[s] * w;
             }
@@ -148,25 +141,6 @@ fn lock_offsets(
     for i in 0..n {
         if !planted[i] {
             delta[i] = ramps[i];
-        }
-    }
-    // Whether planted or not (a landing foot the source has not planted yet sinks too), each
-    // frame's lift eased in and out over `lift_ramp` frames around it, so a toe lifted over
-    // the floor does not start and stop rising at once.
-    let need: Vec<f32> = (0..n)
-        .map(|i| (floor - (toes[i * nf + k].y + delta[i].y)).max(0.0))
-        .collect();
-    if need.iter().any(|&x| x > 0.0) {
-        let r = lift_ramp;
-        let weights: Vec<f32> = (0..=r)
-            .map(|d| ease(1.0 - d as f32 / (r + 1) as f32))
-            .collect();
-        for i in 0..n {
-            let (a, b) = (i.saturating_sub(r), (i + r).min(n - 1));
-            let lift = (a..=b)
-                .map(|j| need[j] * weights[i.abs_diff(j)])
-                .fold(0.0, f32::max);
-            delta[i].y += lift;
         }
     }
     delta
@@ -341,8 +315,13 @@ pub(crate) fn solve_chain(
             2.0 * from_hip.dot(delta),
             from_hip.length_squared() - reach * reach,
         );
+        // The larger root: where the way to the target leaves the reach. An ankle at the
+        // reach itself (a source leg straighter than the margin, `c` = 0) still moves inward
+        // (b < 0) that far; one moving outward (b >= 0) stays (s = 0). Taking no correction
+        // whenever c >= 0 left a straight stance leg where a dropped pelvis put it: toe ends
+        // 8 cm into the floor for a frame under a player's stick (tests/runtime_feet.rs).
         let disc = b * b - 4.0 * a * c;
-        let s = if a > 0.0 && disc >= 0.0 && c < 0.0 {
+        let s = if a > 0.0 && disc >= 0.0 {
             ((-b + disc.sqrt()) / (2.0 * a)).clamp(0.0, 1.0)
         } else {
             0.0

@@ -26,6 +26,7 @@ mod response;
 mod route;
 mod stick;
 mod table;
+mod toe_floor;
 mod variety;
 
 pub use blend::BlendCurve;

@@ -207,6 +207,57 @@ pub fn run(
     let (mut app, db) = measuring_app(assets, folder, ground, feet);
     wait_ready(&mut app, db);
     let chars = spawn_characters(&mut app, characters);
+    record(&mut app, &chars, updates, |_, _| {})
+}
+
+/// [`run`] with every character on a player's stick (`MovementInput`) that changes every 2 s
+/// (120 updates): a turn of 90-180° either way at 1.3, 1.5 or 2.5 m/s, or a stop, by a seeded
+/// random stick of its own, on flat ground.
+pub fn run_stick(
+    assets: &Path,
+    folder: &str,
+    characters: usize,
+    updates: usize,
+    feet: bevy_motion_graph::synthesis::FootLock,
+) -> FeetRun {
+    use rand::{Rng, SeedableRng};
+    let (mut app, db) = measuring_app(assets, folder, None, feet);
+    wait_ready(&mut app, db);
+    let chars = spawn_characters(&mut app, characters);
+    let mut rngs: Vec<(rand_chacha::ChaCha8Rng, f32)> = (0..characters)
+        .map(|i| (rand_chacha::ChaCha8Rng::seed_from_u64(100 + i as u64), 0.0))
+        .collect();
+    for &c in &chars {
+        app.world_mut()
+            .entity_mut(c)
+            .remove::<(SteerTarget, DesiredSpeed)>()
+            .insert(MovementInput::new(Vec3::Z, 1.3));
+    }
+    record(&mut app, &chars.clone(), updates, move |app, update| {
+        if update % 120 != 119 {
+            return;
+        }
+        for (&c, (rng, heading)) in chars.iter().zip(&mut rngs) {
+            let turn = rng.random_range(90f32..180.0).to_radians();
+            *heading += if rng.random_bool(0.5) { turn } else { -turn };
+            let speed = [1.3, 1.5, 2.5, 0.0][rng.random_range(0..4)];
+            let dir = Vec3::new(heading.sin(), 0.0, heading.cos());
+            app.world_mut()
+                .entity_mut(c)
+                .insert(MovementInput::new(dir, speed));
+        }
+    })
+}
+
+/// Runs `app` `updates` times, `steer` called after each with the update's number, recording
+/// `chars`.
+fn record(
+    app: &mut App,
+    chars: &[Entity],
+    updates: usize,
+    mut steer: impl FnMut(&mut App, usize),
+) -> FeetRun {
+    let characters = chars.len();
     let mut out = FeetRun {
         joints: vec![Vec::new(); characters],
         poses: vec![Vec::new(); characters],
@@ -214,7 +265,7 @@ pub fn run(
         feet: Vec::new(),
         skeleton: None,
     };
-    for _ in 0..updates {
+    for u in 0..updates {
         app.update();
         for (k, &c) in chars.iter().enumerate() {
             let w = app.world();
@@ -239,6 +290,7 @@ pub fn run(
             );
             out.poses[k].push(w.get::<CharacterPose>(c).unwrap().pose());
         }
+        steer(app, u);
     }
     out
 }
