@@ -585,10 +585,12 @@ fn a_character_on_its_own_rig_stands_on_a_slope() {
 /// end: locked −5.5 cm (−8.0 before, for one frame: the straight leg left 8.9 cm down with
 /// the pelvis); unlocked (no placement on the default flat ground) −5.6 cm, the motion's own
 /// sink after matching jumps, which the offline cleanup lifts and the runtime does not yet;
-/// the source's own lowest −1.9 cm.
+/// the source's own lowest −1.9 cm. Where the stick never stops, planted toes are held as a
+/// random walker's are (15.4 mm/s by the issue's measure; random walkers 13.4); with stops
+/// they are not (434.7 mm/s, left open).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
-fn a_straight_stance_leg_follows_its_target_under_a_stick_cmu_16() {
+fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16() {
     let assets = cmu_assets("feet stick");
     let db = Database::load_dir(&assets.join("16"), None, 120.0).unwrap();
     let flat = |_: f32, _: f32| 0.0;
@@ -605,8 +607,9 @@ fn a_straight_stance_leg_follows_its_target_under_a_stick_cmu_16() {
                 .fold(f32::INFINITY, f32::min)
         })
         .fold(f32::INFINITY, f32::min);
-    let on = run_stick(&assets, "16", 8, 1200, FootLock::default());
-    let off = run_stick(&assets, "16", 8, 1200, unlocked());
+    let on = run_stick(&assets, "16", 8, 1200, FootLock::default(), true);
+    let off = run_stick(&assets, "16", 8, 1200, unlocked(), true);
+    let moving = run_stick(&assets, "16", 8, 1200, FootLock::default(), false);
     let toe_lowest = |r: &FeetRun| {
         r.joints
             .iter()
@@ -615,6 +618,14 @@ fn a_straight_stance_leg_follows_its_target_under_a_stick_cmu_16() {
             .fold(f32::INFINITY, f32::min)
     };
     let (lo_on, lo_off) = (toe_lowest(&on), toe_lowest(&off));
+    // The issue's measure bands from each toe's lowest height, which a sunk frame moves: from
+    // the 1st percentile instead.
+    eprintln!(
+        "stick characters, planted toe speed banded from the 1st percentile: locked {:.1} mm/s, \
+         unlocked {:.1}",
+        on.planted_speed_above_quantile(0.01) * 1e3,
+        off.planted_speed_above_quantile(0.01) * 1e3
+    );
     eprintln!(
         "stick characters: lowest toe end locked {lo_on:.3} m, unlocked {lo_off:.3} m, source \
          {source_lowest:.3} m; deepest foot joint locked {:.3} m, unlocked {:.3} m; planted toe \
@@ -629,4 +640,14 @@ fn a_straight_stance_leg_follows_its_target_under_a_stick_cmu_16() {
         "the stick no longer sinks the motion's feet: the test sees nothing"
     );
     assert!(lo_on >= source_lowest - 0.045, "a toe end at {lo_on} m");
+    // Planted toes by the issue's measure: held as a random walker's are where the stick never
+    // stops (measured 15.4 mm/s, source 88.9); with stops they slide (434.7 mm/s; left open).
+    let source = source_planted_speed(&db);
+    let held = moving.planted_speed();
+    eprintln!(
+        "stick characters that never stop: planted toe speed {:.1} mm/s ({:.2}x the source's)",
+        held * 1e3,
+        held / source
+    );
+    assert!(held <= 0.25 * source, "planted toes slide under a stick");
 }

@@ -19,6 +19,12 @@ pub const PLANT_SECONDS: f32 = 0.15;
 /// within [`PLANT_BAND`] of its lowest height for [`PLANT_SECONDS`] or longer.
 pub fn planted_runs(track: &[Vec3], fps: f32) -> Vec<(usize, usize)> {
     let low = track.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    planted_runs_above(track, fps, low)
+}
+
+/// [`planted_runs`] with the band's bottom at `low` instead of the track's lowest (a low
+/// percentile is not moved by a few sunk frames).
+pub fn planted_runs_above(track: &[Vec3], fps: f32, low: f32) -> Vec<(usize, usize)> {
     let min_frames = (PLANT_SECONDS * fps).ceil() as usize;
     let mut runs = Vec::new();
     let mut i = 0;
@@ -39,7 +45,7 @@ pub fn planted_runs(track: &[Vec3], fps: f32) -> Vec<(usize, usize)> {
 }
 
 /// Horizontal travel (m) and time (s) of `points` (at `fps`) over `runs`.
-fn travel_over(points: &[Vec3], runs: &[(usize, usize)], fps: f32) -> (f64, f64) {
+pub fn travel_over(points: &[Vec3], runs: &[(usize, usize)], fps: f32) -> (f64, f64) {
     let (mut dist, mut time) = (0.0, 0.0);
     for &(s, e) in runs {
         for w in points[s..e].windows(2) {
@@ -154,6 +160,24 @@ impl FeetRun {
         dist / time
     }
 
+    /// [`FeetRun::planted_speed`] with each toe's band starting at its `q` quantile of heights
+    /// rather than at its lowest.
+    pub fn planted_speed_above_quantile(&self, q: f64) -> f64 {
+        let (mut dist, mut time) = (0.0, 0.0);
+        for c in &self.joints {
+            for f in &self.feet {
+                let track: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
+                let mut ys: Vec<f32> = track.iter().map(|p| p.y).collect();
+                ys.sort_by(|a, b| a.total_cmp(b));
+                let low = ys[((ys.len() - 1) as f64 * q) as usize];
+                let (d, t) = travel_over(&track, &planted_runs_above(&track, 60.0, low), 60.0);
+                dist += d;
+                time += t;
+            }
+        }
+        dist / time
+    }
+
     /// The ankles' ground speed (m/s, the `ltibia`/`rtibia` entities) while their toes are
     /// planted by the measure.
     pub fn ankle_speed_while_planted(&self) -> f64 {
@@ -211,14 +235,15 @@ pub fn run(
 }
 
 /// [`run`] with every character on a player's stick (`MovementInput`) that changes every 2 s
-/// (120 updates): a turn of 90-180° either way at 1.3, 1.5 or 2.5 m/s, or a stop, by a seeded
-/// random stick of its own, on flat ground.
+/// (120 updates): a turn of 90-180° either way at 1.3, 1.5 or 2.5 m/s, or (with `stops`) a
+/// stop, by a seeded random stick of its own, on flat ground.
 pub fn run_stick(
     assets: &Path,
     folder: &str,
     characters: usize,
     updates: usize,
     feet: bevy_motion_graph::synthesis::FootLock,
+    stops: bool,
 ) -> FeetRun {
     use rand::{Rng, SeedableRng};
     let (mut app, db) = measuring_app(assets, folder, None, feet);
@@ -240,7 +265,8 @@ pub fn run_stick(
         for (&c, (rng, heading)) in chars.iter().zip(&mut rngs) {
             let turn = rng.random_range(90f32..180.0).to_radians();
             *heading += if rng.random_bool(0.5) { turn } else { -turn };
-            let speed = [1.3, 1.5, 2.5, 0.0][rng.random_range(0..4)];
+            let paces = if stops { 4 } else { 3 };
+            let speed = [1.3, 1.5, 2.5, 0.0][rng.random_range(0..paces)];
             let dir = Vec3::new(heading.sin(), 0.0, heading.cos());
             app.world_mut()
                 .entity_mut(c)
