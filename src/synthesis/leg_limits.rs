@@ -113,4 +113,39 @@ mod tests {
         let near = ch.toe + Vec3::new(0.0, 0.0, 0.05);
         assert_eq!(within_reach(near, &ch, hip, 0.85), near);
     }
+
+    #[test]
+    fn a_straight_leg_at_its_reach_still_moves_toward_a_target_beyond_it() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let sk = &db.skeleton;
+        let f = &crate::skeleton::Foot::find(sk)[0];
+        // The left knee straight: the ankle as far from the hip as the leg goes.
+        let mut pose = db.clips[0].pose(0);
+        pose.rotations[f.tibia + 1] = Quat::IDENTITY;
+        let mut fk = crate::skeleton::JointTransforms::default();
+        crate::skeleton::forward_kinematics(sk, &pose, &mut fk);
+        let hip_joint = sk.bones()[f.femur].parent.map_or(0, |p| p + 1);
+        let (hip, m_hip) = (fk.positions[hip_joint], fk.rotations[hip_joint]);
+        let ch = super::super::cleanup::chain(sk, f, &pose, hip, m_hip);
+        // Its reach a hair short of the straight leg's length: as `Reach::at_least` gives a
+        // runtime leg straighter than the margin, up to rounding on either side.
+        let straight = (ch.ankle - hip).length();
+        let leg = super::super::cleanup::leg_reach(sk, f, &ch, hip).at_least(straight * 0.999_999);
+        // A target 30 cm aside (square to the leg) and 2 cm toward the hip: out of reach, but
+        // the way there first goes inward.
+        let along = (ch.ankle - hip).normalize();
+        let aside = along.cross(Vec3::Y).normalize();
+        let target = ch.toe - along * 0.02 + aside * 0.3;
+        let before = (ch.toe - target).length();
+        super::super::cleanup::solve_chain(sk, f, &mut pose, (hip, m_hip), &ch, &leg, target, None);
+        crate::skeleton::forward_kinematics(sk, &pose, &mut fk);
+        let after = (fk.positions[f.toes + 1] - target).length();
+        assert!(
+            after < before - 0.05,
+            "the toe went from {before} to {after} m from it"
+        );
+        // Still no farther from the hip than the reach.
+        assert!((fk.positions[f.tibia + 1] - hip).length() <= leg.reach + 1e-4);
+    }
 }
