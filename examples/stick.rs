@@ -8,8 +8,8 @@
 //! `cargo run --release --example stick -- [--db DIR] [--bvh] [--minutes M] [--seeds N]
 //! [--walk-run] [--transitions blend|inertialize] [--write-stick FILE]`, and the settings
 //! studied: `--weights TP,TD,FP,FV,HV[,PAST] --margin M --min-between S --adjust RAD_S
-//! --adjust-halflife S --interval S --trajectory-halflife S --pace-halflife S --pace-overshoot F --inertia-halflife S
-//! --root-halflife S` (default `$MOCAP_DIR/16`, else `../shared/mocap/cmu/16`).
+//! --adjust-halflife S --interval S --trajectory-halflife S --pace-halflife S
+//! --pace-overshoot F --inertia-halflife S --root-halflife S` (default `$MOCAP_DIR/16`, else `../shared/mocap/cmu/16`).
 
 use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{GraphParams, build_graph};

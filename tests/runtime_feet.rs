@@ -597,15 +597,7 @@ fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16(
     let source_lowest = db
         .clips
         .iter()
-        .flat_map(|c| c.poses())
-        .map(|p| {
-            let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();
-            bevy_motion_graph::skeleton::forward_kinematics(&db.skeleton, &p, &mut fk);
-            Foot::find(&db.skeleton)
-                .iter()
-                .map(|f| fk.positions[f.toes + 1].y)
-                .fold(f32::INFINITY, f32::min)
-        })
+        .map(|c| common::feet::lowest_toe(&db.skeleton, &c.poses()))
         .fold(f32::INFINITY, f32::min);
     let on = run_stick(&assets, "16", 8, 1200, FootLock::default(), true);
     let off = run_stick(&assets, "16", 8, 1200, unlocked(), true);

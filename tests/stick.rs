@@ -192,7 +192,7 @@ fn play_stick(
     let source = motion_stats(&db.skeleton, &pieces, fps);
     let source_lowest = pieces
         .iter()
-        .map(|p| lowest_toe(&db.skeleton, p))
+        .map(|p| common::feet::lowest_toe(&db.skeleton, p))
         .fold(f32::INFINITY, f32::min);
     let mut all = StickResponse::default();
     let mut accel: f32 = 0.0;
@@ -218,28 +218,11 @@ fn play_stick(
             )
         );
         all.add(&stick_response(&ground_track(&m.poses), fps, &stick));
-        sink = sink.max(source_lowest - lowest_toe(&db.skeleton, &m.poses));
+        sink = sink.max(source_lowest - common::feet::lowest_toe(&db.skeleton, &m.poses));
         accel = accel.max(motion_stats(&db.skeleton, &[m.poses], fps).accel_p99 / source.accel_p99);
     }
     eprintln!("lowest toe end {sink:.3} m below the source's lowest");
     (all, accel, sink)
-}
-
-/// The lowest any toe end gets in `poses` (m).
-fn lowest_toe(skeleton: &bevy_motion_graph::skeleton::Skeleton, poses: &[Pose]) -> f32 {
-    let toes: Vec<usize> = bevy_motion_graph::skeleton::Foot::find(skeleton)
-        .iter()
-        .map(|f| f.toes + 1)
-        .collect();
-    let mut fk = bevy_motion_graph::skeleton::JointTransforms::default();
-    let mut lowest = f32::INFINITY;
-    for pose in poses {
-        bevy_motion_graph::skeleton::forward_kinematics(skeleton, pose, &mut fk);
-        for &t in &toes {
-            lowest = lowest.min(fk.positions[t].y);
-        }
-    }
-    lowest
 }
 
 fn report(name: &str, r: &StickResponse, accel: f32) {

@@ -34,8 +34,8 @@ pub struct PoseTable {
     /// The way each foot's knee bends ([`super::knee_side::knee_sides`]).
     pub(crate) knee_sides: Vec<f32>,
     /// Each foot's floor: the height its toe end stands at when planted, low (the 1st
-    /// percentile over the planted frames of every clip; [`TOE_FLOOR_QUANTILE`]). The cleanup
-    /// keeps a planted toe from sinking below it.
+    /// percentile over the planted frames of every clip; [`TOE_FLOOR_QUANTILE`]). `synthesize`'s
+    /// cleanup keeps every toe end, planted or not, from sinking below it.
     pub(crate) toe_floors: Vec<f32>,
 }
 

@@ -6,7 +6,7 @@
 use super::app::wait_ready;
 use bevy::prelude::*;
 use bevy_motion_graph::prelude::*;
-use bevy_motion_graph::skeleton::Foot;
+use bevy_motion_graph::skeleton::{Foot, JointTransforms, forward_kinematics};
 use bevy_motion_graph::surface::GroundPoint;
 use std::path::Path;
 
@@ -129,6 +129,20 @@ pub fn source_step_p999(db: &Database) -> (f32, f64) {
     }
     steps.sort_by(f32::total_cmp);
     (steps[steps.len() * 999 / 1000], db.clips[0].fps)
+}
+
+/// The lowest any toe end ([`Foot::find`]'s feet) gets in `poses` (m).
+pub fn lowest_toe(skeleton: &Skeleton, poses: &[Pose]) -> f32 {
+    let toes: Vec<usize> = Foot::find(skeleton).iter().map(|f| f.toes + 1).collect();
+    let mut fk = JointTransforms::default();
+    let mut lowest = f32::INFINITY;
+    for pose in poses {
+        forward_kinematics(skeleton, pose, &mut fk);
+        for &t in &toes {
+            lowest = lowest.min(fk.positions[t].y);
+        }
+    }
+    lowest
 }
 
 /// What one run of the measuring app saw.
