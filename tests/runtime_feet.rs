@@ -633,8 +633,16 @@ fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16(
     );
     assert!(lo_on >= source_lowest - 0.045, "a toe end at {lo_on} m");
     // Planted toes by the measure: held as a random walker's are where the stick never
-    // stops (measured 15.4 mm/s, source 88.9); with stops they slide (434.7 mm/s; left open).
+    // stops (measured 14.7 mm/s, source 88.9). With stops, a jump between two stances leaves a
+    // held foot behind: it steps after the motion's (75.2 mm/s; on the 20 cm leash that
+    // dragged it along the ground, 434.7).
     let source = source_planted_speed(&db);
+    let stopping = on.planted_speed();
+    assert!(
+        stopping <= 0.9 * source,
+        "planted toes of stick characters that stop slide {:.1} mm/s",
+        stopping * 1e3
+    );
     let held = moving.planted_speed();
     eprintln!(
         "stick characters that never stop: planted toe speed {:.1} mm/s ({:.2}x the source's)",

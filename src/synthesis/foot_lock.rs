@@ -68,13 +68,23 @@ const LOOK_AHEAD: f32 = 0.12;
 const MAX_LOOK_AHEAD: f32 = 0.4;
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
-/// How far (m, the pose's units) a held toe may be from where the motion has it.
+/// How far (m, the pose's units) a held toe may be from where the motion has it: farther, it
+/// steps to it.
 const MAX_LOCK_DISTANCE: f32 = 0.2;
 /// The most (radians) a held foot is turned back from the motion's heading, as its cosine and
 /// sine (0.5 rad) …
 const MAX_FOOT_TURN: (f32, f32) = (0.877_582_56, 0.479_425_55);
 /// … and how long (m, ankle from toe across the ground) a foot must lie to have a heading.
 const MIN_HEEL: f32 = 0.02;
+/// A stepping foot (the motion's toe gone beyond the leash from the held one) has arrived
+/// this near (pose units) …
+const STEP_ARRIVED: f32 = 0.002;
+/// … or a held foot steps where its leg falls this short (m, pose units) of the hold …
+const STEP_OUT_OF_REACH: f32 = 0.005;
+/// … and rises at most this share of its way …
+const STEP_RISE: f32 = 0.3;
+/// … and this high (m).
+const MAX_STEP_RISE: f32 = 0.06;
 /// How far (m) a released toe rises before it leaves where it was held …
 const RELEASE_RISE: f32 = 0.02;
 /// … or how long (s) it waits for that at most.
@@ -169,6 +179,9 @@ struct FootState {
     previous_toe: Option<Vec3>,
     /// Last frame's target (as `offset`).
     last: Option<Vec3>,
+    /// A held foot the motion's toe left beyond the leash steps to it: how far (pose units,
+    /// across the ground) it had to go when the step began; none when not stepping.
+    step_from: Option<f32>,
     /// How much of the slope a foot is tilted to (1 planted, 0 swinging, eased).
     weight: f32,
     /// The last good ground under the toe.
@@ -266,22 +279,23 @@ pub(crate) fn place_feet(
         let st = &mut state.feet[k_foot];
         let (hip, m_hip) = hip_frame(sk, pose, f.femur);
         let anim = chain(sk, f, pose, hip, m_hip);
-        let planted = config.enabled && contacts[k_foot];
+        let contact = config.enabled && contacts[k_foot];
+        // A held foot the motion's toe has left farther than the leash (a jump between two
+        // stances) steps after it instead of sliding there: it is released, and lands again
+        // once it has arrived.
+        if contact && st.planted && st.step_from.is_none() {
+            let d = (st.lock - anim.toe).with_y(0.0).length();
+            if d > MAX_LOCK_DISTANCE {
+                st.step_from = Some(d);
+            }
+        }
+        let planted = contact && st.step_from.is_none();
         // The frame the foot lands: held where the motion has it, facing as it faces.
         let lands = planted && !st.planted;
         if lands {
             st.lock = anim.toe;
             st.lock_heading = None;
             st.turn = Quat::IDENTITY;
-        }
-        if planted {
-            // A lock is a leash: where the motion's toe strays farther (a long contact under a
-            // body the blends carry on), the held point is dragged after it.
-            let away = (st.lock - anim.toe).with_y(0.0);
-            let d = away.length();
-            if d > MAX_LOCK_DISTANCE {
-                st.lock = anim.toe + away * (MAX_LOCK_DISTANCE / d);
-            }
         }
         // Where the toe stands: held where it landed, or where the motion has it.
         let at = if planted { st.lock } else { anim.toe };
@@ -395,7 +409,7 @@ pub(crate) fn place_feet(
         // A released foot stays where it was held until the motion lifts it (a toe dragged
         // off the ground would otherwise slide back to the motion's toe along the ground), or
         // for RELEASE_WAIT at most; then its offset fades.
-        let lift = if planted {
+        let lift = if planted || st.step_from.is_some() {
             1.0
         } else {
             st.released += dt;
@@ -415,7 +429,20 @@ pub(crate) fn place_feet(
         }
         // A foot is never eased in below the ground: what would sink is shown at once.
         st.offset.y = st.offset.y.max(-MAX_SINK);
-        let out = raw + st.offset;
+        // A stepping foot rises and falls over its way: half a sine of how far it has come,
+        // its height a share of the way (a step, not a slide along the ground).
+        let mut out = raw + st.offset;
+        if let Some(from) = st.step_from {
+            let left = st.offset.with_y(0.0).length();
+            if !contact || left < STEP_ARRIVED {
+                st.step_from = None;
+            } else {
+                // Down again (0) on arriving, not a step short.
+                let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
+                out.y +=
+                    (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin();
+            }
+        }
         st.last = Some(out);
         targets[k_foot] = Vec3::new(out.x, (out.y - body) / k, out.z);
         legs[k_foot] = (hip, m_hip, Some(tilted));
@@ -473,7 +500,18 @@ pub(crate) fn place_feet(
         let hip = hip - down;
         // A source leg a hair straighter than the reach allows may stay so.
         let leg = leg.at_least((ch.ankle - hip).length());
+        let wanted = target;
         let target = within_reach(target, &ch, hip, leg.reach);
+        // A held foot its leg no longer reaches (the body gone on) steps after the motion's,
+        // from where it is shown, next frame: it does not slide after the body.
+        let st = &mut state.feet[k_foot];
+        if st.planted && st.step_from.is_none() {
+            let away = (target - ch.toe).with_y(0.0).length();
+            if (wanted - target).with_y(0.0).length() > STEP_OUT_OF_REACH && away > STEP_ARRIVED {
+                st.last = Some(Vec3::new(target.x, body + target.y * k, target.z));
+                st.step_from = Some(away);
+            }
+        }
         solve_chain(sk, f, pose, (hip, m_hip), &ch, &leg, target, side);
         if [f.femur, f.tibia, f.foot]
             .iter()
@@ -504,6 +542,76 @@ pub(crate) fn toe_ends(sk: &Skeleton, feet: &[Foot], pose: &Pose, out: &mut Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A held foot whose motion goes on without it under a lasting contact (a jump between two
+    /// stances) steps after it once it is 20 cm away: it never slides along the ground, rises
+    /// on its way, arrives, and is held again. The leash it replaces dragged it along the
+    /// ground after the body.
+    #[test]
+    fn a_foot_the_motion_leaves_beyond_the_leash_steps_after_it() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let sk = &db.skeleton;
+        let feet = Foot::find(sk);
+        let config = FootLock::default();
+        let step = config.step(1.0 / 60.0);
+        let flat = crate::surface::FlatGround(0.0);
+        let ground = GroundInput {
+            surface: &flat,
+            fallback: 0.0,
+            smooth_body: false,
+        };
+        let mut state = FeetState::default();
+        let mut fk = crate::skeleton::JointTransforms::default();
+        let toe = feet[0].toes + 1;
+        let still = db.clips[0].pose(0);
+        // (toe placed, the motion's toe) each frame: 10 frames standing, then the body 30 cm on
+        // over 20 frames (0.9 m/s), then standing again.
+        let mut track = Vec::new();
+        for i in 0..60 {
+            let mut motion = still.clone();
+            motion.root_translation.x += 0.015 * (i as f32 - 10.0).clamp(0.0, 20.0);
+            crate::skeleton::forward_kinematics(sk, &motion, &mut fk);
+            let wanted = fk.positions[toe];
+            let mut pose = motion.clone();
+            place_feet(
+                sk,
+                &feet,
+                &[],
+                &mut pose,
+                &[true; 2],
+                &mut state,
+                &config,
+                &ground,
+                PoseFrame::WORLD,
+                &step,
+            );
+            crate::skeleton::forward_kinematics(sk, &pose, &mut fk);
+            track.push((fk.positions[toe], wanted));
+        }
+        // Along the ground it goes little more than one frame's reach: the frame its leg first
+        // falls short (2.2 cm), and the rest of its way easing in after it lands (3.1 cm in
+        // all, measured; on the leash 25 cm).
+        let on_ground = |(p, w): &(Vec3, Vec3)| p.y - w.y < 0.005;
+        let slid: f32 = track
+            .windows(2)
+            .filter(|w| on_ground(&w[0]) && on_ground(&w[1]))
+            .map(|w| (w[1].0 - w[0].0).with_y(0.0).length())
+            .sum();
+        assert!(slid < 0.035, "it slid {slid} m along the ground");
+        let rise = track
+            .iter()
+            .map(|(p, w)| p.y - w.y)
+            .fold(f32::MIN, f32::max);
+        assert!(rise > 0.03, "the foot rose {rise} m on its way");
+        let (end, want) = track[59];
+        let short = (end - want).length();
+        assert!(short < 0.01, "it arrived {short} m short");
+        assert!(
+            (track[59].0 - track[50].0).length() < 1e-3,
+            "and is held there"
+        );
+    }
 
     #[test]
     fn the_held_foots_largest_turn_is_half_a_radian() {
