@@ -155,9 +155,10 @@ fn knee_bends(r: &FeetRun) -> Vec<f32> {
 }
 
 /// Issue 28's measure on CMU 16 with the plugin's defaults: planted toes slide at most 0.3× the
-/// source's own (measured 2026-12-24: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked 13.4
-/// mm/s = 0.15×), and the ankle over the same frames moves less than the source's (91.1 mm/s;
-/// unlocked 150.0, locked 55.5: the heel held too); legs keep their length, knees never pass
+/// source's own (measured 2026-12-25: source 88.9 mm/s, unlocked 149.1 mm/s = 1.68×, locked
+/// 0.0 to the tenth; 13.4 before feet landed where they are shown with the target kept where
+/// it was shown), and the ankle over the same frames moves less than the source's (91.1 mm/s;
+/// unlocked 150.0, locked 45.0: the heel held too); legs keep their length, knees never pass
 /// straight, no joint jumps beyond the source's largest steps.
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
@@ -207,7 +208,7 @@ fn planted_toes_hold_on_cmu_16() {
         s_off >= 1.4 * source,
         "the measure sees the blends' sliding"
     );
-    assert!(s_on <= 0.25 * source, "locked {s_on} vs source {source}");
+    assert!(s_on <= 0.05 * source, "locked {s_on} vs source {source}");
     assert!(leg_length_error(&on) <= 1e-5);
     assert!(min_of(&bends) >= -1e-3, "a knee bent past straight");
     assert!(on.largest_step(1) <= 1.02 * step_bound);
@@ -221,9 +222,10 @@ fn planted_toes_hold_on_cmu_16() {
 /// toe-sliding measure's rule (on heights above the ground), the same within a few millimetres
 /// (p5/p50/p95: flat 1.2/1.9/3.0 cm, slope 0.6/2.0/3.4, steps 1.2/2.0/3.2); never 3 cm below
 /// it (slope −0.6 cm, steps −0.3 cm); no foot, swinging or planted, into the ground by more
-/// than a centimetre on the slope (deepest 0.7 cm) or 7 cm on the steps (6.2 cm: a running
-/// foot's toe clipping a step's edge; 12.2 cm before the swinging feet's look-ahead was
-/// capped); knees never past straight,
+/// than a centimetre on the slope (deepest 0.7 cm) or 8.5 cm on the steps (8.1 cm: a foot's
+/// toe clipping a step's edge as it leaves, two frames; 6.2 cm before feet landed where they
+/// are shown, 12.2 cm before the swinging feet's look-ahead was capped); knees never past
+/// straight,
 /// legs their length, joint steps no larger than the larger of the source's p99.9 step and
 /// the motion's own on the same ground without locks (slope 0.1796 m against 0.179 and 0.1741;
 /// steps 0.1810 against 0.179 and 0.1756: a runner's toe, 0.177 m across the ground in that
@@ -254,7 +256,9 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
             steps(0.15, 0.35),
             &|x| step_height(x, 0.15, 0.35),
             0.06,
-            0.07,
+            // A toe-off at a step's edge clips the riser for two frames: 8.1 cm (6.2 before
+            // feet landed where they are shown).
+            0.085,
         ),
     ] {
         let r = run(
@@ -336,7 +340,8 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
 }
 
 /// The bundled sample, every run: the lock holds planted toes (measured: source 64.3 mm/s,
-/// unlocked 99.0, locked 18.9), legs keep their length, knees never pass straight.
+/// unlocked 99.0, locked 0.0 to the tenth; 17.3 before feet landed where they are shown),
+/// legs keep their length, knees never pass straight.
 #[test]
 fn planted_toes_hold_on_the_sample() {
     let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
@@ -359,7 +364,7 @@ fn planted_toes_hold_on_the_sample() {
         leg_length_error(&on),
     );
     assert!(s_off > 1.3 * source);
-    assert!(s_on < 0.35 * source, "locked {s_on} vs source {source}");
+    assert!(s_on < 0.05 * source, "locked {s_on} vs source {source}");
     assert!(leg_length_error(&on) <= 1e-5);
     assert!(min_of(&knee_bends(&on)) >= -1e-3);
     // The same walk: the lock changes the legs, not where the characters go.
@@ -585,9 +590,10 @@ fn a_character_on_its_own_rig_stands_on_a_slope() {
 /// end: locked −5.5 cm (−8.0 before, for one frame: the straight leg left 8.9 cm down with
 /// the pelvis); unlocked (no placement on the default flat ground) −5.6 cm, the motion's own
 /// sink after matching jumps, which the offline cleanup lifts and the runtime does not yet;
-/// the source's own lowest −1.9 cm. Where the stick never stops, planted toes are held as a
-/// random walker's are (15.4 mm/s by the issue's measure; random walkers 13.4); with stops
-/// they are not (434.7 mm/s, left open).
+/// the source's own lowest −1.9 cm. Planted toes by the issue's measure: 0.0 mm/s to the
+/// tenth where the stick never stops (15.4 before feet landed where they are shown), 31.7 with
+/// stops (434.7 when a held foot the motion left was dragged after it, 75.2 when it stepped
+/// but landed where the motion has it).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16() {
@@ -632,14 +638,13 @@ fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16(
         "the stick no longer sinks the motion's feet: the test sees nothing"
     );
     assert!(lo_on >= source_lowest - 0.045, "a toe end at {lo_on} m");
-    // Planted toes by the issue's measure: held as a random walker's are where the stick never
-    // stops (measured 14.7 mm/s, source 88.9). With stops, a jump between two stances leaves a
-    // held foot behind: it steps after the motion's (75.2 mm/s; on the 20 cm leash that
-    // dragged it along the ground, 434.7).
+    // Planted toes by the issue's measure (source 88.9 mm/s): with stops, a jump between two
+    // stances leaves a held foot behind, and it steps after the motion's (measured 31.7 mm/s);
+    // where the stick never stops, 0.0.
     let source = source_planted_speed(&db);
     let stopping = on.planted_speed();
     assert!(
-        stopping <= 0.9 * source,
+        stopping <= 0.45 * source,
         "planted toes of stick characters that stop slide {:.1} mm/s",
         stopping * 1e3
     );
@@ -649,5 +654,5 @@ fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16(
         held * 1e3,
         held / source
     );
-    assert!(held <= 0.25 * source, "planted toes slide under a stick");
+    assert!(held <= 0.05 * source, "planted toes slide under a stick");
 }

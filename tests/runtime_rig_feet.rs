@@ -165,21 +165,23 @@ fn planted_on_the_rig(assets: &Path, folder: &str, bound: f64) {
 }
 
 /// On the bundled sample (measured 2026-12-24, the rig's scale 0.929: source 59.7 mm/s,
-/// unlocked 152.9 (2.56×), locked 17.8 (0.30×; the rig's legs carried by rotations alone, not
+/// unlocked 152.9 (2.56×), locked 17.8 (0.30×; 0.4 on 2026-12-25, feet landing where they are
+/// shown; the rig's legs carried by rotations alone, not
 /// solved: 36.5, 0.61×, with their hips not lowered; the plain character 0.29×)).
 #[test]
 fn planted_toes_hold_on_a_rig_of_other_proportions() {
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    planted_on_the_rig(&assets, "mocap/sample", 0.35);
+    planted_on_the_rig(&assets, "mocap/sample", 0.05);
 }
 
 /// On CMU 16, as issue 28 measures plain characters (measured 2026-12-24, the rig's scale
 /// 0.945: source 84.0 mm/s, unlocked 1,133.7 (13.5×: the rig's toes, shorter legs on
 /// rotations carried, hover and scrape, so the measure's lowest band catches moving feet),
-/// the rig's legs unsolved 515.9 (6.1×), **solved 17.2 (0.20×)**).
+/// the rig's legs unsolved 515.9 (6.1×), solved 17.2 (0.20×); **0.4 (0.005×)** on 2026-12-25,
+/// feet landing where they are shown).
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn planted_toes_hold_on_a_rig_of_other_proportions_cmu_16() {
     let assets = common::cmu_16("rig feet").parent().unwrap().to_path_buf();
-    planted_on_the_rig(&assets, "16", 0.25);
+    planted_on_the_rig(&assets, "16", 0.05);
 }

@@ -290,10 +290,15 @@ pub(crate) fn place_feet(
             }
         }
         let planted = contact && st.step_from.is_none();
-        // The frame the foot lands: held where the motion has it, facing as it faces.
+        // The frame the foot lands: held where it is shown (where the motion has it, but for an
+        // offset still fading: a contact back a frame after it dropped, a step not quite
+        // arrived), facing as the motion's faces. Held where the motion has it instead, the
+        // foot slid there along the ground as the offset faded.
         let lands = planted && !st.planted;
         if lands {
-            st.lock = anim.toe;
+            st.lock = st
+                .last
+                .map_or(anim.toe, |shown| Vec3::new(shown.x, anim.toe.y, shown.z));
             st.lock_heading = None;
             st.turn = Quat::IDENTITY;
         }
@@ -399,8 +404,10 @@ pub(crate) fn place_feet(
         st.swing = Some(support);
         let raw = Vec3::new(at.x, support + anim.toe.y * k, at.z);
         if planted != st.planted {
+            // The target stays where it was shown: what of an earlier offset is still fading
+            // is in `last` already.
             if let Some(last) = st.last {
-                st.offset += last - raw;
+                st.offset = last - raw;
             }
             st.planted = planted;
             st.released = 0.0;

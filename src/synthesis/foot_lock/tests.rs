@@ -1,6 +1,69 @@
-//! The runtime foot placement's tests: a foot left behind steps, the held foot's turn limit.
+//! The runtime foot placement's tests: a foot left behind steps, a flickering contact keeps its
+//! hold, the held foot's turn limit.
 
 use super::*;
+use crate::skeleton::{JointTransforms, forward_kinematics};
+
+/// One character of the bundled sample standing on flat ground, its feet placed frame by frame
+/// at 60 Hz with the default settings.
+struct Standing {
+    db: crate::database::Database,
+    feet: Vec<Foot>,
+    state: FeetState,
+    fk: JointTransforms,
+}
+
+impl Standing {
+    fn new() -> Self {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
+        let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
+        let feet = Foot::find(&db.skeleton);
+        Standing {
+            db,
+            feet,
+            state: FeetState::default(),
+            fk: JointTransforms::default(),
+        }
+    }
+
+    /// The first frame's pose with the body `dx` m along +X.
+    fn motion(&self, dx: f32) -> Pose {
+        let mut p = self.db.clips[0].pose(0);
+        p.root_translation.x += dx;
+        p
+    }
+
+    /// The left toe end of `motion` as the motion has it and as placed, the feet planted by
+    /// `contacts`.
+    fn place(&mut self, motion: &Pose, contacts: [bool; 2]) -> (Vec3, Vec3) {
+        let sk = &self.db.skeleton;
+        let toe = self.feet[0].toes + 1;
+        forward_kinematics(sk, motion, &mut self.fk);
+        let wanted = self.fk.positions[toe];
+        let config = FootLock::default();
+        let flat = crate::surface::FlatGround(0.0);
+        let ground = GroundInput {
+            surface: &flat,
+            fallback: 0.0,
+            smooth_body: false,
+        };
+        let mut pose = motion.clone();
+        place_feet(
+            sk,
+            &self.feet,
+            &[],
+            &mut pose,
+            &contacts,
+            &mut self.state,
+            &config,
+            &ground,
+            PoseFrame::WORLD,
+            &config.step(1.0 / 60.0),
+        );
+        forward_kinematics(sk, &pose, &mut self.fk);
+        (self.fk.positions[toe], wanted)
+    }
+}
 
 /// A held foot whose motion goes on without it under a lasting contact (a jump between two
 /// stances) steps after it once it is 20 cm away: it never slides along the ground, rises
@@ -8,56 +71,25 @@ use super::*;
 /// ground after the body.
 #[test]
 fn a_foot_the_motion_leaves_beyond_the_leash_steps_after_it() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap/sample");
-    let db = crate::database::Database::load_dir(&dir, None, 120.0).unwrap();
-    let sk = &db.skeleton;
-    let feet = Foot::find(sk);
-    let config = FootLock::default();
-    let step = config.step(1.0 / 60.0);
-    let flat = crate::surface::FlatGround(0.0);
-    let ground = GroundInput {
-        surface: &flat,
-        fallback: 0.0,
-        smooth_body: false,
-    };
-    let mut state = FeetState::default();
-    let mut fk = crate::skeleton::JointTransforms::default();
-    let toe = feet[0].toes + 1;
-    let still = db.clips[0].pose(0);
+    let mut bench = Standing::new();
     // (toe placed, the motion's toe) each frame: 10 frames standing, then the body 30 cm on
     // over 20 frames (0.9 m/s), then standing again.
-    let mut track = Vec::new();
-    for i in 0..60 {
-        let mut motion = still.clone();
-        motion.root_translation.x += 0.015 * (i as f32 - 10.0).clamp(0.0, 20.0);
-        crate::skeleton::forward_kinematics(sk, &motion, &mut fk);
-        let wanted = fk.positions[toe];
-        let mut pose = motion.clone();
-        place_feet(
-            sk,
-            &feet,
-            &[],
-            &mut pose,
-            &[true; 2],
-            &mut state,
-            &config,
-            &ground,
-            PoseFrame::WORLD,
-            &step,
-        );
-        crate::skeleton::forward_kinematics(sk, &pose, &mut fk);
-        track.push((fk.positions[toe], wanted));
-    }
+    let track: Vec<(Vec3, Vec3)> = (0..60)
+        .map(|i| {
+            let motion = bench.motion(0.015 * (i as f32 - 10.0).clamp(0.0, 20.0));
+            bench.place(&motion, [true; 2])
+        })
+        .collect();
     // Along the ground it goes little more than one frame's reach: the frame its leg first
-    // falls short (2.2 cm), and the rest of its way easing in after it lands (3.1 cm in
-    // all, measured; on the leash 25 cm).
+    // falls short (2.2 cm), and what is left of its way as it lands (2.7 cm in all, measured;
+    // 3.1 when a landing foot was held where the motion has it; on the leash 25 cm).
     let on_ground = |(p, w): &(Vec3, Vec3)| p.y - w.y < 0.005;
     let slid: f32 = track
         .windows(2)
         .filter(|w| on_ground(&w[0]) && on_ground(&w[1]))
         .map(|w| (w[1].0 - w[0].0).with_y(0.0).length())
         .sum();
-    assert!(slid < 0.035, "it slid {slid} m along the ground");
+    assert!(slid < 0.03, "it slid {slid} m along the ground");
     let rise = track
         .iter()
         .map(|(p, w)| p.y - w.y)
@@ -76,4 +108,22 @@ fn a_foot_the_motion_leaves_beyond_the_leash_steps_after_it() {
 fn the_held_foots_largest_turn_is_half_a_radian() {
     assert!((MAX_FOOT_TURN.0 - 0.5f32.cos()).abs() < 1e-7);
     assert!((MAX_FOOT_TURN.1 - 0.5f32.sin()).abs() < 1e-7);
+}
+
+/// A contact that drops for a frame and comes back (the blends' contacts flicker) leaves the
+/// foot where it is held: it lands where it is shown. Landing where the motion has it, it slid
+/// there along the ground.
+#[test]
+fn a_contact_back_after_a_frame_keeps_the_foot_where_it_was_held() {
+    let mut bench = Standing::new();
+    // The body drifts 8 cm over 20 frames (the hold keeps the toe), the left contact drops at
+    // frame 20 for one frame, and the body stands again.
+    let placed: Vec<Vec3> = (0..50)
+        .map(|i| {
+            let motion = bench.motion(0.004 * (i as f32).min(20.0));
+            bench.place(&motion, [i != 20, true]).0
+        })
+        .collect();
+    let moved = (placed[49] - placed[0]).with_y(0.0).length();
+    assert!(moved < 0.005, "the held toe moved {moved} m");
 }
