@@ -1,6 +1,7 @@
 //! Feet on the ground at runtime, one character and one frame at a time: a foot the source
 //! says is planted ([`super::Player::contacts`], the contact rule of [`crate::motion`]) is held
-//! where it landed while the contact lasts, released smoothly, and put on the game's ground
+//! where it landed while the contact lasts (stepping after the motion's where that goes too far
+//! from it), released smoothly, and put on the game's ground
 //! ([`GroundSurface`]), tilted to its slope; the root's height follows the ground under it and
 //! the pelvis is lowered where a leg cannot reach. The legs are solved by the two-bone IK of
 //! the offline foot-skate cleanup ([`super::clean_foot_skate`]): the knee turns about its hinge,
@@ -69,14 +70,14 @@ const MAX_LOOK_AHEAD: f32 = 0.4;
 /// How fast (m/s) the pelvis is lowered at most.
 const MAX_DROP_SPEED: f32 = 1.0;
 /// How far (m, the pose's units) a held toe may be from where the motion has it: farther, it
-/// steps to it.
-const MAX_LOCK_DISTANCE: f32 = 0.2;
+/// steps there.
+const STEP_DISTANCE: f32 = 0.2;
 /// The most (radians) a held foot is turned back from the motion's heading, as its cosine and
 /// sine (0.5 rad) …
 const MAX_FOOT_TURN: (f32, f32) = (0.877_582_56, 0.479_425_55);
 /// … and how long (m, ankle from toe across the ground) a foot must lie to have a heading.
 const MIN_HEEL: f32 = 0.02;
-/// A stepping foot (the motion's toe gone beyond the leash from the held one) has arrived
+/// A stepping foot (the motion's toe gone beyond STEP_DISTANCE from the held one) has arrived
 /// this near (pose units) …
 const STEP_ARRIVED: f32 = 0.002;
 /// … or a held foot steps where its leg falls this short (m, pose units) of the hold …
@@ -179,7 +180,7 @@ struct FootState {
     previous_toe: Option<Vec3>,
     /// Last frame's target (as `offset`).
     last: Option<Vec3>,
-    /// A held foot the motion's toe left beyond the leash steps to it: how far (pose units,
+    /// A held foot the motion's toe left beyond STEP_DISTANCE steps to it: how far (pose units,
     /// across the ground) it had to go when the step began; none when not stepping.
     step_from: Option<f32>,
     /// How much of the slope a foot is tilted to (1 planted, 0 swinging, eased).
@@ -280,12 +281,12 @@ pub(crate) fn place_feet(
         let (hip, m_hip) = hip_frame(sk, pose, f.femur);
         let anim = chain(sk, f, pose, hip, m_hip);
         let contact = config.enabled && contacts[k_foot];
-        // A held foot the motion's toe has left farther than the leash (a jump between two
+        // A held foot the motion's toe has left beyond STEP_DISTANCE (a jump between two
         // stances) steps after it instead of sliding there: it is released, and lands again
         // once it has arrived.
         if contact && st.planted && st.step_from.is_none() {
             let d = (st.lock - anim.toe).with_y(0.0).length();
-            if d > MAX_LOCK_DISTANCE {
+            if d > STEP_DISTANCE {
                 st.step_from = Some(d);
             }
         }
