@@ -591,7 +591,7 @@ fn a_character_on_its_own_rig_stands_on_a_slope() {
 /// the pelvis); unlocked (no placement on the default flat ground) −5.6 cm, the motion's own
 /// sink after matching jumps, which the offline cleanup lifts and the runtime does not yet;
 /// the source's own lowest −1.9 cm. Planted toes by the measure: 0.0 mm/s to the
-/// tenth where the stick never stops (15.4 before feet landed where they are shown), 31.7 with
+/// tenth where the stick never stops (15.4 before feet landed where they are shown), 22.0 with
 /// stops (434.7 when a held foot the motion left was dragged after it, 75.2 when it stepped
 /// but landed where the motion has it).
 #[test]
@@ -639,12 +639,12 @@ fn under_a_stick_straight_legs_follow_their_targets_and_moving_feet_hold_cmu_16(
     );
     assert!(lo_on >= source_lowest - 0.045, "a toe end at {lo_on} m");
     // Planted toes by the measure (source 88.9 mm/s): with stops, a jump between two
-    // stances leaves a held foot behind, and it steps after the motion's (measured 31.7 mm/s);
+    // stances leaves a held foot behind, and it steps after the motion's (measured 22.0 mm/s);
     // where the stick never stops, 0.0.
     let source = source_planted_speed(&db);
     let stopping = on.planted_speed();
     assert!(
-        stopping <= 0.45 * source,
+        stopping <= 0.35 * source,
         "planted toes of stick characters that stop slide {:.1} mm/s",
         stopping * 1e3
     );

@@ -180,8 +180,9 @@ struct FootState {
     previous_toe: Option<Vec3>,
     /// Last frame's target (as `offset`).
     last: Option<Vec3>,
-    /// A held foot the motion's toe left beyond STEP_DISTANCE steps to it: how far (pose units,
-    /// across the ground) it had to go when the step began; none when not stepping.
+    /// A held foot stepping after the motion's toe (gone beyond STEP_DISTANCE, or out of its
+    /// leg's reach): how far (pose units, across the ground) it had to go when the step began;
+    /// none when not stepping.
     step_from: Option<f32>,
     /// How much of the slope a foot is tilted to (1 planted, 0 swinging, eased).
     weight: f32,
@@ -442,13 +443,19 @@ pub(crate) fn place_feet(
         let mut out = raw + st.offset;
         if let Some(from) = st.step_from {
             let left = st.offset.with_y(0.0).length();
-            if !contact || left < STEP_ARRIVED {
+            // Down again (0) on arriving, not a step short.
+            let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
+            let arc =
+                (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin();
+            out.y += arc;
+            if left < STEP_ARRIVED {
                 st.step_from = None;
-            } else {
-                // Down again (0) on arriving, not a step short.
-                let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
-                out.y +=
-                    (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin();
+            } else if !contact {
+                // The motion lifts the foot mid-step: its height so far fades as an offset
+                // does, and nothing waits for a toe already off the ground.
+                st.offset.y += arc;
+                st.released = RELEASE_WAIT;
+                st.step_from = None;
             }
         }
         st.last = Some(out);

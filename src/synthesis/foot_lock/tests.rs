@@ -63,6 +63,17 @@ impl Standing {
         forward_kinematics(sk, &pose, &mut self.fk);
         (self.fk.positions[toe], wanted)
     }
+
+    /// 60 frames: 10 standing, then the body 30 cm on over 20 frames (0.9 m/s), then standing
+    /// again, the feet planted by `contacts(frame)`; [`Standing::place`] of each.
+    fn walk_away(&mut self, contacts: impl Fn(usize) -> [bool; 2]) -> Vec<(Vec3, Vec3)> {
+        (0..60)
+            .map(|i| {
+                let motion = self.motion(0.015 * (i as f32 - 10.0).clamp(0.0, 20.0));
+                self.place(&motion, contacts(i))
+            })
+            .collect()
+    }
 }
 
 /// A held foot whose motion goes on without it under a lasting contact (a jump between two
@@ -71,15 +82,7 @@ impl Standing {
 /// ground after the body.
 #[test]
 fn a_foot_the_motion_leaves_beyond_the_leash_steps_after_it() {
-    let mut bench = Standing::new();
-    // (toe placed, the motion's toe) each frame: 10 frames standing, then the body 30 cm on
-    // over 20 frames (0.9 m/s), then standing again.
-    let track: Vec<(Vec3, Vec3)> = (0..60)
-        .map(|i| {
-            let motion = bench.motion(0.015 * (i as f32 - 10.0).clamp(0.0, 20.0));
-            bench.place(&motion, [true; 2])
-        })
-        .collect();
+    let track = Standing::new().walk_away(|_| [true; 2]);
     // Along the ground it goes little more than one frame's reach: the frame its leg first
     // falls short (2.2 cm), and what is left of its way as it lands (2.7 cm in all, measured;
     // 3.1 when a landing foot was held where the motion has it; on the leash 25 cm).
@@ -126,4 +129,23 @@ fn a_contact_back_after_a_frame_keeps_the_foot_where_it_was_held() {
         .collect();
     let moved = (placed[49] - placed[0]).with_y(0.0).length();
     assert!(moved < 0.005, "the held toe moved {moved} m");
+}
+
+/// A contact that ends while its foot is stepping (the motion lifts the foot mid-step) does not
+/// drop the foot: its height so far fades as an offset does.
+#[test]
+fn a_contact_ending_mid_step_lets_the_foot_down_smoothly() {
+    // The left contact ends at frame 24, mid-step.
+    let track = Standing::new().walk_away(|i| [i < 24, true]);
+    let raised = track[23].0.y - track[23].1.y;
+    assert!(
+        raised > 0.02,
+        "not mid-step at the end of the contact ({raised} m up)"
+    );
+    let fall = track
+        .windows(2)
+        .map(|w| w[0].0.y - w[1].0.y)
+        .fold(f32::MIN, f32::max);
+    // Measured 0.7 cm a frame at most; 3.6 cm in one frame when the step was dropped.
+    assert!(fall < 0.012, "the foot fell {fall} m in a frame");
 }
