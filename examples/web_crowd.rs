@@ -32,11 +32,12 @@ mod body;
 mod daylight;
 
 /// The bundled sample's files (`assets/mocap/sample`).
-const SAMPLE_FILES: [&str; 10] = [
+const SAMPLE_FILES: [&str; 11] = [
     "sample.asf",
     "sample_jog_01.amc",
     "sample_jog_02.amc",
     "sample_jog_to_walk_01.amc",
+    "sample_stop_and_go_01.amc",
     "sample_turn_left_01.amc",
     "sample_turn_right_01.amc",
     "sample_veer_left_01.amc",

@@ -78,7 +78,9 @@ fn a_cancelled_build_stops_with_an_error() {
 }
 
 /// The per-row bound on minima (`GraphParams::minima_per_row`) leaves the sample's graph as it
-/// is at the default and bounds the minima by rows × bound when tight.
+/// is at the default, but for the stand of its stop and go (near-equal poses, so many minima to
+/// a row: measured 1 node of 808 and 2 transitions of 1,482 fewer, the same frames), and
+/// bounds the minima by rows × bound when tight.
 #[test]
 fn the_row_bound_keeps_the_graph_and_bounds_the_minima() {
     let db = sample();
@@ -88,8 +90,12 @@ fn the_row_bound_keeps_the_graph_and_bounds_the_minima() {
     };
     let free = build_graph(&db, &all).unwrap();
     let bounded = build_graph(&db, &GraphParams::default()).unwrap();
-    assert_eq!(free.nodes, bounded.nodes);
-    assert_eq!(free.edges.len(), bounded.edges.len());
+    let frames = |g: &bevy_motion_graph::graph::MotionGraph| -> usize {
+        g.nodes.iter().map(|n| (n.end - n.start + 1) as usize).sum()
+    };
+    assert_eq!(frames(&free), frames(&bounded));
+    assert!(free.nodes.len().abs_diff(bounded.nodes.len()) <= 1);
+    assert!(free.edges.len().abs_diff(bounded.edges.len()) <= 4);
     let tight = GraphParams {
         minima_per_row: Some(2),
         ..Default::default()
@@ -213,7 +219,7 @@ fn check_two_subjects(root: &Path, db: MotionDatabase) {
     let g = graphs.get(&name).unwrap();
     assert!(g.skipped.is_empty(), "{:?}", g.skipped);
     assert_ne!(g.database.skeleton.name, "tall");
-    assert_eq!(g.database.clips.len(), 10);
+    assert_eq!(g.database.clips.len(), 11);
     let clip = |name: &str| {
         g.database
             .clips

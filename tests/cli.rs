@@ -226,7 +226,7 @@ fn generate_sample_writes_a_loadable_database() {
         "7",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert_eq!(out.lines().count(), 10);
+    assert_eq!(out.lines().count(), 11);
     let (code, _, err) = mograph(&[
         "inspect",
         tmp.path().join("sample_turn_left_01.amc").to_str().unwrap(),
@@ -294,8 +294,8 @@ fn build_reports_the_graph_as_json_and_writes_a_loadable_cache() {
     for key in ["parse", "fk", "distance", "graph", "prune", "total"] {
         assert!(v["seconds"][key].as_f64().unwrap() >= 0.0, "seconds.{key}");
     }
-    assert_eq!(v["clips"], 9);
-    assert_eq!(v["frames"], 8280);
+    assert_eq!(v["clips"], 10);
+    assert_eq!(v["frames"], 9180);
     assert_eq!(v["nodes"], v["nodes_in_scc"]);
     let g = bevy_motion_graph::graph::MotionGraph::load(&out).unwrap();
     assert_eq!(g.nodes.len() as u64, v["nodes"].as_u64().unwrap());

@@ -216,7 +216,7 @@ fn a_malformed_clip_is_reported_and_the_graph_built_from_the_rest() {
         .get("db")
         .unwrap()
         .clone();
-    assert_eq!(g.database.clips.len(), 9);
+    assert_eq!(g.database.clips.len(), 10);
     assert_eq!(g.skipped.len(), 1, "{:?}", g.skipped);
     assert!(
         g.skipped[0].contains("sample_broken.amc"),

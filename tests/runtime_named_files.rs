@@ -43,7 +43,7 @@ fn only_the_named_files_make_the_database() {
         .map(|c| c.name.clone())
         .collect();
     clips.sort();
-    // The folder holds nine clips; four were named.
+    // The folder holds ten clips; four were named.
     assert_eq!(
         clips,
         [

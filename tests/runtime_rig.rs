@@ -209,9 +209,10 @@ fn a_skeleton_asset_is_spawned_as_the_rig_and_driven() {
         let rig_end = at(&app, e);
         worst = worst.max((end - rig_end).length());
     }
-    // Measured 1.3e-7 m.
+    // Measured 1.3e-7 m; 1.5e-6 m since the sample holds a stop and go (the walk ends
+    // elsewhere, metres from the origin, where an f32's step is 5e-7 m).
     assert!(
-        worst < 4e-7,
+        worst < 2e-6,
         "a rig joint is {worst} m from the database character's"
     );
     eprintln!("skeleton rig: worst joint {worst:.2e} m from the database character's");

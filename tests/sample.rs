@@ -125,6 +125,28 @@ fn the_sample_moves_as_its_clip_names_say() {
         speed(&stop, n - 121, n - 1) < 0.05,
         "still moving after the stop"
     );
+    // Stopping to stand and setting off again: walking at both ends, standing still between
+    // 3.5 s and 4 s with both feet where they stood (the way out of standing that the graph
+    // needs to keep a stop).
+    let go = get("sample_stop_and_go_01");
+    let n = go.root.len();
+    assert!(speed(&go, 0, 180) > 0.8, "not walking before the stop");
+    assert!(
+        speed(&go, n - 181, n - 1) > 0.8,
+        "not walking after setting off"
+    );
+    let (still_from, still_to) = (3 * 120 + 60, 4 * 120);
+    assert!(
+        speed(&go, still_from, still_to) < 0.01,
+        "moving while standing"
+    );
+    for foot in 0..2 {
+        let drift = go.feet[still_from..=still_to]
+            .iter()
+            .map(|f| (f[foot] - go.feet[still_from][foot]).with_y(0.0).length())
+            .fold(0.0, f32::max);
+        assert!(drift < 1e-3, "a standing foot drifted {drift} m");
+    }
     for c in &clips {
         let t = track(&s, c);
         for (f, feet) in t.feet.iter().enumerate() {

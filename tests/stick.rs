@@ -30,6 +30,9 @@ use rand::{Rng, SeedableRng};
 const SAMPLE_HEADING_P50: f64 = 0.95;
 const SAMPLE_PACE_P50: f64 = 0.6;
 const SAMPLE_HEADING_MISSED: usize = 2;
+// Measured 2026-12-25: 0 of 48 once the sample holds a stop and go (before, its one stop clip
+// ended standing, a dead end the graph drops, and stops were missed: 188 of 591 over 10 seeds).
+const SAMPLE_PACE_MISSED: usize = 2;
 const SAMPLE_ACCEL: f32 = 3.45;
 // How far below the source's lowest toe end the lowest under a stick may go (m). Measured
 // 2026-12-25 with toes kept above the floor by the cleanup: the sample 2.3 cm (legs that
@@ -39,9 +42,10 @@ const SAMPLE_SINK: f32 = 0.03;
 const CMU_SINK: f32 = 0.015;
 const RUNTIME_P50: f64 = 1.0;
 // Measured 2026-12-20: root step 1.02x the source's p99.9, p99 joint acceleration 0.83x (blends:
-// 1.01x, 0.83x).
+// 1.01x, 0.83x). 2026-12-25, the sample holding a stop and go: the walk now stops and sets off,
+// and the source's p99 has its stand in it: 1.00x and 1.33x (blends 1.00x, 1.26x).
 const INERTIAL_STEP: f32 = 1.1;
-const INERTIAL_ACCEL: f32 = 0.95;
+const INERTIAL_ACCEL: f32 = 1.4;
 
 fn sample() -> (Database, MotionGraph, PoseTable) {
     let db = Database::load_dir(&common::sample_dir(), None, 120.0).unwrap();
@@ -261,6 +265,11 @@ fn the_sample_answers_a_stick_within_a_fraction_of_a_second() {
     assert!(
         matched.heading_missed() <= SAMPLE_HEADING_MISSED,
         "{matched:?}"
+    );
+    assert!(
+        matched.pace_missed() <= SAMPLE_PACE_MISSED,
+        "{:?}",
+        matched.paces_missed
     );
     assert!(
         matched.heading_missed() + matched.pace_missed()

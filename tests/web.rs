@@ -24,7 +24,7 @@ use std::time::Duration;
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The bundled sample's files, as the asset folder `mocap/sample` holds them.
-const SAMPLE: [(&str, &[u8]); 10] = [
+const SAMPLE: [(&str, &[u8]); 11] = [
     (
         "sample.asf",
         include_bytes!("../assets/mocap/sample/sample.asf"),
@@ -40,6 +40,10 @@ const SAMPLE: [(&str, &[u8]); 10] = [
     (
         "sample_jog_to_walk_01.amc",
         include_bytes!("../assets/mocap/sample/sample_jog_to_walk_01.amc"),
+    ),
+    (
+        "sample_stop_and_go_01.amc",
+        include_bytes!("../assets/mocap/sample/sample_stop_and_go_01.amc"),
     ),
     (
         "sample_turn_left_01.amc",

@@ -22,6 +22,11 @@ pub(super) enum Script {
     WalkStop(f64),
     /// Jog, then slow to a walk at the given second.
     JogToWalk(f64),
+    /// Walk, slow to a stop at the first second, stand, and set off again at the second: the
+    /// way out of standing, without which a stop is a dead end the graph cannot keep. The
+    /// stand is short (0.5 s): with 2 s of it, path following on the sample stopped and set
+    /// off straight again at a corner, over and over, rather than turn.
+    StopAndGo(f64, f64),
 }
 
 /// The clips of the sample: name, script, seconds.
@@ -36,6 +41,12 @@ pub(super) const CLIPS: &[(&str, Script, f64)] = &[
     ("walk_stop_01", Script::WalkStop(4.5), 7.0),
     ("jog_to_walk_01", Script::JogToWalk(4.0), 8.0),
 ];
+
+/// The shipped sample's tenth clip, after [`CLIPS`]: a stop and a start. The generated
+/// databases of any size (`generate-sample --minutes`) repeat [`CLIPS`] alone, so that those
+/// measured at scale (`docs/measurements.md`) stay the motion they were.
+pub(super) const STOP_AND_GO: (&str, Script, f64) =
+    ("stop_and_go_01", Script::StopAndGo(3.5, 4.0), 7.5);
 
 /// Smooth random variation: a sum of slow sines with random phases, in about [-1, 1].
 struct Wobble {
@@ -166,12 +177,27 @@ pub(super) fn generate_clip(
                 let m = m * m * (3.0 - 2.0 * m);
                 (0.0, m, 5.0 * heading_wobble.at(t) * m)
             }
+            Script::StopAndGo(stop, go) => {
+                let m = ((stop - t) / 1.0).max((t - go) / 1.0).clamp(0.0, 1.0);
+                let m = m * m * (3.0 - 2.0 * m);
+                (0.0, m, 5.0 * heading_wobble.at(t) * m)
+            }
             Script::JogToWalk(at) => {
                 let r = ((at - t) / 2.0 + 0.5).clamp(0.0, 1.0);
                 (r * r * (3.0 - 2.0 * r), 1.0, 6.0 * heading_wobble.at(t))
             }
         };
         let g = gait(run, moving * (1.0 + 0.05 * stride_wobble.at(t)), personal);
+        // Slowing to a stand, the stride shrinks with `moving` but the swinging foot's lift
+        // only with its square root, so the last short steps clear the floor rather than skim
+        // it; standing (`moving` 0), the legs keep still, sway included, so both feet stay
+        // planted. At full pace (`moving` 1) both factors are exactly 1.
+        let lift = moving.powf(0.25);
+        let knee_swing = if moving > 0.0 {
+            g.knee_swing * lift / moving
+        } else {
+            0.0
+        };
         phase += TAU * g.freq * (1.0 + 0.05 * speed_wobble.at(t)) * dt;
         yaw += yaw_rate * dt;
         ch.fill(0.0);
@@ -186,15 +212,15 @@ pub(super) fn generate_clip(
             let swing = (p + 0.3).cos().max(0.0);
             let stance = (p + 0.3 + PI).cos().max(0.0);
             let femur = layout.at(&format!("{side}femur"));
-            ch[femur] = -(g.hip_mean + g.hip_amp * p.sin());
+            ch[femur] = -(g.hip_mean + g.hip_amp * p.sin()) - 25.0 * (lift - moving) * swing;
             ch[femur + 1] = mirror * 3.0 * moving * p.cos();
-            ch[femur + 2] = mirror * (2.0 + 1.5 * sway) + turn_lean;
+            ch[femur + 2] = mirror * (2.0 + 1.5 * sway * moving) + turn_lean;
             ch[layout.at(&format!("{side}tibia"))] =
-                g.knee_stance * (1.0 + 0.3 * stance) + g.knee_swing * swing.powf(2.0);
+                g.knee_stance * (1.0 + 0.3 * stance * moving) + knee_swing * swing.powf(2.0);
             let foot = layout.at(&format!("{side}foot"));
-            ch[foot] = 6.0 * moving * p.sin() - 14.0 * moving * swing + 4.0;
+            ch[foot] = 6.0 * moving * p.sin() - 14.0 * lift * swing + 4.0;
             ch[foot + 1] = mirror * 2.0;
-            ch[layout.at(&format!("{side}toes"))] = -8.0 * moving * swing.powf(3.0);
+            ch[layout.at(&format!("{side}toes"))] = -8.0 * lift * swing.powf(3.0);
             // Arms swing against the leg on the same side.
             let humerus = layout.at(&format!("{side}humerus"));
             ch[humerus] = 0.0;

@@ -1,5 +1,6 @@
 //! A synthetic motion database the project makes itself: a CMU-topology skeleton and
-//! procedurally animated clips (walking, jogging, turning left and right, stopping).
+//! procedurally animated clips (walking, jogging, turning left and right, stopping, and
+//! stopping to stand and setting off again).
 //!
 //! This is not motion capture. The gait is a parametric model (hip, knee, ankle, spine and arm
 //! curves over a gait phase) with slow random variation in speed, stride and heading, so that
@@ -22,7 +23,7 @@ use crate::clip::Clip;
 use crate::formats::Amc;
 use crate::formats::Asf;
 use crate::skeleton::Skeleton;
-use gait::{CLIPS, generate_clip};
+use gait::{CLIPS, STOP_AND_GO, generate_clip};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -35,6 +36,7 @@ pub fn generate_sample(seed: u64) -> (Asf, Vec<Amc>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let clips = CLIPS
         .iter()
+        .chain(std::iter::once(&STOP_AND_GO))
         .map(|(name, script, seconds)| {
             generate_clip(
                 &skeleton,

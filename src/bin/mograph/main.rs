@@ -125,7 +125,7 @@ enum Command {
         #[arg(long, default_value_t = bevy_motion_graph::sample::SAMPLE_SEED)]
         seed: u64,
         /// Write this many minutes of motion (the clip scripts repeated with fresh variation)
-        /// instead of the sample's nine clips: a test database of any size.
+        /// instead of the sample's ten clips: a test database of any size.
         #[arg(long)]
         minutes: Option<f64>,
         /// Frames per second of the generated clips (with --minutes; read them back with
