@@ -13,7 +13,7 @@ use bevy_motion_graph::formats::root_ground_speed;
 use bevy_motion_graph::graph::{GraphParams, MotionGraph, build_graph};
 use bevy_motion_graph::stats::quantile;
 use bevy_motion_graph::synthesis::{
-    PoseTable, SynthesisOptions, Synthesized, ground_speeds, motion_stats, synthesize,
+    GroundPath, PoseTable, SynthesisOptions, Synthesized, ground_speeds, motion_stats, synthesize,
 };
 use std::path::PathBuf;
 
@@ -191,6 +191,69 @@ fn a_pack_of_idle_walk_and_run_keeps_and_plays_every_clip() {
     let (db, g) = character_of(draco_fixture());
     every_clip_kept_and_played(&db, &g, 2.6);
     paces_reached(&db, &g, &[1.3, 3.5], 0.3);
+}
+
+/// The pack of idle, walk and run has no turn, yet follows an L-shaped path turning left and
+/// one turning right: the planned walk's facing is turned toward the path (the orientation
+/// adjustment, at most 3 rad/s). Measured 2026-12-25: the 14 m in 11.4 and 13.2 s, 0.040 and
+/// 0.068 m from the path on average, ending 0.59 and 0.56 m from its end, toes sliding 0.46x
+/// and 0.37x the clips' own; without the adjustment (`matching: None`) 4.1 and 7.1 m off,
+/// given up 9.5 and 21.4 m from the end.
+#[test]
+fn a_pack_without_turns_follows_a_path() {
+    let (db, g) = character_of(draco_fixture());
+    let table = PoseTable::new(&db);
+    let source: Vec<_> = db.clips.iter().map(|c| c.poses()).collect();
+    let src = motion_stats(&db.skeleton, &source, table.fps);
+    for side in [1.0, -1.0] {
+        let path = GroundPath::new(&[[0.0, 0.0], [0.0, 8.0], [6.0 * side, 8.0]]).unwrap();
+        let m = synthesize(
+            &db,
+            &g,
+            &table,
+            &SynthesisOptions {
+                frames: (60.0 * table.fps) as usize,
+                seed: Some(2),
+                path: Some(path.clone()),
+                ..Default::default()
+            },
+        );
+        let roots: Vec<[f64; 2]> = m
+            .poses
+            .iter()
+            .map(|p| [p.root_translation.x as f64, p.root_translation.z as f64])
+            .collect();
+        // Distance to the L: its first leg along +z, its second at z = 8.
+        let off = |q: &[f64; 2]| {
+            let first = q[0].hypot((q[1] - q[1].clamp(0.0, 8.0)).abs());
+            let x = if side > 0.0 {
+                q[0].clamp(0.0, 6.0)
+            } else {
+                q[0].clamp(-6.0, 0.0)
+            };
+            first.min((q[0] - x).hypot(q[1] - 8.0))
+        };
+        let mean = roots.iter().map(off).sum::<f64>() / roots.len() as f64;
+        let end = roots.last().unwrap();
+        let miss = (end[0] - 6.0 * side).hypot(end[1] - 8.0);
+        let syn = motion_stats(&db.skeleton, std::slice::from_ref(&m.poses), table.fps);
+        eprintln!(
+            "pack, L to {side:+}: {:.1} s, mean distance {mean:.3} m, ends {miss:.2} m from its \
+             end, toes {:.2}x",
+            m.poses.len() as f64 / table.fps,
+            syn.toe_slide / src.toe_slide
+        );
+        assert!(
+            m.poses.len() < (20.0 * table.fps) as usize,
+            "{side}: too slow"
+        );
+        assert!(mean < 0.15, "{side}: mean distance {mean} m");
+        assert!(miss < 1.0, "{side}: ended {miss} m from the end");
+        assert!(
+            syn.toe_slide <= 0.6 * src.toe_slide,
+            "{side}: {syn:?} vs {src:?}"
+        );
+    }
 }
 
 /// An asked ground speed is reached through the graph: standing (below 0.3 m/s), walking at

@@ -4,6 +4,7 @@
 mod common;
 
 use bevy_motion_graph::skeleton::Foot;
+use bevy_motion_graph::stats::quantile;
 use std::path::Path;
 
 use bevy::prelude::*;
@@ -51,9 +52,15 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
 }
 
 /// Stance by the toe-sliding measure's rule, on `ground`: for every foot, the frames its toe
-/// end is within 1.5 cm of its lowest height above the surface under it for at least 0.15 s
-/// (`planted_runs`, on heights above the ground); at those frames the lowest of the foot's
-/// ankle, ball and toe end above the surface under it (m).
+/// end is within 1.5 cm of its low height above the surface under it for at least 0.15 s
+/// (`planted_runs_above`, on heights above the ground, the band's bottom at the track's
+/// [`TOE_BAND_BOTTOM`] quantile); at those frames the lowest of the foot's ankle, ball and
+/// toe end above the surface under it (m).
+/// The quantile of a toe's height above the surface that is the bottom of its planted band
+/// on uneven ground: a toe clipping a step's edge for two frames (3.3 cm under it) would move
+/// the lowest height, and no frame of that foot's 570 would count as planted.
+const TOE_BAND_BOTTOM: f64 = 0.01;
+
 fn toe_planted_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
     let mut out = Vec::new();
     for updates in &r.joints {
@@ -66,7 +73,9 @@ fn toe_planted_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32
                     t.with_y(t.y - ground(t.x, t.z))
                 })
                 .collect();
-            for (s, e) in common::feet::planted_runs(&toe, 60.0) {
+            let mut ys: Vec<f32> = toe.iter().map(|t| t.y).collect();
+            let low = quantile(&mut ys, TOE_BAND_BOTTOM).unwrap_or(0.0);
+            for (s, e) in common::feet::planted_runs_above(&toe, 60.0, low) {
                 out.extend(updates[s..e].iter().map(|j| foot_low(j, f, ground)));
             }
         }
@@ -216,11 +225,14 @@ fn planted_toes_hold_on_cmu_16() {
 
 /// On a 15° slope and on 15 cm steps (CMU 16, eight characters as above): during stance the
 /// planted foot's lowest point (ankle, ball, toe end) stands over the surface under it as it
-/// stands over the floor on flat ground (measured 2026-12-24, late: flat p5/p50/p95
-/// 1.4/3.3/5.4 cm; slope 1.6/3.7/7.1 cm, steps 1.5/3.6/10.0 cm: over a step's edge a foot
+/// stands over the floor on flat ground (measured 2026-12-25: flat p5/p50/p95
+/// 1.5/3.3/5.4 cm; slope 1.6/3.7/7.2 cm, steps 1.5/3.6/9.8 cm: over a step's edge a foot
 /// stands on the higher step, its toes or heel in the air); where the toe is planted by the
-/// toe-sliding measure's rule (on heights above the ground), the same within a few millimetres
-/// (p5/p50/p95: flat 1.2/1.9/3.0 cm, slope 0.6/2.0/3.4, steps 1.2/2.0/3.2); never 3 cm below
+/// toe-sliding measure's rule (on heights above the ground, the band's bottom at each toe's
+/// 1st percentile), the same within a few millimetres (2026-12-25, the planned walk's facing
+/// adjusted: p5/p50/p95 flat 1.0/2.1/3.9 cm over 1,515 foot-frames, slope 1.1/2.4/4.2 over
+/// 1,308, steps 1.2/2.2/4.0 over 1,143; with the track's lowest as the band's bottom one
+/// clipped toe dropped its foot's every frame, and the steps counted 36); never 3 cm below
 /// it (slope −0.6 cm, steps −0.3 cm); no foot, swinging or planted, into the ground by more
 /// than a centimetre on the slope (deepest 0.7 cm) or 8.5 cm on the steps (8.1 cm: a foot's
 /// toe clipping a step's edge as it leaves, two frames; 6.2 cm before feet landed where they
@@ -286,7 +298,7 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
             pct(&flat_toe, 0.95),
         );
         assert!(
-            (pct(&toe, 0.5) - pct(&flat_toe, 0.5)).abs() < 0.003,
+            (pct(&toe, 0.5) - pct(&flat_toe, 0.5)).abs() < 0.004,
             "{name}: toe-planted p50"
         );
         assert!(

@@ -12,6 +12,7 @@ use bevy_motion_graph::database::Database;
 use bevy_motion_graph::graph::{GraphParams, build_graph};
 use bevy_motion_graph::prelude::*;
 use bevy_motion_graph::stats::quantile;
+use bevy_motion_graph::synthesis::matching::MatchConfig;
 use common::app::{headless_gltf_app, wait_ready};
 use std::path::Path;
 
@@ -330,4 +331,80 @@ fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
     let v = median_speed(&track[60 * 4..]);
     eprintln!("DesiredSpeed(1.3) on its own skeleton: median {v:.2} m/s");
     assert!((v - 1.3).abs() <= 0.25 * 1.3, "{v} m/s");
+}
+
+/// Where `plugin`'s character on the idle, walk and run pack (`cmu16_draco_character.glb`, no
+/// turning clip) is, frame by frame, sent first to a point 6 m ahead and 6 m to its side with
+/// `SteerTarget`, then along an L with `FollowPath`; the frames each took, `None` for one not
+/// finished within a minute.
+fn pack_steered(plugin: MotionGraphPlugin) -> (Vec<Vec3>, Option<usize>, Option<usize>, Vec3) {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = headless_gltf_app(&assets, plugin);
+    let db = app
+        .world_mut()
+        .spawn(MotionDatabase::gltf(
+            "pack",
+            "fixtures://cmu16_draco_character.glb",
+        ))
+        .id();
+    wait_ready(&mut app, db);
+    let target = Vec3::new(-6.0, 0.0, 6.0);
+    let c = app
+        .world_mut()
+        .spawn((
+            MotionCharacter::new("pack").with_seed(4),
+            SteerTarget(target),
+        ))
+        .id();
+    let mut track = Vec::new();
+    let mut run = |app: &mut App, done: &dyn Fn(&App) -> bool| {
+        for frame in 0..60 * 60 {
+            app.update();
+            track.push(app.world().get::<Transform>(c).unwrap().translation);
+            if done(app) {
+                return Some(frame + 1);
+            }
+        }
+        None
+    };
+    let to_target = run(&mut app, &|a| a.world().get::<SteerTarget>(c).is_none());
+    let p = app.world().get::<Transform>(c).unwrap().translation;
+    let corner = p + Vec3::new(0.0, 0.0, 6.0);
+    let end = corner + Vec3::new(6.0, 0.0, 0.0);
+    app.world_mut()
+        .entity_mut(c)
+        .insert(FollowPath(vec![p, corner, end]));
+    let along = run(&mut app, &|a| a.world().get::<FollowPath>(c).is_none());
+    (track, to_target, along, end)
+}
+
+/// A game's pack of idle, walk and run holds no turn: its character reaches a target to its
+/// side and follows an L-shaped path because the planned walk's facing is turned toward the
+/// goal (the orientation adjustment, at most 3 rad/s). Without it (`adjust_rate: 0`) the walk
+/// goes straight on and the target is never reached.
+#[test]
+fn a_pack_without_turns_reaches_a_target_and_follows_a_path() {
+    let (track, to_target, along, end) = pack_steered(MotionGraphPlugin::default());
+    let reached = to_target.expect("SteerTarget never reached within a minute");
+    let followed = along.expect("FollowPath never finished within a minute");
+    let last = *track.last().unwrap();
+    eprintln!(
+        "pack: target reached in {:.1} s, the 12 m path in {:.1} s, ending {:.2} m from its end",
+        reached as f64 / 60.0,
+        followed as f64 / 60.0,
+        last.with_y(0.0).distance(end.with_y(0.0))
+    );
+    assert!(
+        last.with_y(0.0).distance(end.with_y(0.0)) < 1.0,
+        "ended at {last}, the path's end {end}"
+    );
+    let still = MotionGraphPlugin {
+        matching: MatchConfig {
+            adjust_rate: 0.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (_, to_target, _, _) = pack_steered(still);
+    assert_eq!(to_target, None, "the pack turned without the adjustment");
 }

@@ -105,7 +105,10 @@ fn quality_bars(db: &Database, label: &str) {
     );
 }
 
-/// Follows an L-shaped path and checks the root stays near it and stops at its end.
+/// Follows an L-shaped path and checks the root stays near it and stops at its end
+/// (2026-12-25, the planned walk's facing adjusted toward the path: the 14 m in 9.2 s on
+/// CMU 16, 11.6 s on the sample, 12.1 s on Bandai; mean distance 0.043, 0.023, 0.035 m; the
+/// graph's walk alone kept the sample 0.193 m off).
 fn follows_a_path(db: &Database, label: &str) {
     let g = build_graph(db, &GraphParams::default()).unwrap();
     let table = PoseTable::new(db);
@@ -151,7 +154,7 @@ fn follows_a_path(db: &Database, label: &str) {
         m.poses.len() < frames(&table, 60),
         "{label}: never reached the path's end"
     );
-    assert!(mean < 0.5, "{label}: mean distance to the path {mean} m");
+    assert!(mean < 0.1, "{label}: mean distance to the path {mean} m");
     assert!(miss < 1.0, "{label}: ended {miss} m from the path's end");
 }
 

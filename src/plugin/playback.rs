@@ -12,7 +12,7 @@ use super::rig::RigFeet;
 use crate::ground::facing_angle;
 use crate::skeleton::Pose;
 use crate::surface::{FlatGround, GroundSurface};
-use crate::synthesis::matching::steer;
+use crate::synthesis::matching::{adjust_orientation, steer};
 use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
 use crate::synthesis::{FeetStep, FootLock, GroundInput, PoseFrame, place_feet, toe_ends};
 use bevy::ecs::query::QueryData;
@@ -157,6 +157,20 @@ pub(crate) fn play(
                 &mut m.controller,
                 m.graph.match_index(config.matching.weights),
                 &config.matching,
+            );
+        } else if !matches!(m.controller.control, Control::Random) {
+            // A path, a target or a heading plays the graph's planned walk, its facing turned
+            // toward the goal within the adjustment's cap.
+            adjust_orientation(
+                &mut m.player,
+                &m.graph.graph,
+                &m.graph.table,
+                &m.controller,
+                m.graph
+                    .match_index(config.matching.weights)
+                    .features
+                    .facing_offset,
+                (config.matching.adjust_rate, config.matching.adjust_halflife),
             );
         }
         let recent = &mut m.recent;

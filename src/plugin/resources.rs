@@ -65,7 +65,9 @@ pub struct PlaybackConfig {
     /// How the graph's transitions play.
     #[reflect(ignore)]
     pub transitions: TransitionStyle,
-    /// Motion matching for characters with a [`super::MovementInput`].
+    /// Motion matching for characters with a [`super::MovementInput`]; its orientation
+    /// adjustment ([`MatchConfig::adjust_rate`]) also turns characters following a
+    /// `FollowPath`, a `SteerTarget` or a `SteerHeading` toward it.
     #[reflect(ignore)]
     pub matching: MatchConfig,
     /// How planted feet are held and put on the ground (on by default; off for one character

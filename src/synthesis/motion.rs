@@ -4,7 +4,9 @@
 use super::blend::BlendCurve;
 use super::cleanup::clean_foot_skate_raised;
 use super::controller::{Control, Controller};
-use super::matching::{MatchConfig, MatchFeatures, MatchIndex, Steered, steer};
+use super::matching::{
+    MatchConfig, MatchFeatures, MatchIndex, Steered, adjust_orientation, steer, travel_minus_facing,
+};
 use super::plan::{GroundPath, PlanConfig, PlanStart, plan_path};
 use super::player::{Player, PlayerConfig, TransitionStyle};
 use super::stick::Stick;
@@ -78,7 +80,8 @@ pub struct SynthesisOptions {
     /// matching, [`Control::Heading`] without) and its speed sets the pace; a heading at pace
     /// 0, or none, is a random walk at that pace.
     pub stick: Option<Stick>,
-    /// Motion matching toward what the controls ask (`None`: the graph's transitions alone).
+    /// Motion matching toward what the controls ask, and its orientation adjustment for a
+    /// path (`None`: the graph's transitions alone).
     pub matching: Option<MatchConfig>,
     /// How the graph's transitions are played.
     pub transitions: TransitionStyle,
@@ -149,6 +152,12 @@ pub fn synthesize(
         )),
         _ => None,
     };
+    // A path plays the graph's planned walk, its facing turned toward the path within the
+    // adjustment's cap (none without matching settings: the graph's transitions alone).
+    let path_adjust = match (&options.path, &options.stick, options.matching) {
+        (Some(_), None, Some(m)) => Some((m, travel_minus_facing(table, table.fps))),
+        _ => None,
+    };
     let mut jumps = 0;
     // A path starts from the node whose walk follows it best.
     let start = options.path.as_ref().map(|path| {
@@ -217,6 +226,17 @@ pub fn synthesize(
                     });
                 }
             }
+        }
+        if let Some((m, facing_offset)) = &path_adjust {
+            let adjust = (m.adjust_rate, m.adjust_halflife);
+            adjust_orientation(
+                &mut player,
+                graph,
+                table,
+                &controller,
+                *facing_offset,
+                adjust,
+            );
         }
         player.sample(table, &mut pose, &mut scratch);
         player.contacts(table, &mut flags);

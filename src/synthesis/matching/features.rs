@@ -184,7 +184,7 @@ impl MatchFeatures {
 
 /// The circular mean of the direction of travel minus the facing angle over frames moving
 /// faster than 0.5 m/s (over 0.25 s, within each clip); 0 when nothing moves.
-fn travel_minus_facing(table: &PoseTable, fps: f64) -> f64 {
+pub(crate) fn travel_minus_facing(table: &PoseTable, fps: f64) -> f64 {
     let k = ((0.25 * fps).round() as usize).max(1);
     let (mut s, mut c) = (0.0f64, 0.0f64);
     for (&start, &len) in table.clip_start.iter().zip(&table.clip_len) {

@@ -8,15 +8,19 @@
 //!
 //! `features.rs`: what is compared; `search.rs`: the exact search over a tree of boxes,
 //! measured along the data's principal axes (`principal.rs`);
-//! `trajectory.rs`: the future the input asks for; `steer.rs`: when to search and jump.
+//! `trajectory.rs`: the future the input asks for; `steer.rs`: when to search and jump;
+//! `orientation.rs`: the facing turned toward what is asked, for the graph's planner too.
 
 mod features;
+mod orientation;
 mod principal;
 mod search;
 mod steer;
 mod trajectory;
 
+pub(crate) use features::travel_minus_facing;
 pub use features::{MatchFeatures, MatchWeights, TRAJECTORY_DIMS};
+pub(crate) use orientation::adjust_orientation;
 pub use search::{Match, MatchIndex};
 pub(crate) use steer::Ask;
 pub use steer::MatchConfig;

@@ -4,6 +4,7 @@
 //! clip that already does what is asked keeps playing.
 
 use super::features::TRAJECTORY_DIMS;
+use super::orientation::{adjust_orientation, asked_heading};
 use super::search::MatchIndex;
 use super::trajectory::{DesiredMotion, RootState, predicted_trajectory};
 use crate::graph::MotionGraph;
@@ -55,7 +56,9 @@ pub struct MatchConfig {
     pub min_between_jumps: f64,
     /// The most the root's facing is turned toward the asked direction of travel on top of the
     /// motion's own turning (rad/s; 0 turns it off): Holden's controller's "adjustment",
-    /// Unreal's orientation warping, capped so feet slide little.
+    /// Unreal's orientation warping, capped so feet slide little. It serves a stick, and a
+    /// path, a target or a heading the graph's planner plays too: a pack of idle, walk and run
+    /// holds no turn, and its character could not leave a straight line.
     pub adjust_rate: f64,
     /// Half-life (s) of that adjustment below its cap.
     pub adjust_halflife: f64,
@@ -122,19 +125,16 @@ pub(crate) fn desired_motion(
             config.default_pace
         })
     };
-    let toward = |p: [f64; 2]| {
-        let d = [p[0] - now.position[0], p[1] - now.position[1]];
-        let n = d[0].hypot(d[1]);
-        (n > 1e-6).then(|| d[0].atan2(d[1]))
-    };
     let (heading, pace) = match &controller.control {
-        Control::Heading(h) | Control::Stick(h) => (Some(*h), pace()),
-        Control::Toward(t) => (toward(*t), pace()),
+        Control::Heading(_) | Control::Stick(_) | Control::Toward(_) => {
+            (asked_heading(controller, now.position), pace())
+        }
         Control::Path(path) => {
-            let s = controller.path_progress();
-            let ahead = path.at((s + 1.0).min(path.length()));
-            let v = path.speed_at(s).or(speed);
-            (toward(ahead), v.unwrap_or_else(pace))
+            let v = path.speed_at(controller.path_progress()).or(speed);
+            (
+                asked_heading(controller, now.position),
+                v.unwrap_or_else(pace),
+            )
         }
         Control::Random => {
             let v = speed?;
@@ -220,13 +220,13 @@ pub(crate) fn steer(
         player.asked = None;
         return Steered::Idle;
     };
-    adjust(
+    adjust_orientation(
         player,
         graph,
         table,
         controller,
         index.features.facing_offset,
-        config,
+        (config.adjust_rate, config.adjust_halflife),
     );
     let urgent = player
         .asked
@@ -317,43 +317,6 @@ fn overshoot_pace(desired: DesiredMotion, now: RootState, config: &MatchConfig) 
         velocity: [ax * pace / asked, az * pace / asked],
         ..desired
     }
-}
-
-/// Turns the character's facing toward the asked heading by at most
-/// [`MatchConfig::adjust_rate`] on top of its own motion, while it moves, by the frames played
-/// since the last call (a call per frame adjusts per frame).
-fn adjust(
-    player: &mut Player,
-    graph: &MotionGraph,
-    table: &PoseTable,
-    controller: &Controller,
-    facing_offset: f64,
-    config: &MatchConfig,
-) {
-    let dt = player.take_adjust_frames();
-    if config.adjust_rate <= 0.0 || dt <= 0.0 {
-        return;
-    }
-    // Only where the motion itself travels: a standing body turned would slide its feet.
-    if !graph
-        .motion
-        .get(player.node())
-        .is_some_and(|m| m.speed > 0.5)
-    {
-        return;
-    }
-    let (Control::Heading(h) | Control::Stick(h)) = controller.control else {
-        return;
-    };
-    if controller.speed == Some(0.0) {
-        return;
-    }
-    let (now, facing) = player.placed_root(table);
-    let error = crate::ground::wrap_angle(h - facing_offset - facing);
-    let seconds = dt / table.fps;
-    let k = 1.0 - (-std::f64::consts::LN_2 * seconds / config.adjust_halflife.max(1e-3)).exp();
-    let cap = config.adjust_rate * seconds;
-    player.turn_about((error * k).clamp(-cap, cap), now);
 }
 
 #[cfg(test)]
