@@ -51,16 +51,16 @@ fn stance_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
     out
 }
 
-/// Stance by the toe-sliding measure's rule, on `ground`: for every foot, the frames its toe
-/// end is within 1.5 cm of its low height above the surface under it for at least 0.15 s
-/// (`planted_runs_above`, on heights above the ground, the band's bottom at the track's
-/// [`TOE_BAND_BOTTOM`] quantile); at those frames the lowest of the foot's ankle, ball and
-/// toe end above the surface under it (m).
 /// The quantile of a toe's height above the surface that is the bottom of its planted band
 /// on uneven ground: a toe clipping a step's edge for two frames (3.3 cm under it) would move
 /// the lowest height, and no frame of that foot's 570 would count as planted.
 const TOE_BAND_BOTTOM: f64 = 0.01;
 
+/// Stance by the toe-sliding measure's rule, on `ground`: for every foot, the frames its toe
+/// end is within 1.5 cm of its low height above the surface under it for at least 0.15 s
+/// (`planted_runs_above`, on heights above the ground, the band's bottom at the track's
+/// [`TOE_BAND_BOTTOM`] quantile); at those frames the lowest of the foot's ankle, ball and
+/// toe end above the surface under it (m).
 fn toe_planted_heights(r: &FeetRun, ground: &dyn Fn(f32, f32) -> f32) -> Vec<f32> {
     let mut out = Vec::new();
     for updates in &r.joints {

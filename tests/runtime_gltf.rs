@@ -334,7 +334,7 @@ fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
 }
 
 /// Where `plugin`'s character on the idle, walk and run pack (`cmu16_draco_character.glb`, no
-/// turning clip) is, frame by frame, sent first to a point 6 m ahead and 6 m to its side with
+/// turning clip) is, frame by frame, sent first to the point (−6, 0, 6), 8.5 m from its start, with
 /// `SteerTarget`, then along an L with `FollowPath`; the frames each took, `None` for one not
 /// finished within a minute.
 fn pack_steered(plugin: MotionGraphPlugin) -> (Vec<Vec3>, Option<usize>, Option<usize>, Vec3) {
@@ -378,8 +378,8 @@ fn pack_steered(plugin: MotionGraphPlugin) -> (Vec<Vec3>, Option<usize>, Option<
     (track, to_target, along, end)
 }
 
-/// A game's pack of idle, walk and run holds no turn: its character reaches a target to its
-/// side and follows an L-shaped path because the planned walk's facing is turned toward the
+/// A game's pack of idle, walk and run holds no turn: its character reaches a target off its
+/// first line and follows an L-shaped path because the planned walk's facing is turned toward the
 /// goal (the orientation adjustment, at most 3 rad/s). Without it (`adjust_rate: 0`) the walk
 /// goes straight on and the target is never reached.
 #[test]

@@ -1,7 +1,7 @@
 //! The orientation adjustment: a moving character's facing turned a little each frame toward
 //! the direction its controls ask, on top of the motion's own turning, capped at
-//! [`super::MatchConfig::adjust_rate`] (Holden's motion-matching controller's "adjustment"; Unreal's
-//! orientation warping). It serves a player's stick with matching, and paths, targets and
+//! [`super::MatchConfig::adjust_rate`] (Holden's motion-matching controller's "adjustment";
+//! Unreal's orientation warping). It serves a player's stick with matching, and paths, targets and
 //! headings planned through the graph: a game's pack of idle, walk and run holds no turn, and
 //! without it a character on such a pack cannot leave a straight line.
 
