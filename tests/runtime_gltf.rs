@@ -334,9 +334,9 @@ fn a_glb_whose_scene_cannot_load_still_moves_on_its_skeleton() {
 }
 
 /// Where `plugin`'s character on the idle, walk and run pack (`cmu16_draco_character.glb`, no
-/// turning clip) is, frame by frame, sent first to the point (−6, 0, 6), 8.5 m from its start, with
-/// `SteerTarget`, then along an L with `FollowPath`; the frames each took, `None` for one not
-/// finished within a minute.
+/// turning clip) is, frame by frame, sent first to the point (−6, 0, 6), 8.5 m from its start,
+/// with `SteerTarget`, then along an L with `FollowPath`; the frames each took, `None` for one
+/// not finished within a minute.
 fn pack_steered(plugin: MotionGraphPlugin) -> (Vec<Vec3>, Option<usize>, Option<usize>, Vec3) {
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let mut app = headless_gltf_app(&assets, plugin);
