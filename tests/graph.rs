@@ -327,6 +327,27 @@ fn inconsistent_graphs_are_refused_on_load_and_save() {
     }
 }
 
+/// `save` writes what `to_bytes` gives, replaces an older file whole, and a write that fails
+/// says which file and leaves nothing behind.
+#[test]
+fn saving_writes_the_bytes_whole_or_not_at_all() {
+    let db = sample();
+    let g = build_graph(&db, &GraphParams::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.mgraph");
+    std::fs::write(&path, "an older, longer file ".repeat(1 << 16)).unwrap();
+    g.save(&path).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), g.to_bytes().unwrap());
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(names.len(), 1, "a partial file was left: {names:?}");
+    let under_a_file = path.join("nested.mgraph");
+    match g.save(&under_a_file) {
+        Err(CacheError::Io { path: p, .. }) => assert_eq!(p, under_a_file.display().to_string()),
+        other => panic!("saved under a file: {other:?}"),
+    }
+    assert_eq!(std::fs::read(&path).unwrap(), g.to_bytes().unwrap());
+}
+
 /// The parameter hash a cache file records, read back from one the library wrote.
 fn params_hash_of(g: &MotionGraph) -> u64 {
     let bytes = g.to_bytes().unwrap();

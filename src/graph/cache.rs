@@ -13,13 +13,24 @@ use std::path::Path;
 pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &str = "bevy_motion_graph/mgraph";
 
-#[derive(Serialize, Deserialize)]
+/// What a file holds beside its [`Header`] (read first, so a wrong version is named before the
+/// graph is parsed).
+#[derive(Deserialize)]
 struct Envelope {
-    magic: String,
-    version: u32,
     database_hash: u64,
     params_hash: u64,
     graph: MotionGraph,
+}
+
+/// The whole file as written: the [`Header`]'s fields, then the [`Envelope`]'s with the graph
+/// borrowed (a clone of a half-million-frame graph would double what saving it takes).
+#[derive(Serialize)]
+struct EnvelopeRef<'a> {
+    magic: &'a str,
+    version: u32,
+    database_hash: u64,
+    params_hash: u64,
+    graph: &'a MotionGraph,
 }
 
 #[derive(Deserialize)]
@@ -70,16 +81,21 @@ impl MotionGraph {
     /// Serialises the graph with its format version and hashes; a graph that
     /// [`MotionGraph::check_structure`] refuses is not written (it could not be read back).
     pub fn to_bytes(&self) -> Result<Vec<u8>, CacheError> {
+        let env = self.envelope()?;
+        serde_json::to_vec(&env).map_err(|e| CacheError::Inconsistent(e.to_string()))
+    }
+
+    /// What [`Self::to_bytes`] and [`Self::save`] write, once the graph is known to read back.
+    fn envelope(&self) -> Result<EnvelopeRef<'_>, CacheError> {
         self.check_structure()
             .map_err(|e| CacheError::Inconsistent(one_line(&e.to_string())))?;
-        let env = Envelope {
-            magic: MAGIC.into(),
+        Ok(EnvelopeRef {
+            magic: MAGIC,
             version: FORMAT_VERSION,
             database_hash: self.database_hash,
             params_hash: params_hash(&self.params),
-            graph: self.clone(),
-        };
-        serde_json::to_vec(&env).map_err(|e| CacheError::Inconsistent(e.to_string()))
+            graph: self,
+        })
     }
 
     /// Reads a graph written by [`MotionGraph::to_bytes`].
@@ -109,13 +125,30 @@ impl MotionGraph {
         Ok(g)
     }
 
-    /// Writes the graph to `path` (conventionally `*.mgraph`).
+    /// Writes the graph to `path` (conventionally `*.mgraph`), the bytes of
+    /// [`Self::to_bytes`]. They are streamed to a file beside `path` that is renamed over it
+    /// when complete: the file of a 500,000-frame graph is 0.7 GB, which a buffer in memory
+    /// would add to the build's peak, and a failed write leaves what was at `path` as it was.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CacheError> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_bytes()?).map_err(|source| CacheError::Io {
+        let env = self.envelope()?;
+        let io = |source| CacheError::Io {
             path: path.display().to_string(),
             source,
-        })
+        };
+        let mut partial = path.as_os_str().to_owned();
+        partial.push(".partial");
+        let partial = std::path::PathBuf::from(partial);
+        let written = std::fs::File::create(&partial).and_then(|file| {
+            let mut out = std::io::BufWriter::new(file);
+            serde_json::to_writer(&mut out, &env)?;
+            out.into_inner().map_err(|e| e.into_error())?.sync_all()
+        });
+        if let Err(e) = written.and_then(|()| std::fs::rename(&partial, path)) {
+            let _ = std::fs::remove_file(&partial);
+            return Err(io(e));
+        }
+        Ok(())
     }
 
     /// Reads a graph from `path`.
