@@ -14,7 +14,7 @@ use crate::skeleton::Pose;
 use crate::surface::{FlatGround, GroundSurface};
 use crate::synthesis::matching::{adjust_orientation, steer};
 use crate::synthesis::{Action, ActionOutcome, Control, GroundPath};
-use crate::synthesis::{FeetStep, FootLock, GroundInput, PoseFrame, place_feet, toe_ends};
+use crate::synthesis::{FeetStep, FootLock, GroundInput, Legs, PoseFrame, place_feet, toe_ends};
 use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use glam::{Quat, Vec3};
@@ -365,8 +365,11 @@ pub(crate) fn sample_into(
         };
         (ground, bad_ground) = place_feet(
             &graph.database.skeleton,
-            &table.feet,
-            &table.knee_sides,
+            Legs {
+                feet: &table.feet,
+                knee_sides: &table.knee_sides,
+                toe_floors: &table.toe_floors,
+            },
             pose,
             contacts,
             feet_state,

@@ -1,7 +1,9 @@
 //! Feet on the ground at runtime, one character and one frame at a time: a foot the source
-//! says is planted ([`super::Player::contacts`], the contact rule of [`crate::motion`]) is held
-//! where it landed while the contact lasts (stepping after the motion's where that goes too far
-//! from it), released smoothly, and put on the game's ground
+//! says is planted ([`super::Player::contacts`], the contact rule of [`crate::motion`]), or
+//! whose toe the motion has below its floor, is held where it landed while the contact lasts
+//! (stepping after the motion's where that goes too far from it), released smoothly (stepping
+//! back to the motion's when released away from it), kept above its floor, and put on the
+//! game's ground
 //! ([`GroundSurface`]), tilted to its slope; the root's height follows the ground under it and
 //! the pelvis is lowered where a leg cannot reach. The legs are solved by the two-bone IK of
 //! the offline foot-skate cleanup ([`super::clean_foot_skate`]): the knee turns about its hinge,
@@ -18,6 +20,7 @@ pub(crate) use super::feet_step::FeetStep;
 use super::feet_step::limited_tilt;
 pub(crate) use super::leg_limits::drop_needed;
 use super::leg_limits::{hip_frame, within_reach};
+pub(crate) use super::pose_frame::PoseFrame;
 use crate::skeleton::{Foot, Pose, Skeleton};
 use crate::surface::{GroundPoint, GroundSurface};
 use glam::{Quat, Vec2, Vec3};
@@ -86,6 +89,8 @@ const STEP_OUT_OF_REACH: f32 = 0.005;
 const STEP_RISE: f32 = 0.3;
 /// … and this high (m).
 const MAX_STEP_RISE: f32 = 0.06;
+/// A foot released farther than this (pose units) from the motion's toe steps back to it.
+const RELEASE_STEP: f32 = 0.02;
 /// How far (m) a released toe rises before it leaves where it was held …
 const RELEASE_RISE: f32 = 0.02;
 /// … or how long (s) it waits for that at most.
@@ -98,36 +103,6 @@ const MIN_CORRECTION: f32 = 1e-5;
 const MAX_SINK: f32 = 0.01;
 /// The most feet a character's are placed (the others are left as the motion has them).
 const MAX_FEET: usize = 4;
-
-/// Where the pose's coordinates are in the world: ground points map as
-/// `origin + (p − origin) · scale` (a character on its own, differently sized rig travels
-/// `scale` times the database's metres), heights as `body + y · scale`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct PoseFrame {
-    pub(crate) origin: Vec3,
-    pub(crate) scale: f32,
-}
-
-impl PoseFrame {
-    pub(crate) const WORLD: PoseFrame = PoseFrame {
-        origin: Vec3::ZERO,
-        scale: 1.0,
-    };
-
-    /// Where point `p` of the pose is in the world, the pose's floor at height `floor`.
-    pub(crate) fn place(&self, p: Vec3, floor: f32) -> Vec3 {
-        Vec3::new(
-            self.origin.x + (p.x - self.origin.x) * self.scale,
-            floor + p.y * self.scale,
-            self.origin.z + (p.z - self.origin.z) * self.scale,
-        )
-    }
-
-    fn ground_point(&self, p: Vec3) -> (f32, f32) {
-        let w = self.place(p, 0.0);
-        (w.x, w.z)
-    }
-}
 
 /// One character's feet from frame to frame.
 #[derive(Debug, Clone, Default)]
@@ -184,6 +159,9 @@ struct FootState {
     /// leg's reach): how far (pose units, across the ground) it had to go when the step began;
     /// none when not stepping.
     step_from: Option<f32>,
+    /// A foot released farther than RELEASE_STEP from the motion's toe: how far (as
+    /// `step_from`); it rises and falls over its way back as a step does.
+    release_from: Option<f32>,
     /// How much of the slope a foot is tilted to (1 planted, 0 swinging, eased).
     weight: f32,
     /// The last good ground under the toe.
@@ -201,19 +179,30 @@ pub(crate) struct GroundInput<'a> {
     pub(crate) smooth_body: bool,
 }
 
-/// Locks `feet` of `pose` (world coordinates of the database's skeleton, feet planted by
-/// `contacts[foot]`, knees bending as `knee_sides` says: [`super::knee_side::knee_sides`])
-/// and puts them on the ground, `step` after the last call for this character. Returns the
-/// character's height (world y: the pose's floor sits there) and whether the ground answered
-/// badly for the first time for this character (the caller says so, once).
+/// The legs [`place_feet`] places, as the database's [`super::PoseTable`] knows them.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Legs<'a> {
+    /// The feet.
+    pub(crate) feet: &'a [Foot],
+    /// The way each foot's knee bends ([`super::knee_side::knee_sides`]; none: either way).
+    pub(crate) knee_sides: &'a [f32],
+    /// Each foot's floor: the toe end's planted height it is never placed below (pose
+    /// units; [`super::PoseTable`]'s `toe_floors`; none: no floor).
+    pub(crate) toe_floors: &'a [f32],
+}
+
+/// Locks the feet of `legs` in `pose` (world coordinates of the database's skeleton, feet
+/// planted by `contacts[foot]`) and puts them on the ground, `step` after the last call for
+/// this character. Returns the character's height (world y: the pose's floor sits there) and
+/// whether the ground answered badly for the first time for this character (the caller says
+/// so, once).
 #[allow(
     clippy::too_many_arguments,
     reason = "the legs, the pose and its contacts, the state, settings, ground, frame and step"
 )]
 pub(crate) fn place_feet(
     sk: &Skeleton,
-    feet: &[Foot],
-    knee_sides: &[f32],
+    legs_of: Legs,
     pose: &mut Pose,
     contacts: &[bool],
     state: &mut FeetState,
@@ -269,6 +258,11 @@ pub(crate) fn place_feet(
         _ => under_root,
     };
     state.body = Some(body);
+    let Legs {
+        feet,
+        knee_sides,
+        toe_floors,
+    } = legs_of;
     let n = feet.len().min(contacts.len());
 
     // Each foot's sole tilted to the ground, and its target for its toe end (pose coordinates).
@@ -281,7 +275,14 @@ pub(crate) fn place_feet(
         let st = &mut state.feet[k_foot];
         let (hip, m_hip) = hip_frame(sk, pose, f.femur);
         let anim = chain(sk, f, pose, hip, m_hip);
-        let contact = config.enabled && contacts[k_foot];
+        // The foot's floor (none: no floor). A toe the motion has below it is planted, whatever
+        // the source's contact says: after an inertialized jump into a stance the old leg's
+        // reach carries a swinging toe through the floor and along under it (CMU 16 under a
+        // stick: 5.6 cm below the capture's lowest, at walking speed). Lifted to the floor
+        // and left swinging, it skimmed along the ground instead (below); planted, it is
+        // held, and steps after the motion if the motion goes on without it.
+        let floor = toe_floors.get(k_foot).copied().unwrap_or(f32::NEG_INFINITY);
+        let contact = config.enabled && (contacts[k_foot] || anim.toe.y < floor);
         // A held foot the motion's toe has left beyond STEP_DISTANCE (a jump between two
         // stances) steps after it instead of sliding there: it is released, and lands again
         // once it has arrived.
@@ -404,13 +405,20 @@ pub(crate) fn place_feet(
                 .map_or(support, |s| support + (s - support) * swing)
         };
         st.swing = Some(support);
-        let raw = Vec3::new(at.x, support + anim.toe.y * k, at.z);
+        // Never below the floor: the offline cleanup lifts toes the same way
+        // (`super::toe_floor`). Only lifted, with the contact left to the source, the toes
+        // of stick characters that stop skimmed the ground at 207 mm/s by issue 28's measure
+        // (tests/runtime_feet.rs; 55 mm/s planted as above).
+        let toe_y = anim.toe.y.max(floor);
+        let raw = Vec3::new(at.x, support + toe_y * k, at.z);
         if planted != st.planted {
             // The target stays where it was shown: what of an earlier offset is still fading
             // is in `last` already.
             if let Some(last) = st.last {
                 st.offset = last - raw;
             }
+            let away = st.offset.with_y(0.0).length();
+            st.release_from = (!planted && away > RELEASE_STEP).then_some(away);
             st.planted = planted;
             st.released = 0.0;
             st.lift_from = anim.toe.y;
@@ -443,10 +451,7 @@ pub(crate) fn place_feet(
         let mut out = raw + st.offset;
         if let Some(from) = st.step_from {
             let left = st.offset.with_y(0.0).length();
-            // Down again (0) on arriving, not a step short.
-            let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
-            let arc =
-                (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin();
+            let arc = step_arc(from, left, k);
             out.y += arc;
             if left < STEP_ARRIVED {
                 st.step_from = None;
@@ -456,6 +461,18 @@ pub(crate) fn place_feet(
                 st.offset.y += arc;
                 st.released = RELEASE_WAIT;
                 st.step_from = None;
+            }
+        }
+        // A foot released away from the motion's toe (held while the motion went on: the
+        // blends' drift through a stance, a toe held under the floor while the motion swung
+        // on) steps back to it, over the ground rather than along it. Slid back, it read
+        // 79 mm/s on stick characters that never stop (planted toe speed banded from the 1st
+        // percentile), 39 stepping; random walkers' toes 4.7 → 1.5 mm/s, ankles 74.5 → 71.9.
+        if let Some(from) = st.release_from {
+            let left = st.offset.with_y(0.0).length();
+            out.y += step_arc(from, left, k);
+            if left < STEP_ARRIVED {
+                st.release_from = None;
             }
         }
         st.last = Some(out);
@@ -540,6 +557,14 @@ pub(crate) fn place_feet(
     let newly_bad = state_bad && !state.warned;
     state.warned |= state_bad;
     (body, newly_bad)
+}
+
+/// How high (m) a foot stepping `from` away (pose units, `k` m each) stands over its way with
+/// `left` of it to go: half a sine of how far it has come, down again (0) on arriving, not a
+/// step short.
+fn step_arc(from: f32, left: f32, k: f32) -> f32 {
+    let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
+    (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin()
 }
 
 /// The balls (the foot bones' ends) and toe ends of `feet` in `pose` (pose coordinates), into

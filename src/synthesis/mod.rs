@@ -19,6 +19,7 @@ pub mod matching;
 mod motion;
 mod pace;
 mod plan;
+mod pose_frame;
 mod prefetch;
 pub(crate) use prefetch::prefetch_slice;
 mod player;
@@ -38,7 +39,7 @@ pub use controller::{Action, Control, Controller};
 pub use evaluate::{MotionStats, ground_speeds, motion_stats};
 pub use foot_lock::FootLock;
 pub(crate) use foot_lock::{
-    FeetState, FeetStep, GroundInput, PoseFrame, drop_needed, place_feet, toe_ends,
+    FeetState, FeetStep, GroundInput, Legs, PoseFrame, drop_needed, place_feet, toe_ends,
 };
 pub use motion::{LoggedFrame, SynthesisOptions, Synthesized, TransitionLog, synthesize};
 pub use pace::{PaceCache, PaceValues};

@@ -22,6 +22,13 @@ pub fn planted_runs(track: &[Vec3], fps: f32) -> Vec<(usize, usize)> {
     planted_runs_above(track, fps, low)
 }
 
+/// The `q` quantile of `track`'s heights (the lowest below it, for a band's bottom).
+fn height_quantile(track: &[Vec3], q: f64) -> f32 {
+    let mut ys: Vec<f32> = track.iter().map(|p| p.y).collect();
+    ys.sort_by(|a, b| a.total_cmp(b));
+    ys[((ys.len() - 1) as f64 * q) as usize]
+}
+
 /// [`planted_runs`] with the band's bottom at `low` instead of the track's lowest (a low
 /// percentile is not moved by a few sunk frames).
 pub fn planted_runs_above(track: &[Vec3], fps: f32, low: f32) -> Vec<(usize, usize)> {
@@ -177,30 +184,31 @@ impl FeetRun {
     /// [`FeetRun::planted_speed`] with each toe's band starting at its `q` quantile of heights
     /// rather than at its lowest.
     pub fn planted_speed_above_quantile(&self, q: f64) -> f64 {
-        let (mut dist, mut time) = (0.0, 0.0);
-        for c in &self.joints {
-            for f in &self.feet {
-                let track: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
-                let mut ys: Vec<f32> = track.iter().map(|p| p.y).collect();
-                ys.sort_by(|a, b| a.total_cmp(b));
-                let low = ys[((ys.len() - 1) as f64 * q) as usize];
-                let (d, t) = travel_over(&track, &planted_runs_above(&track, 60.0, low), 60.0);
-                dist += d;
-                time += t;
-            }
-        }
-        dist / time
+        self.speed_while_banded(|f| f.toes + 1, q)
     }
 
     /// The ankles' ground speed (m/s, the `ltibia`/`rtibia` entities) while their toes are
     /// planted by the measure.
     pub fn ankle_speed_while_planted(&self) -> f64 {
+        self.speed_while_banded(|f| f.tibia + 1, 0.0)
+    }
+
+    /// [`FeetRun::ankle_speed_while_planted`] with each toe's band starting at its `q` quantile
+    /// of heights rather than at its lowest.
+    pub fn ankle_speed_above_quantile(&self, q: f64) -> f64 {
+        self.speed_while_banded(|f| f.tibia + 1, q)
+    }
+
+    /// The ground speed (m/s) of each foot's joint `joint(foot)` while its toe is planted by
+    /// the measure, its band starting at the toe's `q` quantile of heights (0: its lowest).
+    fn speed_while_banded(&self, joint: impl Fn(&Foot) -> usize, q: f64) -> f64 {
         let (mut dist, mut time) = (0.0, 0.0);
         for c in &self.joints {
             for f in &self.feet {
                 let toe: Vec<Vec3> = c.iter().map(|j| j[f.toes + 1]).collect();
-                let ankle: Vec<Vec3> = c.iter().map(|j| j[f.tibia + 1]).collect();
-                let (d, t) = travel_over(&ankle, &planted_runs(&toe, 60.0), 60.0);
+                let point: Vec<Vec3> = c.iter().map(|j| j[joint(f)]).collect();
+                let low = height_quantile(&toe, q);
+                let (d, t) = travel_over(&point, &planted_runs_above(&toe, 60.0, low), 60.0);
                 dist += d;
                 time += t;
             }

@@ -1,5 +1,6 @@
 //! The runtime foot placement's tests: a foot left behind steps, a flickering contact keeps its
-//! hold, the held foot's turn limit.
+//! hold, the held foot's turn limit, a toe below its floor, a foot released away from the
+//! motion's.
 
 use super::*;
 use crate::skeleton::{JointTransforms, forward_kinematics};
@@ -9,6 +10,8 @@ use crate::skeleton::{JointTransforms, forward_kinematics};
 struct Standing {
     db: crate::database::Database,
     feet: Vec<Foot>,
+    /// The feet's floors ([`Legs::toe_floors`]; none by default).
+    floors: Vec<f32>,
     state: FeetState,
     fk: JointTransforms,
 }
@@ -21,6 +24,7 @@ impl Standing {
         Standing {
             db,
             feet,
+            floors: Vec::new(),
             state: FeetState::default(),
             fk: JointTransforms::default(),
         }
@@ -50,8 +54,11 @@ impl Standing {
         let mut pose = motion.clone();
         place_feet(
             sk,
-            &self.feet,
-            &[],
+            Legs {
+                feet: &self.feet,
+                knee_sides: &[],
+                toe_floors: &self.floors,
+            },
             &mut pose,
             &contacts,
             &mut self.state,
@@ -148,4 +155,69 @@ fn a_contact_ending_mid_step_lets_the_foot_down_smoothly() {
         .fold(f32::MIN, f32::max);
     // Measured 0.7 cm a frame at most; 3.6 cm in one frame when the step was dropped.
     assert!(fall < 0.012, "the foot fell {fall} m in a frame");
+}
+
+/// A toe the motion has below its floor (an inertialized jump carries a swinging leg through
+/// the floor) is shown on the floor and held there, though the source says the foot swings:
+/// lifted alone, it skimmed along the ground with the motion.
+#[test]
+fn a_toe_below_its_floor_is_lifted_to_it_and_held() {
+    let mut bench = Standing::new();
+    let toe = bench.place(&bench.motion(0.0), [false, true]).1;
+    // The left toe's floor 2 cm above where the motion has it; the right foot has none.
+    bench.floors = vec![toe.y + 0.02, f32::NEG_INFINITY];
+    bench.state = FeetState::default();
+    // The body drifts 3 cm over 10 frames, the source's left contact off throughout.
+    let placed: Vec<Vec3> = (0..20)
+        .map(|i| {
+            let motion = bench.motion(0.003 * (i as f32).min(10.0));
+            bench.place(&motion, [false, true]).0
+        })
+        .collect();
+    for (i, p) in placed.iter().enumerate() {
+        assert!(
+            p.y >= toe.y + 0.02 - 1e-4,
+            "frame {i}: the toe {} m under its floor",
+            toe.y + 0.02 - p.y
+        );
+    }
+    let moved = (placed[19] - placed[0]).with_y(0.0).length();
+    assert!(
+        moved < 0.002,
+        "the sunk toe moved {moved} m along the ground"
+    );
+}
+
+/// A foot released away from where the motion has its toe (the hold kept it while the body
+/// drifted) steps back over the ground, rising on its way and arriving; it slid back along the
+/// ground before.
+#[test]
+fn a_foot_released_away_from_the_motion_steps_back() {
+    let mut bench = Standing::new();
+    // Held while the body drifts 8 cm over 20 frames, then released, the body standing.
+    let track: Vec<(Vec3, Vec3)> = (0..70)
+        .map(|i| {
+            let motion = bench.motion(0.004 * (i as f32).min(20.0));
+            bench.place(&motion, [i < 20, true])
+        })
+        .collect();
+    let up = |(p, w): &(Vec3, Vec3)| p.y - w.y;
+    let rise = track[20..].iter().map(up).fold(f32::MIN, f32::max);
+    // The step's arc: 0.3 of the way, 2.4 cm at most.
+    assert!(
+        rise > 0.015,
+        "the released foot rose {rise} m on its way back"
+    );
+    let slid: f32 = track[20..]
+        .windows(2)
+        .filter(|w| up(&w[0]) < 0.003 && up(&w[1]) < 0.003)
+        .map(|w| (w[1].0 - w[0].0).with_y(0.0).length())
+        .sum();
+    assert!(slid < 0.01, "it slid {slid} m back along the ground");
+    let (end, want) = track[69];
+    assert!(
+        (end - want).length() < 0.003,
+        "it arrived {} m short",
+        (end - want).length()
+    );
 }
