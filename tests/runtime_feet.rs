@@ -639,9 +639,9 @@ fn under_a_stick_toes_stay_above_the_floor_and_planted_toes_hold_cmu_16() {
         .iter()
         .map(|c| common::feet::lowest_toe(&db.skeleton, &c.poses()))
         .fold(f32::INFINITY, f32::min);
-    let on = run_stick(&assets, "16", 8, 1200, FootLock::default(), true);
-    let off = run_stick(&assets, "16", 8, 1200, unlocked(), true);
-    let moving = run_stick(&assets, "16", 8, 1200, FootLock::default(), false);
+    let on = run_stick(&assets, "16", 8, 1200, FootLock::default(), true, None);
+    let off = run_stick(&assets, "16", 8, 1200, unlocked(), true, None);
+    let moving = run_stick(&assets, "16", 8, 1200, FootLock::default(), false, None);
     let toe_lowest = |r: &FeetRun| {
         r.joints
             .iter()
@@ -718,4 +718,76 @@ fn under_a_stick_toes_stay_above_the_floor_and_planted_toes_hold_cmu_16() {
         "planted toes slide under a stick, banded from the 1st percentile"
     );
     assert!(toe_lowest(&moving) >= source_lowest + 0.015);
+}
+
+/// Characters on a player's stick (as above, with stops) on the 15° slope and the 15 cm steps:
+/// during stance (the table's contacts) the planted foot's lowest point (ankle, ball, toe end)
+/// above the surface under it, no foot joint deep in the ground, knees never past straight,
+/// legs their length. Measured 2026-12-25 (before toes were kept above their floors, e11fc2f):
+/// slope lowest −0.37 cm (−4.1), p50 4.6 cm, p95 12.8 (10.5); steps lowest −3.9 cm (−7.1),
+/// p95 16.6 (14.2), over 11,409 foot-frames; any foot joint at least −0.37 cm on the slope
+/// (−4.1), −7.6 on the steps (−9.2). Issue 28's "never 3 cm below" is missed on the steps by
+/// three foot-frames, each a toe end under 1.5 cm past a step's edge, its foot held on the
+/// lower tread.
+#[test]
+#[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
+fn under_a_stick_feet_stand_on_a_slope_and_on_steps_cmu_16() {
+    let assets = cmu_assets("feet stick ground");
+    // The lowest the stance and any foot joint may go (m below the surface).
+    for (name, ground, height, stance_low, deepest) in [
+        (
+            "slope 15°",
+            slope(15.0),
+            &slope_height as &dyn Fn(f32) -> f32,
+            0.01,
+            0.01,
+        ),
+        (
+            "steps 15 cm",
+            steps(0.15, 0.35),
+            &|x| step_height(x, 0.15, 0.35),
+            0.045,
+            0.085,
+        ),
+    ] {
+        let r = run_stick(
+            &assets,
+            "16",
+            8,
+            1200,
+            FootLock::default(),
+            true,
+            Some(ground),
+        );
+        let on = |x: f32, _: f32| height(x);
+        let stance = stance_heights(&r, &on);
+        let q = |p: f64| stance[((stance.len() - 1) as f64 * p) as usize];
+        let lowest = lowest_foot(&r, &on);
+        let bends = knee_bends(&r);
+        eprintln!(
+            "stick on {name}: stance lowest point min {:.4} p5 {:.4} p50 {:.4} p95 {:.4} over {} \
+             foot-frames; any foot joint at least {lowest:.4}; largest step {:.4} m; bones \
+             {:.1e}; knee min {:.3}",
+            stance[0],
+            q(0.05),
+            q(0.5),
+            q(0.95),
+            stance.len(),
+            r.largest_step(30),
+            leg_length_error(&r),
+            min_of(&bends),
+        );
+        assert!(
+            stance[0] > -stance_low,
+            "{name}: a planted foot {} m under",
+            -stance[0]
+        );
+        assert!(
+            lowest > -deepest,
+            "{name}: a foot joint {} m under",
+            -lowest
+        );
+        assert!(min_of(&bends) >= -1e-3, "{name}: a knee bent past straight");
+        assert!(leg_length_error(&r) <= 1e-5);
+    }
 }

@@ -258,7 +258,7 @@ pub fn run(
 
 /// [`run`] with every character on a player's stick (`MovementInput`) that changes every 2 s
 /// (120 updates): a turn of 90-180° either way at 1.3, 1.5 or 2.5 m/s, or (with `stops`) a
-/// stop, by a seeded random stick of its own, on flat ground.
+/// stop, by a seeded random stick of its own, on `ground` if given.
 pub fn run_stick(
     assets: &Path,
     folder: &str,
@@ -266,9 +266,10 @@ pub fn run_stick(
     updates: usize,
     feet: bevy_motion_graph::synthesis::FootLock,
     stops: bool,
+    ground: Option<Ground>,
 ) -> FeetRun {
     use rand::{Rng, SeedableRng};
-    let (mut app, db) = measuring_app(assets, folder, None, feet);
+    let (mut app, db) = measuring_app(assets, folder, ground, feet);
     wait_ready(&mut app, db);
     let chars = spawn_characters(&mut app, characters);
     let mut rngs: Vec<(rand_chacha::ChaCha8Rng, f32)> = (0..characters)
