@@ -119,6 +119,22 @@ fn slope_height(x: f32) -> f32 {
     x * 15f32.to_radians().tan()
 }
 
+/// The 15 cm steps' height at `x` (35 cm deep, rising along +x).
+fn steps_height(x: f32) -> f32 {
+    step_height(x, 0.15, 0.35)
+}
+
+/// An uneven ground the feet are measured on: its name, the resource, its height along x.
+type UnevenGround = (&'static str, Ground, fn(f32) -> f32);
+
+/// The uneven grounds the feet are measured on.
+fn uneven_grounds() -> [UnevenGround; 2] {
+    [
+        ("slope 15°", slope(15.0), slope_height),
+        ("steps 15 cm", steps(0.15, 0.35), steps_height),
+    ]
+}
+
 /// The largest change (m) of a leg bone's length, joint entity to joint entity.
 fn leg_length_error(r: &FeetRun) -> f32 {
     let sk = r.skeleton.as_ref().unwrap();
@@ -274,24 +290,12 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
     // How much higher the stance's p95 may be (a foot over a step's edge stands on the higher
     // step, its toes or heel in the air over the lower one), and how far below the ground any
     // foot joint may be at any frame (a running foot's toe may clip a step's edge).
-    for (name, ground, height, p95_above, deepest) in [
-        (
-            "slope 15°",
-            slope(15.0),
-            &slope_height as &dyn Fn(f32) -> f32,
-            0.03,
-            0.01,
-        ),
-        (
-            "steps 15 cm",
-            steps(0.15, 0.35),
-            &|x| step_height(x, 0.15, 0.35),
-            0.06,
-            // A toe-off at a step's edge clips the riser for two frames: 8.1 cm (6.2 before
-            // feet landed where they are shown).
-            0.085,
-        ),
-    ] {
+    // (A toe-off at a step's edge clips the riser for two frames: 8.1 cm, 6.2 before feet
+    // landed where they are shown.)
+    for ((name, ground, height), (p95_above, deepest)) in uneven_grounds()
+        .into_iter()
+        .zip([(0.03, 0.01), (0.06, 0.085)])
+    {
         let r = run(
             &assets,
             "16",
@@ -734,22 +738,10 @@ fn under_a_stick_toes_stay_above_the_floor_and_planted_toes_hold_cmu_16() {
 fn under_a_stick_feet_stand_on_a_slope_and_on_steps_cmu_16() {
     let assets = cmu_assets("feet stick ground");
     // The lowest the stance and any foot joint may go (m below the surface).
-    for (name, ground, height, stance_low, deepest) in [
-        (
-            "slope 15°",
-            slope(15.0),
-            &slope_height as &dyn Fn(f32) -> f32,
-            0.01,
-            0.01,
-        ),
-        (
-            "steps 15 cm",
-            steps(0.15, 0.35),
-            &|x| step_height(x, 0.15, 0.35),
-            0.045,
-            0.085,
-        ),
-    ] {
+    for ((name, ground, height), (stance_low, deepest)) in uneven_grounds()
+        .into_iter()
+        .zip([(0.01, 0.01), (0.045, 0.085)])
+    {
         let r = run_stick(
             &assets,
             "16",
