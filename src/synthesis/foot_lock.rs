@@ -278,7 +278,7 @@ pub(crate) fn place_feet(
         // The foot's floor (none: no floor). A toe the motion has below it is planted, whatever
         // the source's contact says: after an inertialized jump into a stance the old leg's
         // reach carries a swinging toe through the floor and along under it (CMU 16 under a
-        // stick: 5.6 cm below the capture's lowest, at walking speed). Lifted to the floor
+        // stick: toe ends 5.5 cm down, the capture's lowest 1.9 cm). Lifted to the floor
         // and left swinging, it skimmed along the ground instead (below); planted, it is
         // held, and steps after the motion if the motion goes on without it.
         let floor = toe_floors.get(k_foot).copied().unwrap_or(f32::NEG_INFINITY);
@@ -408,7 +408,7 @@ pub(crate) fn place_feet(
         // Never below the floor: the offline cleanup lifts toes the same way
         // (`super::toe_floor`). Only lifted, with the contact left to the source, the toes
         // of stick characters that stop skimmed the ground at 207 mm/s by issue 28's measure
-        // (tests/runtime_feet.rs; 55 mm/s planted as above).
+        // (tests/runtime_feet.rs; 41 mm/s planted as above, released feet stepping back).
         let toe_y = anim.toe.y.max(floor);
         let raw = Vec3::new(at.x, support + toe_y * k, at.z);
         if planted != st.planted {
