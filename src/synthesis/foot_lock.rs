@@ -408,7 +408,7 @@ pub(crate) fn place_feet(
         // Never below the floor: the offline cleanup lifts toes the same way
         // (`super::toe_floor`). Only lifted, with the contact left to the source, the toes
         // of stick characters that stop skimmed the ground at 207 mm/s by issue 28's measure
-        // (tests/runtime_feet.rs; 41 mm/s planted as above, released feet stepping back).
+        // (tests/runtime_feet.rs; 46 mm/s planted as above, released feet stepping back).
         let toe_y = anim.toe.y.max(floor);
         let raw = Vec3::new(at.x, support + toe_y * k, at.z);
         if planted != st.planted {
@@ -417,8 +417,10 @@ pub(crate) fn place_feet(
             if let Some(last) = st.last {
                 st.offset = last - raw;
             }
+            // (A held foot that begins to step is released too: its step is its arc.)
             let away = st.offset.with_y(0.0).length();
-            st.release_from = (!planted && away > RELEASE_STEP).then_some(away);
+            let steps_back = !planted && st.step_from.is_none() && away > RELEASE_STEP;
+            st.release_from = steps_back.then_some(away);
             st.planted = planted;
             st.released = 0.0;
             st.lift_from = anim.toe.y;
@@ -467,7 +469,7 @@ pub(crate) fn place_feet(
         // blends' drift through a stance, a toe held under the floor while the motion swung
         // on) steps back to it, over the ground rather than along it. Slid back, it read
         // 79 mm/s on stick characters that never stop (planted toe speed banded from the 1st
-        // percentile), 39 stepping; random walkers' toes 4.7 → 1.5 mm/s, ankles 74.5 → 71.9.
+        // percentile), 41 stepping; random walkers' toes 4.7 → 1.5 mm/s, ankles 74.5 → 71.9.
         if let Some(from) = st.release_from {
             let left = st.offset.with_y(0.0).length();
             out.y += step_arc(from, left, k);

@@ -105,6 +105,12 @@ fn a_foot_the_motion_leaves_beyond_the_leash_steps_after_it() {
         .map(|(p, w)| p.y - w.y)
         .fold(f32::MIN, f32::max);
     assert!(rise > 0.03, "the foot rose {rise} m on its way");
+    // One step's arc, at most MAX_STEP_RISE over the motion's toe (8.1 cm when a step's
+    // release also stepped back, the two arcs added).
+    assert!(
+        rise <= MAX_STEP_RISE + 0.005,
+        "the foot rose {rise} m on its way"
+    );
     let (end, want) = track[59];
     let short = (end - want).length();
     assert!(short < 0.01, "it arrived {short} m short");
