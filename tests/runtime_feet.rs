@@ -728,11 +728,12 @@ fn under_a_stick_toes_stay_above_the_floor_and_planted_toes_hold_cmu_16() {
 /// during stance (the table's contacts) the planted foot's lowest point (ankle, ball, toe end)
 /// above the surface under it, no foot joint deep in the ground, knees never past straight,
 /// legs their length. Measured 2026-12-25 (before toes were kept above their floors, e11fc2f):
-/// slope lowest −0.37 cm (−4.1), p50 4.5 cm, p95 10.6 (10.5); steps lowest −7.1 cm (−7.1),
-/// p95 14.3 (14.2), over 11,409 foot-frames; any foot joint at least −0.37 cm on the slope
-/// (−4.1), −7.6 on the steps (−9.2). Issue 28's "never 3 cm below" holds on the slope and is
-/// missed on the steps. (A step's release that stepped back too, the two arcs added, read
-/// −3.9 cm on the steps: feet 8 cm up cleared the edges.)
+/// slope lowest −0.37 cm (−4.1), p50 4.5 cm, p95 10.6 (10.5); any foot joint at least −0.37
+/// cm (−4.1), over 11,409 foot-frames. On the steps, since a foot off its hold lifts before
+/// it crosses higher ground (`synthesis::foot_way`): lowest −0.48 cm (−7.1 before, feet
+/// stepping or released at a riser's foot going straight into it), p95 14.2; any foot joint
+/// at least −4.2 cm (−7.6; what is left is a held foot its leg cannot reach, pulled across an
+/// edge). Issue 28's "never 3 cm below" holds on both.
 #[test]
 #[ignore = "needs ../shared/mocap (MOCAP_DIR)"]
 fn under_a_stick_feet_stand_on_a_slope_and_on_steps_cmu_16() {
@@ -740,7 +741,7 @@ fn under_a_stick_feet_stand_on_a_slope_and_on_steps_cmu_16() {
     // The lowest the stance and any foot joint may go (m below the surface).
     for ((name, ground, height), (stance_low, deepest)) in uneven_grounds()
         .into_iter()
-        .zip([(0.01, 0.01), (0.075, 0.085)])
+        .zip([(0.01, 0.01), (0.01, 0.045)])
     {
         let r = run_stick(
             &assets,

@@ -18,6 +18,7 @@
 use super::cleanup::{Chain, chain, half_turn, leg_reach, refoot, solve_chain};
 pub(crate) use super::feet_step::FeetStep;
 use super::feet_step::limited_tilt;
+use super::foot_way::{CLEAR_OFFSET, STEP_ARRIVED, clear_of_ground, step_arc};
 pub(crate) use super::leg_limits::drop_needed;
 use super::leg_limits::{hip_frame, within_reach};
 pub(crate) use super::pose_frame::PoseFrame;
@@ -80,15 +81,8 @@ const STEP_DISTANCE: f32 = 0.2;
 const MAX_FOOT_TURN: (f32, f32) = (0.877_582_56, 0.479_425_55);
 /// … and how long (m, ankle from toe across the ground) a foot must lie to have a heading.
 const MIN_HEEL: f32 = 0.02;
-/// A stepping foot (the motion's toe gone beyond STEP_DISTANCE from the held one) has arrived
-/// this near (pose units) …
-const STEP_ARRIVED: f32 = 0.002;
-/// … or a held foot steps where its leg falls this short (m, pose units) of the hold …
+/// A held foot also steps where its leg falls this short (m, pose units) of the hold.
 const STEP_OUT_OF_REACH: f32 = 0.005;
-/// … and rises at most this share of its way …
-const STEP_RISE: f32 = 0.3;
-/// … and this high (m).
-const MAX_STEP_RISE: f32 = 0.06;
 /// A foot released farther than this (pose units) from the motion's toe steps back to it.
 const RELEASE_STEP: f32 = 0.02;
 /// How far (m) a released toe rises before it leaves where it was held …
@@ -380,10 +374,19 @@ pub(crate) fn place_feet(
         // nearer the ground under it than the motion has it above its floor; on a step's edge,
         // the higher step.
         let mut support = here.height;
-        for (a, t) in [(anim.ankle, tilted.ankle), (anim.ball, tilted.ball)] {
+        // The ankle and the ball from the toe end (pose units), and the lowest the toe end
+        // may be at `at` with neither under the ground.
+        let mut rels = [Vec3::ZERO; 2];
+        let mut clear_at = here.height;
+        for (rel_out, (a, t)) in rels
+            .iter_mut()
+            .zip([(anim.ankle, tilted.ankle), (anim.ball, tilted.ball)])
+        {
             let rel = t - tilted.toe;
+            *rel_out = rel;
             let g = height(Vec3::new(at.x + rel.x, 0.0, at.z + rel.z), &st.good);
             support = support.max(g + (a.y - rel.y - anim.toe.y) * k);
+            clear_at = clear_at.max(g - rel.y * k);
         }
         // A swinging foot looks ahead along its path, so it rises before a step's edge
         // rather than after it.
@@ -440,6 +443,7 @@ pub(crate) fn place_feet(
             }
         };
         let fade = 1.0 - lift * (1.0 - blend);
+        let unfaded = st.offset;
         st.offset.x *= fade;
         st.offset.z *= fade;
         st.offset.y *= blend;
@@ -476,6 +480,21 @@ pub(crate) fn place_feet(
             if left < STEP_ARRIVED {
                 st.release_from = None;
             }
+        }
+        // Off its hold, it goes over the ground on its way, not through it: swinging after
+        // the motion's toe (an offset all but faded) as the ground at `at` allows, else as
+        // the ground where it is shown does.
+        if !planted {
+            let need = if st.offset.x.abs() + st.offset.z.abs() < CLEAR_OFFSET {
+                clear_at
+            } else {
+                rels.iter().fold(height(out, &st.good), |m, r| {
+                    m.max(height(out + r.with_y(0.0), &st.good) - r.y * k)
+                })
+            };
+            let cleared = clear_of_ground(out, raw + unfaded, st.last, dt, need);
+            st.offset += cleared - out;
+            out = cleared;
         }
         st.last = Some(out);
         targets[k_foot] = Vec3::new(out.x, (out.y - body) / k, out.z);
@@ -559,14 +578,6 @@ pub(crate) fn place_feet(
     let newly_bad = state_bad && !state.warned;
     state.warned |= state_bad;
     (body, newly_bad)
-}
-
-/// How high (m) a foot stepping `from` away (pose units, `k` m each) stands over its way with
-/// `left` of it to go: half a sine of how far it has come, down again (0) on arriving, not a
-/// step short.
-fn step_arc(from: f32, left: f32, k: f32) -> f32 {
-    let done = (1.0 - (left - STEP_ARRIVED) / (from - STEP_ARRIVED)).clamp(0.0, 1.0);
-    (from * STEP_RISE * k).min(MAX_STEP_RISE) * (std::f32::consts::PI * done).sin()
 }
 
 /// The balls (the foot bones' ends) and toe ends of `feet` in `pose` (pose coordinates), into

@@ -12,6 +12,7 @@ mod controller;
 mod evaluate;
 mod feet_step;
 mod foot_lock;
+mod foot_way;
 mod inertia;
 mod knee_side;
 mod leg_limits;

@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::skeleton::{JointTransforms, forward_kinematics};
+use crate::synthesis::foot_way::MAX_STEP_RISE;
 
 /// One character of the bundled sample standing on flat ground, its feet placed frame by frame
 /// at 60 Hz with the default settings.
