@@ -290,11 +290,13 @@ fn feet_stand_on_a_slope_and_on_steps_cmu_16() {
     // How much higher the stance's p95 may be (a foot over a step's edge stands on the higher
     // step, its toes or heel in the air over the lower one), and how far below the ground any
     // foot joint may be at any frame (a running foot's toe may clip a step's edge).
-    // (A toe-off at a step's edge clips the riser for two frames: 8.1 cm, 6.2 before feet
-    // landed where they are shown.)
+    // (A toe-off at a step's edge clips the riser for a frame: 4.8 cm, a released foot
+    // swinging across it faster than it rises; 8.1 before a foot its leg could not reach was
+    // brought back up a riser rather than into it, 6.2 before feet landed where they are
+    // shown.)
     for ((name, ground, height), (p95_above, deepest)) in uneven_grounds()
         .into_iter()
-        .zip([(0.03, 0.01), (0.06, 0.085)])
+        .zip([(0.03, 0.01), (0.06, 0.055)])
     {
         let r = run(
             &assets,

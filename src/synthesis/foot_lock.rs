@@ -18,7 +18,7 @@
 use super::cleanup::{Chain, chain, half_turn, leg_reach, refoot, solve_chain};
 pub(crate) use super::feet_step::FeetStep;
 use super::feet_step::limited_tilt;
-use super::foot_way::{CLEAR_OFFSET, STEP_ARRIVED, clear_of_ground, step_arc};
+use super::foot_way::{STEP_ARRIVED, clear_of_ground, lowest_toe, step_arc, up_a_riser};
 pub(crate) use super::leg_limits::drop_needed;
 use super::leg_limits::{hip_frame, within_reach};
 pub(crate) use super::pose_frame::PoseFrame;
@@ -481,17 +481,10 @@ pub(crate) fn place_feet(
                 st.release_from = None;
             }
         }
-        // Off its hold, it goes over the ground on its way, not through it: swinging after
-        // the motion's toe (an offset all but faded) as the ground at `at` allows, else as
-        // the ground where it is shown does.
+        // Off its hold, it goes over the ground on its way, not through it.
         if !planted {
-            let need = if st.offset.x.abs() + st.offset.z.abs() < CLEAR_OFFSET {
-                clear_at
-            } else {
-                rels.iter().fold(height(out, &st.good), |m, r| {
-                    m.max(height(out + r.with_y(0.0), &st.good) - r.y * k)
-                })
-            };
+            let ground = |p: Vec3| height(p, &st.good);
+            let need = lowest_toe(out, st.offset, &rels, clear_at, k, ground);
             let cleared = clear_of_ground(out, raw + unfaded, st.last, dt, need);
             st.offset += cleared - out;
             out = cleared;
@@ -555,6 +548,8 @@ pub(crate) fn place_feet(
         let leg = leg.at_least((ch.ankle - hip).length());
         let wanted = target;
         let target = within_reach(target, &ch, hip, leg.reach);
+        let good = state.feet[k_foot].good;
+        let target = up_a_riser(target, wanted, |p| (height(p, &good) - body) / k);
         // A held foot its leg no longer reaches (the body gone on) steps after the motion's,
         // from where it is shown, next frame: it does not slide after the body.
         let st = &mut state.feet[k_foot];

@@ -29,7 +29,40 @@ pub(super) fn step_arc(from: f32, left: f32, k: f32) -> f32 {
 /// An offset (pose units, across the ground) under which a foot's ground is taken at the
 /// motion's toe: it is about everywhere a foot swings, and asking the ground again where it
 /// is shown would cost three queries a swinging foot.
-pub(super) const CLEAR_OFFSET: f32 = 1e-3;
+const CLEAR_OFFSET: f32 = 1e-3;
+
+/// The lowest height (world) a foot's toe end may have at `out` (x, z pose units) with none
+/// of its toe end, ankle and ball (`rels` from the toe end, pose units, `k` m each) under the
+/// `ground` (world heights). A foot `offset` from the motion's toe by less than
+/// [`CLEAR_OFFSET`] takes `at_motion`, the same asked where the motion has it.
+pub(super) fn lowest_toe(
+    out: Vec3,
+    offset: Vec3,
+    rels: &[Vec3],
+    at_motion: f32,
+    k: f32,
+    ground: impl Fn(Vec3) -> f32,
+) -> f32 {
+    if offset.x.abs() + offset.z.abs() < CLEAR_OFFSET {
+        return at_motion;
+    }
+    rels.iter().fold(ground(out), |m, r| {
+        m.max(ground(out + r.with_y(0.0)) - r.y * k)
+    })
+}
+
+/// A toe `target` its leg could not reach, brought back from `wanted` across the ground
+/// (`leg_limits::within_reach`, keeping its height), raised to the `ground` there (as the
+/// target's heights, from a function of the point): the body gone on up a flight of steps,
+/// the toe goes up a riser rather than into it (random walkers' toes went 8.1 cm into 15 cm
+/// steps).
+pub(super) fn up_a_riser(target: Vec3, wanted: Vec3, ground: impl Fn(Vec3) -> f32) -> Vec3 {
+    if target == wanted {
+        target
+    } else {
+        target.with_y(target.y.max(ground(target)))
+    }
+}
 
 /// How fast (m/s) a foot rises to clear higher ground on its way (a 15 cm riser in 0.1 s).
 pub(super) const MAX_LIFT_SPEED: f32 = 3.0;
@@ -101,6 +134,17 @@ mod tests {
             frames += 1;
         }
         assert!(frames < 120, "the foot never arrived");
+    }
+
+    #[test]
+    fn a_toe_brought_back_across_a_riser_goes_up_it() {
+        let wanted = Vec3::new(0.9, 0.0, 0.0);
+        let back = Vec3::new(1.05, 0.0, 0.0);
+        assert_eq!(up_a_riser(back, wanted, riser), Vec3::new(1.05, 0.15, 0.0));
+        // Reached, or brought back over lower ground, it keeps its height.
+        assert_eq!(up_a_riser(wanted, wanted, riser), wanted);
+        let above = Vec3::new(1.05, 0.3, 0.0);
+        assert_eq!(up_a_riser(above, wanted, riser), above);
     }
 
     #[test]
