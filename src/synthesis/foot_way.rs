@@ -65,17 +65,17 @@ pub(super) fn up_a_riser(target: Vec3, wanted: Vec3, ground: impl Fn(Vec3) -> f3
 }
 
 /// How fast (m/s) a foot rises to clear higher ground on its way (a 15 cm riser in 0.1 s).
-pub(super) const MAX_LIFT_SPEED: f32 = 3.0;
+const MAX_LIFT_SPEED: f32 = 3.0;
 
 /// A foot going slower than this (pose units a second) across the ground waits where it was
 /// until it clears higher ground ahead: a released foot is carried with the motion's toe as
 /// it waits to be lifted, and at a riser's foot that carried it 7.6 cm into the riser. A
 /// faster foot (swinging) waits only for its offset to fade.
-pub(super) const MAX_HELD_SPEED: f32 = 1.5;
+const MAX_HELD_SPEED: f32 = 1.5;
 
 /// Higher ground than this (m) above a foot on its way is not stepped over: a wall, or a
 /// ledge no leg reaches. The foot goes on as the motion has it.
-pub(super) const MAX_CLIMB: f32 = 0.5;
+const MAX_CLIMB: f32 = 0.5;
 
 /// Where a foot off its hold goes this frame, asked to go to `out` (its toe end; x and z pose
 /// units, y world metres): `unfaded` is where it would be across the ground had its offset
@@ -134,6 +134,26 @@ mod tests {
             frames += 1;
         }
         assert!(frames < 120, "the foot never arrived");
+    }
+
+    /// A swinging foot carried into a riser by the motion itself (faster than a held foot
+    /// moves) keeps going with the motion's toe while it rises; only its offset waits. Held
+    /// still instead, a running foot stood a frame and jumped 18 cm the next.
+    #[test]
+    fn a_fast_foot_at_a_riser_rises_on_with_the_motion() {
+        let dt = 1.0 / 60.0;
+        let last = Vec3::new(0.95, 0.0, 0.0);
+        // 10 cm a frame (6 m/s) across the riser; its offset not faded would leave it 2 cm
+        // behind that.
+        let asked = Vec3::new(1.05, 0.0, 0.0);
+        let unfaded = Vec3::new(1.03, 0.0, 0.0);
+        let next = clear_of_ground(asked, unfaded, Some(last), dt, riser(asked));
+        assert_eq!(next, Vec3::new(1.03, MAX_LIFT_SPEED * dt, 0.0));
+        // Slow (1 cm a frame), it waits where it was, not where its offset would have it.
+        let (from, asked) = (Vec3::new(0.99, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0));
+        let unfaded = Vec3::new(1.01, 0.0, 0.0);
+        let held = clear_of_ground(asked, unfaded, Some(from), dt, riser(asked));
+        assert_eq!(held, from.with_y(MAX_LIFT_SPEED * dt));
     }
 
     #[test]
